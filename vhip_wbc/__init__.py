@@ -1,0 +1,12 @@
+"""vhip_wbc: humanoid push recovery with CoM height variation (van Hofslot 2019)."""
+
+from importlib.metadata import PackageNotFoundError, version
+
+try:
+    __version__ = version("vhip_wbc")
+except PackageNotFoundError:  # pragma: no cover - running from a source tree
+    __version__ = "0.0.0+src"
+
+from vhip_wbc.paths import REPO_ROOT, ROBOTS_DIR, SCENARIOS_DIR  # noqa: E402
+
+__all__ = ["REPO_ROOT", "ROBOTS_DIR", "SCENARIOS_DIR", "__version__"]

@@ -1,0 +1,3 @@
+from vhip_wbc.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,50 @@
+"""The one exception tree of vhip_wbc.
+
+Every error a user can cause derives from :class:`InputError`; the CLI prints its
+message as one line and exits with code 2. Messages name the file, the field and what
+is allowed: ``"scenarios/x.yaml: push.direction_deg: expected a number in [0, 360), got 'a'"``.
+"""
+
+from __future__ import annotations
+
+
+class VhipWbcError(Exception):
+    """Root of every exception raised by vhip_wbc."""
+
+
+class InputError(VhipWbcError, ValueError):
+    """Bad user input: the CLI reports it in one line and exits 2."""
+
+    def __init__(self, message: str, *, source: str | None = None, field: str | None = None):
+        self.source = source
+        self.field = field
+        parts = [p for p in (source, field) if p]
+        super().__init__(": ".join([*parts, message]))
+
+
+class ScenarioError(InputError):
+    """A scenario file or override that is malformed, unknown or out of range."""
+
+
+class RobotError(InputError):
+    """An unknown robot, a missing or inconsistent robot description."""
+
+
+class PendulumInputError(InputError):
+    """Physically meaningless arguments to the pendulum (VHIP theory) library."""
+
+
+class SearchInputError(InputError):
+    """Bad search arguments (directions, controllers, resolution) or a mismatched baseline."""
+
+
+class LogFileError(InputError):
+    """A missing, truncated or foreign MCAP log."""
+
+
+class ControllerFailure(VhipWbcError):
+    """The whole-body QP failed or produced non-finite values (trial ends 'controller_failure')."""
+
+
+class RegressionFailure(VhipWbcError):
+    """A recoverable impulse fell below its baseline by more than the tolerance (exit 1)."""
