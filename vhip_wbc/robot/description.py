@@ -1,0 +1,234 @@
+"""Robot description: the YAML file beside a robot's MJCF, loaded into frozen dataclasses.
+
+A robot lives in ``<ROBOTS_DIR>/<name>/`` with ``<name>.yaml`` (this description) and the
+MJCF it names. The description says which bodies are the feet, where the floor-contact
+points are, the nominal standing posture and the CoM heights of the height laws.
+Everything is validated here; errors name the YAML file, the field and what is allowed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+import yaml
+
+from vhip_wbc import paths
+from vhip_wbc.exceptions import RobotError
+
+
+@dataclass(frozen=True)
+class FootDescription:
+    """A foot: its MJCF body and the site at its sole centre."""
+
+    body: str
+    sole_site: str
+
+
+@dataclass(frozen=True)
+class RobotDescription:
+    """The validated content of ``<robot>.yaml`` (SI units, joint angles in rad)."""
+
+    name: str
+    folder: Path
+    mjcf_path: Path
+    yaml_path: Path
+    mass_kg: float
+    left_foot: FootDescription
+    right_foot: FootDescription
+    contact_points_in_foot_m: np.ndarray  # (4, 3), read-only, same order for both feet
+    friction_mu: float
+    pelvis_body: str
+    chest_body: str
+    spine_joints: tuple[str, ...]
+    push_body: str
+    push_site: str
+    nominal_posture_rad: Mapping[str, float]  # joint name -> angle; missing joints = 0
+    z0_m: float
+    z_min_m: float
+    z_max_m: float
+    vertical_motion: Mapping[str, float]  # zdd_c, jerk_max, alpha, icp_error_min_m
+    pelvis_min_height_m: float
+
+
+VERTICAL_MOTION_KEYS = ("zdd_c", "jerk_max", "alpha", "icp_error_min_m")
+
+
+def available_robots() -> list[str]:
+    """Names of the robot folders under ``ROBOTS_DIR`` that hold a ``<name>.yaml``."""
+    root = Path(paths.ROBOTS_DIR)
+    if not root.is_dir():
+        return []
+    return sorted(d.name for d in root.iterdir() if (d / f"{d.name}.yaml").is_file())
+
+
+def resolve_yaml_path(robot: str | Path) -> Path:
+    """The description file of ``robot``: a name under ROBOTS_DIR, a folder, or a yaml path."""
+    candidate = Path(robot)
+    if candidate.suffix in (".yaml", ".yml"):
+        if not candidate.is_file():
+            raise RobotError("robot description file not found", source=str(candidate))
+        return candidate.resolve()
+    if candidate.is_dir():
+        yaml_path = candidate / f"{candidate.name}.yaml"
+        if not yaml_path.is_file():
+            raise RobotError(
+                f"robot folder has no {candidate.name}.yaml", source=str(candidate)
+            )
+        return yaml_path.resolve()
+    name = str(robot)
+    folder = Path(paths.ROBOTS_DIR) / name
+    yaml_path = folder / f"{name}.yaml"
+    if "/" in name or not yaml_path.is_file():
+        available = ", ".join(available_robots()) or "none"
+        raise RobotError(
+            f"unknown robot {name!r}; available robots: {available} "
+            f"(or give a path to a robot folder or its yaml)",
+            source=str(paths.ROBOTS_DIR),
+        )
+    return yaml_path.resolve()
+
+
+class _Reader:
+    """Typed field access with error messages naming the file and the field."""
+
+    def __init__(self, source: Path):
+        self.source = str(source)
+
+    def error(self, field: str, message: str) -> RobotError:
+        return RobotError(message, source=self.source, field=field)
+
+    def get(self, table: Mapping[str, Any], key: str, prefix: str = "") -> Any:
+        field = f"{prefix}{key}"
+        if not isinstance(table, Mapping) or key not in table:
+            raise self.error(field, "missing required field")
+        return table[key]
+
+    def string(self, table: Mapping[str, Any], key: str, prefix: str = "") -> str:
+        value = self.get(table, key, prefix)
+        if not isinstance(value, str) or not value:
+            raise self.error(f"{prefix}{key}", f"expected a non-empty string, got {value!r}")
+        return value
+
+    def number(
+        self, table: Mapping[str, Any], key: str, prefix: str = "", *, positive: bool = True
+    ) -> float:
+        value = self.get(table, key, prefix)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.error(f"{prefix}{key}", f"expected a number, got {value!r}")
+        value = float(value)
+        if not np.isfinite(value) or (positive and value <= 0.0):
+            kind = "a finite positive number" if positive else "a finite number"
+            raise self.error(f"{prefix}{key}", f"expected {kind}, got {value!r}")
+        return value
+
+    def table(self, table: Mapping[str, Any], key: str, prefix: str = "") -> Mapping[str, Any]:
+        value = self.get(table, key, prefix)
+        if not isinstance(value, Mapping):
+            raise self.error(f"{prefix}{key}", f"expected a mapping, got {value!r}")
+        return value
+
+
+def load_description(robot: str | Path) -> RobotDescription:
+    """Load and validate a robot description (name under ROBOTS_DIR, folder or yaml path)."""
+    yaml_path = resolve_yaml_path(robot)
+    r = _Reader(yaml_path)
+    try:
+        raw = yaml.safe_load(yaml_path.read_text())
+    except yaml.YAMLError as exc:
+        raise RobotError(f"not valid YAML: {exc}", source=str(yaml_path)) from None
+    if not isinstance(raw, Mapping):
+        raise RobotError("expected a mapping of fields at the top level", source=str(yaml_path))
+
+    name = r.string(raw, "name")
+    mjcf_path = (yaml_path.parent / r.string(raw, "mjcf")).resolve()
+    if not mjcf_path.is_file():
+        raise r.error("mjcf", f"MJCF file not found: {mjcf_path}")
+
+    feet_table = r.table(raw, "feet")
+    feet = {}
+    for side in ("left", "right"):
+        foot = r.table(feet_table, side, "feet.")
+        feet[side] = FootDescription(
+            body=r.string(foot, "body", f"feet.{side}."),
+            sole_site=r.string(foot, "sole_site", f"feet.{side}."),
+        )
+
+    points_raw = r.get(raw, "contact_points_in_foot_m")
+    try:
+        points = np.array(points_raw, dtype=float)
+    except (TypeError, ValueError):
+        points = np.zeros(0)
+    if points.shape != (4, 3) or not np.all(np.isfinite(points)):
+        raise r.error(
+            "contact_points_in_foot_m",
+            f"expected 4 rows of 3 finite numbers [x, y, z] (m), got {points_raw!r}",
+        )
+    points.setflags(write=False)
+
+    friction_mu = r.number(raw, "friction_mu")
+    if friction_mu > 2.0:
+        raise r.error("friction_mu", f"expected a coefficient in (0, 2], got {friction_mu}")
+
+    spine_raw = r.get(raw, "spine_joints")
+    if not isinstance(spine_raw, list) or not all(isinstance(s, str) for s in spine_raw):
+        raise r.error("spine_joints", f"expected a list of joint names, got {spine_raw!r}")
+
+    push = r.table(raw, "push")
+
+    posture_raw = r.table(raw, "nominal_posture_rad")
+    posture = {}
+    for joint in posture_raw:
+        if not isinstance(joint, str):
+            raise r.error("nominal_posture_rad", f"expected joint names as keys, got {joint!r}")
+        posture[joint] = r.number(posture_raw, joint, "nominal_posture_rad.", positive=False)
+
+    heights = r.table(raw, "height_m")
+    z0 = r.number(heights, "z0", "height_m.")
+    z_min = r.number(heights, "z_min", "height_m.")
+    z_max = r.number(heights, "z_max", "height_m.")
+    if not z_min < z0 < z_max:
+        raise r.error(
+            "height_m",
+            f"expected z_min < z0 < z_max, got z_min={z_min}, z0={z0}, z_max={z_max}",
+        )
+
+    vm = r.table(raw, "vertical_motion")
+    vertical_motion = {k: r.number(vm, k, "vertical_motion.") for k in VERTICAL_MOTION_KEYS}
+    if vertical_motion["alpha"] > 1.0:
+        raise r.error("vertical_motion.alpha", f"expected alpha in (0, 1], got {vm['alpha']}")
+
+    fall = r.table(raw, "fall")
+    pelvis_min = r.number(fall, "pelvis_min_height_m", "fall.")
+    if pelvis_min >= z0:
+        raise r.error(
+            "fall.pelvis_min_height_m",
+            f"expected a height below height_m.z0 = {z0} m, got {pelvis_min}",
+        )
+
+    return RobotDescription(
+        name=name,
+        folder=yaml_path.parent,
+        mjcf_path=mjcf_path,
+        yaml_path=yaml_path,
+        mass_kg=r.number(raw, "mass_kg"),
+        left_foot=feet["left"],
+        right_foot=feet["right"],
+        contact_points_in_foot_m=points,
+        friction_mu=friction_mu,
+        pelvis_body=r.string(raw, "pelvis_body"),
+        chest_body=r.string(raw, "chest_body"),
+        spine_joints=tuple(spine_raw),
+        push_body=r.string(push, "body", "push."),
+        push_site=r.string(push, "site", "push."),
+        nominal_posture_rad=MappingProxyType(posture),
+        z0_m=z0,
+        z_min_m=z_min,
+        z_max_m=z_max,
+        vertical_motion=MappingProxyType(vertical_motion),
+        pelvis_min_height_m=pelvis_min,
+    )
