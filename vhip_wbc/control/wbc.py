@@ -1,0 +1,370 @@
+"""The momentum-based whole-body QP (thesis 2-2-4, Eq. 2-17) and inverse dynamics (Eq. 2-19).
+
+Decision variables ``x = [q̈_d (nv), ρ (8 points × 4 basis vectors)]`` in Pinocchio's
+velocity convention (base twist in the base frame). The equality constraint is the
+centroidal dynamics, Eq. (2-16)/(2-17)::
+
+    A q̈_d + Ȧ q̇ = W_g + Q ρ        (6 rows, Pinocchio's [linear; angular] order)
+
+with ``Q`` the contact-point friction-pyramid basis vectors β_ij (Fig. 2-7) and their
+moments about the CoM. The costs are those of Table A-1 (weights, PD gains): the linear
+momentum rate objective, pelvis and chest orientation tasks, stance-foot tasks, the
+spine joint task, and the regularization of q̈, joint jerk, ρ and ρ rate. Arms and any
+other joint not named by Table A-1 get a joint-posture task with the spine's gains
+(Valkyrie's arms are position-held in the IHMC framework; the table is silent on them).
+
+Then τ = M q̈_d + h − Σ_feet J_footᵀ W_foot (Eq. 2-19, through Pinocchio's RNEA), with
+the foot wrenches from ρ, MuJoCo's passive joint damping compensated, and the result
+clamped to the actuator limits (the clamp is reported).
+
+Everything that does not change is built once; per tick only the Jacobian-dependent
+blocks are written into preallocated arrays and the proxsuite ``dense.QP`` workspace is
+updated and warm-started from its previous solution.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+import proxsuite
+
+from vhip_wbc.robot.model import RobotModel
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+N_BASIS = 4
+GRAVITY = 9.81
+
+
+@dataclass(frozen=True)
+class WbcParams:
+    """Gains and weights of Table A-1 (Valkyrie), plus the QP's limits.
+
+    Vectors are the x, y, z components. ``posture_*`` applies to joints Table A-1 does not
+    name (arms, neck); it reuses the spine's gains.
+    """
+
+    momentum_linear_weight: tuple[float, float, float] = (0.05, 0.05, 0.01)
+    pelvis_weight: tuple[float, float, float] = (5.0, 5.0, 5.0)
+    pelvis_kp: float = 100.0
+    pelvis_kd: float = 16.0
+    chest_weight: tuple[float, float, float] = (15.0, 10.0, 5.0)
+    chest_kp: float = 100.0
+    chest_kd: float = 16.0
+    foot_angular_weight: tuple[float, float, float] = (2.0, 2.0, 2.0)
+    foot_angular_kp: float = 200.0
+    foot_angular_kd: float = 28.0
+    foot_linear_weight: tuple[float, float, float] = (80.0, 80.0, 80.0)
+    foot_linear_kp: float = 0.0
+    foot_linear_kd: float = 0.0
+    spine_weight: float = 10.0
+    spine_kp: float = 50.0
+    spine_kd: float = 11.0
+    posture_weight: float = 10.0
+    posture_kp: float = 50.0
+    posture_kd: float = 11.0
+    qdd_weight: float = 5e-3
+    jerk_weight: float = 1.6e-6
+    rho_weight: float = 1e-5
+    rho_rate_weight: float = 5e-8
+    friction_mu: float = 0.8
+    rho_min: float = 0.0
+    qdd_max: float = 200.0  # rad/s², joint acceleration bound (Eq. 2-17)
+    max_iter: int = 300
+    eps_abs: float = 1e-6
+
+
+@dataclass
+class Kinematics:
+    """Per-tick quantities from Pinocchio (world frame unless said otherwise)."""
+
+    com_m: np.ndarray
+    com_vel_mps: np.ndarray
+    contact_points_m: np.ndarray  # (8, 3): left foot's 4, then right foot's 4
+    foot_pos_m: np.ndarray  # (2, 3)
+    foot_rot: np.ndarray  # (2, 3, 3)
+
+
+@dataclass
+class WbcSolution:
+    qdd: np.ndarray
+    rho: np.ndarray
+    contact_forces_n: np.ndarray  # (8, 3) world-frame forces at the contact points
+    tau_desired_nm: np.ndarray  # inverse dynamics before clamping (actuated joints)
+    tau_nm: np.ndarray  # clamped, damping-compensated command
+    tau_clamped: int  # number of joints at their limit
+    momentum_rate_achieved: np.ndarray  # (6,) [l̇; k̇] = A q̈ + Ȧ q̇
+    base_residual: float  # max |floating-base rows of M q̈ + h − Jᵀ f| (N, N m)
+    status: int  # 0 = solved, else proxsuite status code
+    iterations: int
+    solve_time_s: float
+    timings_s: dict[str, float] = field(default_factory=dict)
+
+
+def friction_basis(mu: float) -> np.ndarray:
+    """(4, 3) unit edges of the friction pyramid inscribed in the cone of coefficient μ."""
+    b = np.array([[mu, 0, 1], [-mu, 0, 1], [0, mu, 1], [0, -mu, 1]], dtype=float)
+    return b / np.linalg.norm(b, axis=1, keepdims=True)
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def rotation_error(r_desired: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """World-frame rotation vector e with exp([e]) R = R_d (for PD orientation tasks)."""
+    return pin.log3(r_desired @ r.T)
+
+
+class WholeBodyController:
+    """Builds and solves the QP of Eq. (2-17) every control tick, then Eq. (2-19)."""
+
+    def __init__(self, robot: RobotModel, params: WbcParams, dt_s: float):
+        self.robot = robot
+        self.p = params
+        self.dt = dt_s
+        self.model = robot.pin_model
+        self.data = self.model.createData()
+        nv = self.nv = robot.nv
+        self.n_points = 8
+        self.n_rho = self.n_points * N_BASIS
+        n = self.n = nv + self.n_rho
+        self.mass = robot.total_mass_kg
+        self.contact_in_foot = np.asarray(robot.description.contact_points_in_foot_m, float)
+        self.basis = friction_basis(params.friction_mu)  # (4, 3), world = foot-flat frame
+        self.basis_rows = np.tile(self.basis, (self.n_points, 1))  # (32, 3)
+        self.feet = (robot.left_foot_frame, robot.right_foot_frame)
+
+        # joint-task bookkeeping
+        names = robot.joint_names
+        self.spine_v = np.asarray(robot.spine_v_index, dtype=int)
+        leg_like = set()
+        for fid in self.feet:
+            jid = self.model.frames[fid].parentJoint
+            while jid > 1:
+                leg_like.add(self.model.joints[jid].idx_v)
+                jid = self.model.parents[jid]
+        posture = [
+            6 + k
+            for k in range(len(names))
+            if (6 + k) not in leg_like and (6 + k) not in set(self.spine_v.tolist())
+        ]
+        self.posture_v = np.asarray(posture, dtype=int)
+        self.q_nominal = np.zeros(robot.n_joints)
+        for k, name in enumerate(names):
+            self.q_nominal[k] = robot.description.nominal_posture_rad.get(name, 0.0)
+
+        # cost rows: momentum 3, pelvis 3, chest 3, feet 12, spine, posture
+        p = params
+        self.r_mom = slice(0, 3)
+        self.r_pel = slice(3, 6)
+        self.r_chest = slice(6, 9)
+        self.r_feet = slice(9, 21)
+        ns, npo = len(self.spine_v), len(self.posture_v)
+        self.r_spine = slice(21, 21 + ns)
+        self.r_post = slice(21 + ns, 21 + ns + npo)
+        n_rows = 21 + ns + npo
+        self.J = np.zeros((n_rows, n))
+        self.b = np.zeros(n_rows)
+        w = np.zeros(n_rows)
+        w[self.r_mom] = p.momentum_linear_weight
+        w[self.r_pel] = p.pelvis_weight
+        w[self.r_chest] = p.chest_weight
+        for i in range(2):
+            w[9 + 6 * i : 12 + 6 * i] = p.foot_linear_weight
+            w[12 + 6 * i : 15 + 6 * i] = p.foot_angular_weight
+        w[self.r_spine] = p.spine_weight
+        w[self.r_post] = p.posture_weight
+        self.w = w
+        self.J[self.r_spine, self.spine_v] = 1.0
+        self.J[self.r_post, self.posture_v] = 1.0
+        # regularization: diagonal Hessian terms and the jerk / ρ-rate linear terms
+        reg = np.empty(n)
+        self.jerk_w = p.jerk_weight / dt_s**2
+        self.rho_rate_w = p.rho_rate_weight / dt_s**2
+        reg[:nv] = p.qdd_weight + self.jerk_w
+        reg[nv:] = p.rho_weight + self.rho_rate_w
+        self.reg_diag = np.diag(reg)
+        # equality: [A | -Q] x = W_g - Ȧ q̇
+        self.A_eq = np.zeros((6, n))
+        self.b_eq = np.zeros(6)
+        # box: joint accelerations and ρ
+        big = 1e10
+        self.l_box = np.full(n, -big)
+        self.u_box = np.full(n, big)
+        self.l_box[6:nv] = -p.qdd_max
+        self.u_box[6:nv] = p.qdd_max
+        self.l_box[nv:] = p.rho_min
+        self.qdd_prev = np.zeros(nv)
+        self.rho_prev = np.zeros(self.n_rho)
+        self.rho_prev[:] = self.mass * GRAVITY / (self.n_rho * self.basis[0, 2])
+        self.qp = proxsuite.proxqp.dense.QP(n, 6, 0, True)
+        self.qp.settings.eps_abs = p.eps_abs
+        self.qp.settings.eps_rel = 0.0
+        self.qp.settings.max_iter = p.max_iter
+        self.qp.settings.verbose = False
+        self.qp.settings.initial_guess = (
+            proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        )
+        self._initialized = False
+        self.contact_active = np.ones(2, dtype=bool)
+        # references, set by set_references()
+        self.pelvis_rot_ref = np.eye(3)
+        self.chest_rot_ref = np.eye(3)
+        self.foot_rot_ref = [np.eye(3), np.eye(3)]
+        self.damping = np.asarray(robot.joint_damping, float)
+        self.tau_limit = np.asarray(robot.torque_limit_nm, float)
+        self.kin: Kinematics | None = None
+        self._q: np.ndarray | None = None
+        self._v: np.ndarray | None = None
+
+    # ------------------------------------------------------------------ references
+    def set_references_from_state(self, q: np.ndarray) -> None:
+        """Orientation references = the orientations in configuration ``q`` (standing start)."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        of = self.data.oMf
+        self.pelvis_rot_ref = of[self.robot.pelvis_frame].rotation.copy()
+        self.chest_rot_ref = of[self.robot.chest_frame].rotation.copy()
+        self.foot_rot_ref = [of[f].rotation.copy() for f in self.feet]
+
+    # ------------------------------------------------------------------ kinematics
+    def update_kinematics(self, q: np.ndarray, v: np.ndarray) -> Kinematics:
+        """Pinocchio pass for this tick: frames, Jacobians, A, Ȧq̇, CoM (Eq. 2-15, 2-16)."""
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, q, v, np.zeros(self.nv))
+        pin.updateFramePlacements(model, data)
+        pin.computeJointJacobians(model, data)
+        pin.computeCentroidalMapTimeVariation(model, data, q, v)
+        self._q, self._v = q, v
+        feet_pos = np.empty((2, 3))
+        feet_rot = np.empty((2, 3, 3))
+        pts = np.empty((self.n_points, 3))
+        for i, fid in enumerate(self.feet):
+            m = data.oMf[fid]
+            feet_pos[i] = m.translation
+            feet_rot[i] = m.rotation
+            pts[4 * i : 4 * i + 4] = m.translation + self.contact_in_foot @ m.rotation.T
+        com = data.com[0].copy()
+        vcom = data.hg.linear / self.mass
+        self.kin = Kinematics(com, vcom.copy(), pts, feet_pos, feet_rot)
+        return self.kin
+
+    # ------------------------------------------------------------------ QP
+    def solve(self, ldot_desired_n: np.ndarray, *, measure: bool = False) -> WbcSolution:
+        """Solve Eq. (2-17) for the desired linear momentum rate ``l̇_d`` (world, N).
+
+        ``update_kinematics`` must have been called for this tick.
+        """
+        p, model, data = self.p, self.model, self.data
+        nv, kin = self.nv, self.kin
+        assert kin is not None and self._q is not None and self._v is not None
+        q, v = self._q, self._v
+        t0 = time.perf_counter()
+        J, b = self.J, self.b
+        com = kin.com_m
+        # --- Q: contact-point basis vectors and their moments about the CoM
+        rel = kin.contact_points_m - com  # (8, 3)
+        lin = self.basis_rows  # (32, 3)
+        ang = np.cross(np.repeat(rel, N_BASIS, axis=0), lin)  # (32, 3)
+        Q = np.vstack([lin.T, ang.T])  # (6, 32)
+        # --- equality: A q̈ − Q ρ = W_g − Ȧ q̇
+        self.A_eq[:, :nv] = data.Ag
+        self.A_eq[:, nv:] = -Q
+        self.b_eq[:] = -(data.dAg @ v)
+        self.b_eq[2] -= self.mass * GRAVITY
+        # --- momentum objective, written on ρ: Q_lin ρ + m g = l̇_d
+        J[self.r_mom, nv:] = lin.T
+        b[self.r_mom] = ldot_desired_n
+        b[2] += self.mass * GRAVITY
+        # --- pelvis and chest orientation (angular rows of the frame Jacobians)
+        for rows, fid, rref, kp, kd in (
+            (self.r_pel, self.robot.pelvis_frame, self.pelvis_rot_ref, p.pelvis_kp, p.pelvis_kd),
+            (self.r_chest, self.robot.chest_frame, self.chest_rot_ref, p.chest_kp, p.chest_kd),
+        ):
+            Jf = pin.getFrameJacobian(model, data, fid, LWA)
+            drift = pin.getFrameClassicalAcceleration(model, data, fid, LWA).angular
+            omega = Jf[3:] @ v
+            err = rotation_error(rref, data.oMf[fid].rotation)
+            J[rows, :nv] = Jf[3:]
+            b[rows] = kp * err - kd * omega - drift
+        # --- feet: stance tasks (Table A-1), zero desired linear acceleration
+        for i, fid in enumerate(self.feet):
+            Jf = pin.getFrameJacobian(model, data, fid, LWA)
+            acc = pin.getFrameClassicalAcceleration(model, data, fid, LWA)
+            tw = Jf @ v
+            r0 = 9 + 6 * i
+            J[r0 : r0 + 6, :nv] = Jf
+            b[r0 : r0 + 3] = -p.foot_linear_kd * tw[:3] - acc.linear
+            err = rotation_error(self.foot_rot_ref[i], kin.foot_rot[i])
+            b[r0 + 3 : r0 + 6] = p.foot_angular_kp * err - p.foot_angular_kd * tw[3:] - acc.angular
+            if i == 0:
+                self._J_left = Jf
+            else:
+                self._J_right = Jf
+        # --- joint tasks (spine, posture)
+        qj, vj = q[7:], v[6:]
+        sv, pv = self.spine_v, self.posture_v
+        b[self.r_spine] = p.spine_kp * (self.q_nominal[sv - 6] - qj[sv - 6]) - p.spine_kd * vj[sv - 6]
+        b[self.r_post] = p.posture_kp * (self.q_nominal[pv - 6] - qj[pv - 6]) - p.posture_kd * vj[pv - 6]
+        # --- assemble H, g
+        Jw = J * self.w[:, None]
+        H = Jw.T @ J + self.reg_diag
+        g = -(Jw.T @ b)
+        g[:nv] -= self.jerk_w * self.qdd_prev
+        g[nv:] -= self.rho_rate_w * self.rho_prev
+        # contact switching: a foot out of contact gets ρ = 0
+        for i in range(2):
+            sl = slice(nv + 16 * i, nv + 16 * (i + 1))
+            self.u_box[sl] = 1e10 if self.contact_active[i] else 0.0
+            self.l_box[sl] = p.rho_min if self.contact_active[i] else 0.0
+        t1 = time.perf_counter()
+        qp = self.qp
+        if not self._initialized:
+            qp.init(H, g, self.A_eq, self.b_eq, None, None, None, self.l_box, self.u_box)
+            self._initialized = True
+        else:
+            qp.update(H, g, self.A_eq, self.b_eq, None, None, None, self.l_box, self.u_box)
+        qp.solve()
+        t2 = time.perf_counter()
+        res = qp.results
+        status = int(res.info.status.value)
+        solved = status == 0  # PROXQP_SOLVED
+        x = res.x
+        qdd = x[:nv].copy()
+        rho = x[nv:].copy()
+        # --- inverse dynamics, Eq. (2-19)
+        forces = (rho.reshape(self.n_points, N_BASIS, 1) * self.basis[None]).sum(axis=1)
+        tau_full = pin.rnea(model, data, q, v, qdd).copy()
+        for i, Jf in ((0, self._J_left), (1, self._J_right)):
+            f = forces[4 * i : 4 * i + 4]
+            r = kin.contact_points_m[4 * i : 4 * i + 4] - kin.foot_pos_m[i]
+            wrench = np.concatenate([f.sum(axis=0), np.cross(r, f).sum(axis=0)])
+            tau_full -= Jf.T @ wrench
+        base_residual = float(np.max(np.abs(tau_full[:6])))
+        tau_d = tau_full[6:]
+        tau_cmd = tau_d + self.damping * v[6:]
+        tau = np.clip(tau_cmd, -self.tau_limit, self.tau_limit)
+        n_clamped = int(np.count_nonzero(np.abs(tau_cmd) > self.tau_limit))
+        achieved = data.Ag @ qdd + data.dAg @ v
+        t3 = time.perf_counter()
+        if solved and np.all(np.isfinite(x)):
+            self.qdd_prev, self.rho_prev = qdd, rho
+        timings = {}
+        if measure:
+            timings = {"qp_build": t1 - t0, "qp_solve": t2 - t1, "inverse_dynamics": t3 - t2}
+        return WbcSolution(
+            qdd=qdd,
+            rho=rho,
+            contact_forces_n=forces,
+            tau_desired_nm=tau_d,
+            tau_nm=tau,
+            tau_clamped=n_clamped,
+            momentum_rate_achieved=achieved,
+            base_residual=base_residual,
+            status=status,
+            iterations=int(res.info.iter),
+            solve_time_s=t2 - t1,
+            timings_s=timings,
+        )

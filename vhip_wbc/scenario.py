@@ -1,0 +1,329 @@
+"""Scenario files: YAML at the edge, validated into frozen dataclasses.
+
+A scenario names the robot, the motion, the controller, the duration and an optional
+push. Every key is checked: unknown keys, wrong types and out-of-range values raise
+:class:`~vhip_wbc.exceptions.ScenarioError` naming the file, the dotted field and what
+is allowed. ``--set a.b=value`` overrides are applied to the mapping before validation,
+the value parsed as YAML (so ``--set push.direction_deg=90`` gives a number).
+
+Example::
+
+    robot: valkyrie_scale
+    motion: standing
+    controller:
+      type: default            # or vertical_motion
+    duration_s: 4.0
+    push:
+      direction_deg: 0         # 0 = from behind, 90 = from the right, 180 = front, 270 = left
+      normalized_impulse: 0.2  # m/s = ∫F dt / m (Eq. 5-7); or impulse_ns, or force_n
+      duration_s: 0.15
+      start_s: 1.0
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from vhip_wbc.exceptions import ScenarioError
+
+CONTROLLER_TYPES = ("default", "vertical_motion")
+MOTIONS = ("standing",)
+
+
+@dataclass(frozen=True)
+class PushSpec:
+    """A constant horizontal force at the robot's chest push point (thesis 5-2-1).
+
+    Exactly one of ``normalized_impulse`` (m/s, Eq. 5-7), ``impulse_ns`` or ``force_n``
+    is given; :meth:`force_magnitude_n` resolves it for a robot of mass ``mass_kg``.
+    """
+
+    direction_deg: float
+    duration_s: float = 0.15
+    start_s: float = 1.0
+    normalized_impulse: float | None = None
+    impulse_ns: float | None = None
+    force_n: float | None = None
+
+    def force_magnitude_n(self, mass_kg: float) -> float:
+        if self.force_n is not None:
+            return self.force_n
+        if self.impulse_ns is not None:
+            return self.impulse_ns / self.duration_s
+        assert self.normalized_impulse is not None
+        return self.normalized_impulse * mass_kg / self.duration_s
+
+    def force_in_heading_frame(self, mass_kg: float) -> tuple[float, float, float]:
+        """Force vector (N) in the robot's heading frame: 0° pushes along +x (from behind),
+        90° along +y (from the robot's right side)."""
+        f = self.force_magnitude_n(mass_kg)
+        a = math.radians(self.direction_deg)
+        return (f * math.cos(a), f * math.sin(a), 0.0)
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """Controller selection and its parameters; ``None`` means "the robot's default"."""
+
+    type: str = "default"
+    k_xi: float = 2.0
+    height_kp: float = 50.0
+    height_kd: float = 14.0
+    z_max_m: float | None = None
+    zdd_c: float | None = None
+    jerk_max: float | None = None
+    alpha: float | None = None
+    icp_error_min_m: float | None = None
+    icp_error_off_m: float | None = None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    robot: str
+    motion: str
+    controller: ControllerSpec
+    duration_s: float
+    push: PushSpec | None
+    physics_dt_s: float
+    control_dt_s: float
+    source: str
+    mapping: Mapping[str, Any]
+
+    def to_yaml(self) -> str:
+        return yaml.safe_dump(_plain(self.mapping), sort_keys=False)
+
+
+def _plain(obj: Any) -> Any:
+    if isinstance(obj, Mapping):
+        return {k: _plain(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_plain(v) for v in obj]
+    return obj
+
+
+# ---------------------------------------------------------------------------------------
+# validation helpers
+
+
+class _Reader:
+    """Pulls typed fields out of a mapping, recording which keys were consumed."""
+
+    def __init__(self, mapping: Mapping[str, Any], prefix: str, source: str):
+        if not isinstance(mapping, Mapping):
+            raise ScenarioError(
+                f"expected a mapping, got {type(mapping).__name__}", source=source, field=prefix
+            )
+        self.mapping = mapping
+        self.prefix = prefix
+        self.source = source
+        self.used: set[str] = set()
+
+    def _field(self, key: str) -> str:
+        return f"{self.prefix}.{key}" if self.prefix else key
+
+    def error(self, key: str, message: str) -> ScenarioError:
+        return ScenarioError(message, source=self.source, field=self._field(key))
+
+    def number(
+        self,
+        key: str,
+        default: float | None = None,
+        *,
+        required: bool = False,
+        lo: float | None = None,
+        hi: float | None = None,
+        lo_open: bool = False,
+        hi_open: bool = False,
+    ) -> float | None:
+        self.used.add(key)
+        if key not in self.mapping or self.mapping[key] is None:
+            if required:
+                raise self.error(key, "missing (required number)")
+            return default
+        v = self.mapping[key]
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise self.error(key, f"expected a finite number, got {v!r}")
+        lo_ok = lo is None or (v > lo if lo_open else v >= lo)
+        hi_ok = hi is None or (v < hi if hi_open else v <= hi)
+        if not (lo_ok and hi_ok):
+            left = "-inf" if lo is None else f"{lo:g}"
+            right = "inf" if hi is None else f"{hi:g}"
+            interval = f"{'(' if lo_open or lo is None else '['}{left}, {right}"
+            interval += ")" if hi_open or hi is None else "]"
+            raise self.error(key, f"expected a number in {interval}, got {v!r}")
+        return float(v)
+
+    def choice(self, key: str, allowed: Iterable[str], default: str | None = None) -> str:
+        self.used.add(key)
+        allowed = tuple(allowed)
+        v = self.mapping.get(key, default)
+        if v is None:
+            raise self.error(key, f"missing (one of {', '.join(allowed)})")
+        if v not in allowed:
+            raise self.error(key, f"expected one of {', '.join(allowed)}, got {v!r}")
+        return str(v)
+
+    def string(self, key: str, default: str | None = None) -> str:
+        self.used.add(key)
+        v = self.mapping.get(key, default)
+        if not isinstance(v, str) or not v:
+            raise self.error(key, f"expected a non-empty string, got {v!r}")
+        return v
+
+    def sub(self, key: str) -> _Reader | None:
+        self.used.add(key)
+        v = self.mapping.get(key)
+        if v is None:
+            return None
+        return _Reader(v, self._field(key), self.source)
+
+    def finish(self) -> None:
+        unknown = [k for k in self.mapping if k not in self.used]
+        if unknown:
+            raise self.error(
+                str(unknown[0]),
+                f"unknown key; allowed here: {', '.join(sorted(self.used))}",
+            )
+
+
+def _parse_push(r: _Reader) -> PushSpec:
+    direction = r.number("direction_deg", required=True, lo=0.0, hi=360.0, hi_open=True)
+    duration = r.number("duration_s", 0.15, lo=0.0, hi=2.0, lo_open=True)
+    start = r.number("start_s", 1.0, lo=0.0)
+    kind = r.choice("kind", ("force",), default="force")
+    del kind
+    given = {
+        k: r.number(k, lo=0.0)
+        for k in ("normalized_impulse", "impulse_ns", "force_n")
+    }
+    present = [k for k, v in given.items() if v is not None]
+    if len(present) != 1:
+        raise ScenarioError(
+            "give exactly one of normalized_impulse (m/s), impulse_ns (N s), force_n (N); "
+            f"got {', '.join(present) or 'none'}",
+            source=r.source,
+            field=r.prefix,
+        )
+    r.finish()
+    return PushSpec(direction_deg=direction, duration_s=duration, start_s=start, **given)
+
+
+def _parse_controller(r: _Reader | None, source: str) -> ControllerSpec:
+    if r is None:
+        return ControllerSpec()
+    spec = ControllerSpec(
+        type=r.choice("type", CONTROLLER_TYPES, default="default"),
+        k_xi=r.number("k_xi", 2.0, lo=0.0, lo_open=True),
+        height_kp=r.number("height_kp", 50.0, lo=0.0, lo_open=True),
+        height_kd=r.number("height_kd", 14.0, lo=0.0),
+        z_max_m=r.number("z_max_m", lo=0.0, lo_open=True),
+        zdd_c=r.number("zdd_c", lo=0.0, lo_open=True),
+        jerk_max=r.number("jerk_max", lo=0.0, lo_open=True),
+        alpha=r.number("alpha", lo=0.0, hi=1.0, lo_open=True),
+        icp_error_min_m=r.number("icp_error_min_m", lo=0.0, lo_open=True),
+        icp_error_off_m=r.number("icp_error_off_m", lo=0.0, lo_open=True),
+    )
+    r.finish()
+    return spec
+
+
+def parse_scenario(mapping: Mapping[str, Any], source: str = "<scenario>") -> Scenario:
+    """Validate a scenario mapping into a :class:`Scenario` (Raises ScenarioError)."""
+    r = _Reader(mapping, "", source)
+    robot = r.string("robot")
+    motion = r.choice("motion", MOTIONS, default="standing")
+    controller = _parse_controller(r.sub("controller"), source)
+    duration = r.number("duration_s", 4.0, lo=0.0, hi=600.0, lo_open=True)
+    push_r = r.sub("push")
+    push = _parse_push(push_r) if push_r is not None else None
+    sim_r = r.sub("sim")
+    physics_dt, control_dt = 0.001, 0.002
+    if sim_r is not None:
+        physics_dt = sim_r.number("physics_dt_s", 0.001, lo=1e-5, hi=0.002)
+        control_dt = sim_r.number("control_dt_s", 0.002, lo=1e-4, hi=0.02)
+        sim_r.finish()
+    ratio = control_dt / physics_dt
+    if abs(ratio - round(ratio)) > 1e-9:
+        raise ScenarioError(
+            f"must be an integer multiple of sim.physics_dt_s ({physics_dt:g} s), got {control_dt:g}",
+            source=source,
+            field="sim.control_dt_s",
+        )
+    r.finish()
+    if push is not None and push.start_s + push.duration_s > duration:
+        raise ScenarioError(
+            f"push ends at {push.start_s + push.duration_s:g} s, after the trial "
+            f"(duration_s = {duration:g} s)",
+            source=source,
+            field="push.start_s",
+        )
+    return Scenario(
+        robot=robot,
+        motion=motion,
+        controller=controller,
+        duration_s=duration,
+        push=push,
+        physics_dt_s=physics_dt,
+        control_dt_s=control_dt,
+        source=source,
+        mapping=copy.deepcopy(dict(mapping)),
+    )
+
+
+def apply_overrides(mapping: dict[str, Any], overrides: Iterable[str], source: str) -> dict:
+    """Apply ``a.b=value`` overrides (value parsed as YAML) to a copy of ``mapping``."""
+    out = copy.deepcopy(mapping)
+    for item in overrides:
+        if "=" not in item:
+            raise ScenarioError(f"expected KEY.PATH=VALUE, got {item!r}", source="--set")
+        path, _, text = item.partition("=")
+        keys = [k for k in path.strip().split(".") if k]
+        if not keys:
+            raise ScenarioError(f"empty key in {item!r}", source="--set")
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise ScenarioError(f"value is not YAML: {exc}", source="--set", field=path) from None
+        node = out
+        for k in keys[:-1]:
+            nxt = node.get(k)
+            if nxt is None:
+                nxt = node[k] = {}
+            if not isinstance(nxt, dict):
+                raise ScenarioError(f"{k!r} is not a mapping", source="--set", field=path)
+            node = nxt
+        if value is None:
+            node.pop(keys[-1], None)
+        else:
+            node[keys[-1]] = value
+    del source
+    return out
+
+
+def read_scenario_mapping(path: str | Path) -> dict[str, Any]:
+    """Read a scenario YAML file into a plain mapping (ScenarioError if missing/malformed)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ScenarioError("no such file", source=str(path))
+    try:
+        data = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark is not None else "YAML"
+        raise ScenarioError(f"malformed YAML ({exc.__class__.__name__})", source=str(path),
+                            field=where) from None
+    if not isinstance(data, dict):
+        raise ScenarioError("expected a mapping at the top level", source=str(path))
+    return data
+
+
+def load_scenario(path: str | Path, overrides: Iterable[str] = ()) -> Scenario:
+    mapping = apply_overrides(read_scenario_mapping(path), overrides, str(path))
+    return parse_scenario(mapping, source=str(path))

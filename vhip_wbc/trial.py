@@ -1,0 +1,305 @@
+"""One push trial: scenario in, :class:`TrialResult` (and optionally an MCAP log) out.
+
+The loop, per 2 ms control tick: read MuJoCo's state (perfect state estimation), convert
+it to Pinocchio's convention, run the standing controller, check the fall criteria,
+record the tick into preallocated arrays, hold the torques over the physics steps.
+A QP failure or a non-finite value ends the trial as ``controller_failure`` with the last
+good torques held; NaN never reaches MuJoCo.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from vhip_wbc.control.height import HeightPhase
+from vhip_wbc.control.standing import StandingController
+from vhip_wbc.exceptions import ControllerFailure, ScenarioError
+from vhip_wbc.robot.model import RobotModel, load_robot
+from vhip_wbc.scenario import Scenario, apply_overrides, parse_scenario, read_scenario_mapping
+from vhip_wbc.sim.outcome import FallCriteria, check_fall, foot_tilt_rad
+from vhip_wbc.sim.simulator import Simulator, measured_cop
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """Outcome and summary of one trial (the JSON of ``vhip-wbc trial --json``).
+
+    ``min_polygon_margin_m`` is the smallest signed distance of the ICP to the support
+    polygon's boundary (positive inside); ``max_com_drift_m`` the largest horizontal CoM
+    distance from its start; ``max_foot_slip_m`` the largest horizontal foot displacement.
+    """
+
+    recovered: bool
+    reason: str
+    controller: str
+    robot: str
+    direction_deg: float | None
+    normalized_impulse: float
+    impulse_ns: float
+    push_force_n: float
+    max_com_drift_m: float
+    max_foot_slip_m: float
+    max_foot_rotation_deg: float
+    min_polygon_margin_m: float
+    max_icp_error_m: float
+    max_com_height_m: float
+    min_com_height_m: float
+    bang_up_s: float | None
+    bang_down_s: float | None
+    max_friction_ratio: float
+    min_rho: float
+    max_base_residual: float
+    max_momentum_error_rel: float
+    tau_clamped_ticks: int
+    qp_max_iterations: int
+    sim_s: float
+    wall_s: float
+    ticks: int
+    mcap: str | None
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+class _Recorder:
+    """Preallocated per-tick arrays (one row per control tick)."""
+
+    def __init__(self, n: int, robot: RobotModel):
+        m = robot.mj_model
+        nj = robot.n_joints
+        z = np.zeros
+        self.n = 0
+        self.t = z(n)
+        self.qpos = z((n, m.nq))
+        self.qvel = z((n, m.nv))
+        self.tau_desired = z((n, nj))
+        self.tau_applied = z((n, nj))
+        self.com = z((n, 3))
+        self.com_vel = z((n, 3))
+        self.icp = z((n, 2))
+        self.icp_ref = z((n, 2))
+        self.icp_error = z(n)
+        self.cop_desired = z((n, 2))
+        self.cop_unclamped = z((n, 2))
+        self.cop_measured = z((n, 2))
+        self.cop_saturated = z(n, dtype=np.int64)
+        self.polygon_margin = z(n)
+        self.ldot_desired = z((n, 3))
+        self.hdot_achieved = z((n, 6))
+        self.phase = z(n, dtype=np.int64)
+        self.zdd_desired = z(n)
+        self.z_ref = z(n)
+        self.qp_status = z(n, dtype=np.int64)
+        self.qp_iterations = z(n, dtype=np.int64)
+        self.qp_solve_time = z(n)
+        self.base_residual = z(n)
+        self.tau_clamped = z(n, dtype=np.int64)
+        self.qp_forces = z((n, 8, 3))
+        self.mj_forces = z((n, 8, 3))
+        self.contact_points = z((n, 8, 3))
+        self.push_force = z((n, 3))
+        self.push_point = z((n, 3))
+        self.xpos = z((n, m.nbody, 3))
+        self.xquat = z((n, m.nbody, 4))
+
+    def trimmed(self, name: str) -> np.ndarray:
+        return getattr(self, name)[: self.n]
+
+
+def run_trial(
+    scenario: Scenario, *, out_dir: Path | None = None, log: bool = False, log_name: str | None = None
+) -> TrialResult:
+    """Simulate ``scenario``; with ``log`` write its MCAP into ``out_dir`` (default ``runs/``)."""
+    wall0 = time.perf_counter()
+    robot = load_robot(scenario.robot)
+    ctrl = StandingController(robot, scenario.controller, scenario.control_dt_s, source=scenario.source)
+    sim = Simulator(robot, scenario.physics_dt_s, scenario.control_dt_s)
+    qpos0, qvel0 = robot.standing_state()
+    sim.reset(qpos0, qvel0)
+    q0 = robot.q_pin(sim.data.qpos)
+    v0 = robot.v_pin(sim.data.qpos, sim.data.qvel)
+    ctrl.reset(q0, v0)
+    crit = FallCriteria(pelvis_min_height_m=robot.description.pelvis_min_height_m)
+    mass = robot.total_mass_kg
+    push = scenario.push
+    push_vec = np.zeros(3)
+    if push is not None:
+        push_vec = np.asarray(push.force_in_heading_frame(mass))
+    n_ticks = int(round(scenario.duration_s / scenario.control_dt_s))
+    rec = _Recorder(n_ticks, robot)
+    pelvis_body = mujoco.mj_name2id(robot.mj_model, mujoco.mjtObj.mjOBJ_BODY,
+                                    robot.description.pelvis_body)
+    feet0 = None
+    com0 = None
+    reason: str | None = None
+    tau_hold = np.zeros(robot.n_joints)
+    momentum_err = 0.0
+    max_foot_rot = 0.0
+    max_slip = 0.0
+    for k in range(n_ticks):
+        d = sim.data
+        t = float(d.time)
+        q = robot.q_pin(d.qpos)
+        v = robot.v_pin(d.qpos, d.qvel)
+        try:
+            out = ctrl.tick(t, q, v)
+            sol = out.solution
+            ok = sol.status == 0 and np.all(np.isfinite(sol.tau_nm))
+        except (ControllerFailure, FloatingPointError, np.linalg.LinAlgError):
+            ok = False
+        if not ok:
+            reason = "controller_failure"
+            break
+        kin = out.kin
+        if feet0 is None:
+            feet0 = kin.foot_pos_m[:, :2].copy()
+            com0 = kin.com_m[:2].copy()
+        forces, points, body_contact, friction_ratio = sim.contacts()
+        slip = float(np.max(np.hypot(*(kin.foot_pos_m[:, :2] - feet0).T)))
+        max_slip = max(max_slip, slip)
+        max_foot_rot = max(max_foot_rot, foot_tilt_rad(kin.foot_rot[0]), foot_tilt_rad(kin.foot_rot[1]))
+        pushing = push is not None and push.start_s <= t < push.start_s + push.duration_s - 1e-9
+        sim.push_force_world = push_vec if pushing else np.zeros(3)
+        # record this tick
+        i = rec.n
+        rec.t[i] = t
+        rec.qpos[i] = d.qpos
+        rec.qvel[i] = d.qvel
+        rec.tau_desired[i] = sol.tau_desired_nm
+        rec.tau_applied[i] = sol.tau_nm
+        rec.com[i] = kin.com_m
+        rec.com_vel[i] = kin.com_vel_mps
+        rec.icp[i] = out.icp.icp_xy_m
+        rec.icp_ref[i] = out.icp.icp_ref_xy_m
+        rec.icp_error[i] = out.icp.icp_error_m
+        rec.cop_desired[i] = out.icp.cop_desired_xy_m
+        rec.cop_unclamped[i] = out.icp.cop_unclamped_xy_m
+        rec.cop_measured[i] = measured_cop(forces, points)
+        rec.cop_saturated[i] = out.icp.cop_saturated
+        rec.polygon_margin[i] = out.polygon.signed_distance(out.icp.icp_xy_m)
+        rec.ldot_desired[i] = out.ldot_desired_n
+        rec.hdot_achieved[i] = sol.momentum_rate_achieved
+        rec.phase[i] = int(out.height.phase)
+        rec.zdd_desired[i] = out.height.zdd_d
+        rec.z_ref[i] = out.height.z_ref_m
+        rec.qp_status[i] = sol.status
+        rec.qp_iterations[i] = sol.iterations
+        rec.qp_solve_time[i] = sol.solve_time_s
+        rec.base_residual[i] = sol.base_residual
+        rec.tau_clamped[i] = sol.tau_clamped
+        rec.qp_forces[i] = sol.contact_forces_n
+        rec.mj_forces[i] = forces
+        rec.contact_points[i] = kin.contact_points_m
+        rec.push_force[i] = sim.push_force_world
+        rec.push_point[i] = sim.push_point_world()
+        rec.xpos[i] = d.xpos
+        rec.xquat[i] = d.xquat
+        rec.n += 1
+        ld = out.ldot_desired_n
+        la = sol.momentum_rate_achieved[:3]
+        if not pushing and rec.cop_saturated[i] == 0:
+            momentum_err = max(momentum_err, float(np.linalg.norm(la - ld) / (mass * 9.81)))
+        reason = check_fall(crit, float(d.xpos[pelvis_body, 2]), body_contact, kin.foot_rot, slip)
+        if reason is not None:
+            break
+        tau_hold = sol.tau_nm
+        sim.step(tau_hold)
+        del friction_ratio
+    sim_s = float(sim.data.time)
+    n = rec.n
+    recovered = False
+    if reason is None:
+        final_speed = float(np.linalg.norm(rec.com_vel[n - 1, :2])) if n else math.inf
+        inside = n > 0 and rec.polygon_margin[n - 1] > 0.0
+        recovered = inside and final_speed < crit.settle_speed_mps
+        reason = "recovered" if recovered else "not_settled"
+    law = ctrl.height_law
+    bang_up = getattr(law, "bang_up_s", None)
+    bang_down = getattr(law, "bang_down_s", None)
+    mjf = rec.trimmed("mj_forces")
+    fn = mjf[..., 2]
+    ft = np.hypot(mjf[..., 0], mjf[..., 1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(fn > 1e-6, ft / (fn * _floor_friction(robot)), 0.0)
+    impulse = 0.0 if push is None else float(np.linalg.norm(push_vec)) * push.duration_s
+    com = rec.trimmed("com")
+    result_kwargs: dict[str, Any] = dict(
+        recovered=bool(recovered),
+        reason=reason,
+        controller=scenario.controller.type,
+        robot=scenario.robot,
+        direction_deg=None if push is None else push.direction_deg,
+        normalized_impulse=impulse / mass,
+        impulse_ns=impulse,
+        push_force_n=float(np.linalg.norm(push_vec)),
+        max_com_drift_m=float(np.max(np.hypot(*(com[:, :2] - com0).T))) if n else 0.0,
+        max_foot_slip_m=max_slip,
+        max_foot_rotation_deg=math.degrees(max_foot_rot),
+        min_polygon_margin_m=float(rec.trimmed("polygon_margin").min()) if n else 0.0,
+        max_icp_error_m=float(rec.trimmed("icp_error").max()) if n else 0.0,
+        max_com_height_m=float(com[:, 2].max()) if n else 0.0,
+        min_com_height_m=float(com[:, 2].min()) if n else 0.0,
+        bang_up_s=bang_up,
+        bang_down_s=bang_down,
+        max_friction_ratio=float(ratio.max()) if n else 0.0,
+        min_rho=float(ctrl.wbc.qp.results.x[robot.nv:].min()),
+        max_base_residual=float(rec.trimmed("base_residual").max()) if n else 0.0,
+        max_momentum_error_rel=momentum_err,
+        tau_clamped_ticks=int(np.count_nonzero(rec.trimmed("tau_clamped"))),
+        qp_max_iterations=int(rec.trimmed("qp_iterations").max()) if n else 0,
+        sim_s=sim_s,
+        ticks=n,
+        mcap=None,
+    )
+    if log:
+        from vhip_wbc.recording.trial_log import trial_log_path, write_trial_recording
+
+        path = trial_log_path(out_dir, scenario, log_name)
+        result_kwargs["mcap"] = str(path)
+        result_kwargs["wall_s"] = time.perf_counter() - wall0
+        write_trial_recording(path, scenario, robot, rec, result_kwargs)
+    result_kwargs["wall_s"] = time.perf_counter() - wall0
+    return TrialResult(**result_kwargs)
+
+
+def _floor_friction(robot: RobotModel) -> float:
+    return float(robot.mj_model.geom_friction[robot.mj_floor_geom_id, 0])
+
+
+def load_scenario_mapping(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> dict:
+    """YAML file + ``--set`` overrides, validated (ScenarioError on bad input)."""
+    mapping = apply_overrides(read_scenario_mapping(path), overrides, str(path))
+    parse_scenario(mapping, source=str(path))
+    return mapping
+
+
+def run_scenario_mapping(
+    mapping: dict, *, source: str = "<mapping>", out_dir: Path | None = None, log: bool = False,
+    log_name: str | None = None,
+) -> dict:
+    """Validate and run one trial from a mapping; the JSON-able result dict."""
+    scenario = parse_scenario(mapping, source=source)
+    return run_trial(scenario, out_dir=out_dir, log=log, log_name=log_name).to_dict()
+
+
+def scenario_hash(mapping: dict) -> str:
+    return hashlib.sha256(json.dumps(mapping, sort_keys=True).encode()).hexdigest()[:12]
+
+
+__all__ = [
+    "HeightPhase",
+    "ScenarioError",
+    "TrialResult",
+    "load_scenario_mapping",
+    "run_scenario_mapping",
+    "run_trial",
+]
