@@ -276,3 +276,90 @@ def test_contacts_only_at_the_foot_spheres_and_floor(name):
     foot_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] in robot.mj_foot_body_ids]
     colliding = [g for g in foot_geoms if m.geom_contype[g]]
     assert sorted(colliding) == sorted(spheres)
+
+
+def com_above_soles(robot, q: np.ndarray) -> np.ndarray:
+    """CoM minus the midpoint of the two sole sites (Pinocchio)."""
+    pm = robot.pin_model
+    pd = pm.createData()
+    com = pin.centerOfMass(pm, pd, q)
+    pin.updateFramePlacements(pm, pd)
+    desc = robot.description
+    feet = (desc.left_foot, desc.right_foot)
+    soles = [pd.oMf[pm.getFrameId(f.sole_site)].translation for f in feet]
+    return com - np.mean(soles, axis=0)
+
+
+def raised_posture(robot, height_m: float) -> np.ndarray:
+    """Pinocchio q with the CoM at ``height_m`` above the soles and over their midpoint.
+
+    Feet and pelvis keep their orientation (ankle pitch = -(hip pitch + knee)), the feet
+    keep their places relative to each other; Newton on (hip pitch, knee) of both legs.
+    """
+    qpos, _ = robot.standing_state()
+    q = robot.q_pin(qpos)
+    index = {n: 7 + k for k, n in enumerate(robot.joint_names)}
+
+    def with_legs(x: np.ndarray) -> np.ndarray:
+        qx = q.copy()
+        for side in ("left", "right"):
+            qx[index[f"{side}_hip_pitch"]] = x[0]
+            qx[index[f"{side}_knee_pitch"]] = x[1]
+            qx[index[f"{side}_ankle_pitch"]] = -(x[0] + x[1])
+        return qx
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        r = com_above_soles(robot, with_legs(x))
+        return np.array([r[0], r[2] - height_m])
+
+    x = np.array([q[index["left_hip_pitch"]], q[index["left_knee_pitch"]]])
+    for _ in range(30):
+        r = residual(x)
+        if np.max(np.abs(r)) < 1e-10:
+            break
+        jac = np.column_stack([(residual(x + dx) - r) / 1e-7 for dx in np.eye(2) * 1e-7])
+        x = x - np.linalg.solve(jac, r)
+    assert np.max(np.abs(residual(x))) < 1e-9
+    return with_legs(x)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_height_range_reachable_without_straight_knees(name):
+    """z_max is reachable with ≥ 15° knee bend, z_min within the joint ranges."""
+    robot = load_robot(name)
+    desc = robot.description
+    knee = 7 + robot.joint_names.index("left_knee_pitch")
+    q0 = robot.q_pin(robot.standing_state()[0])
+    assert com_above_soles(robot, q0)[2] == pytest.approx(desc.z0_m, abs=1e-6)
+    q_max = raised_posture(robot, desc.z_max_m)
+    assert q_max[knee] >= np.radians(15.0)
+    assert q_max[knee] < q0[knee]
+    for q in (q_max, raised_posture(robot, desc.z_min_m)):
+        assert np.all(q[7:] >= robot.pin_model.lowerPositionLimit[7:])
+        assert np.all(q[7:] <= robot.pin_model.upperPositionLimit[7:])
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+@pytest.mark.parametrize("height", ["z_min_m", "z0_m", "z_max_m"])
+def test_standing_torques_within_limits(name, height):
+    """Static stance: gravity carried by the 8 contact points, joint torques within limits."""
+    robot = load_robot(name)
+    pm = robot.pin_model
+    q = raised_posture(robot, getattr(robot.description, height))
+    pd = pm.createData()
+    g = pin.computeGeneralizedGravity(pm, pd, q)
+    pin.computeJointJacobians(pm, pd, q)
+    pin.updateFramePlacements(pm, pd)
+    jac_rows = []
+    for frame in (robot.left_foot_frame, robot.right_foot_frame):
+        j6 = pin.getFrameJacobian(pm, pd, frame, pin.LOCAL_WORLD_ALIGNED)
+        rot = pd.oMf[frame].rotation
+        for p in robot.description.contact_points_in_foot_m:
+            r = rot @ p
+            jac_rows.append(j6[:3] - np.cross(r, j6[3:].T).T)  # J_point = J_lin - [r]x J_ang
+    jc = np.vstack(jac_rows)  # (24, nv)
+    forces = np.linalg.lstsq(jc[:, :6].T, g[:6], rcond=None)[0]
+    assert np.allclose(jc[:, :6].T @ forces, g[:6], atol=1e-8)
+    assert np.all(forces.reshape(8, 3)[:, 2] > 0)  # every point pushes on the floor
+    tau = g[6:] - jc[:, 6:].T @ forces
+    assert np.all(np.abs(tau) < 0.8 * robot.torque_limit_nm)
