@@ -29,6 +29,7 @@ from vhip_wbc.robot.description import RobotDescription, load_description, resol
 
 MASS_TOLERANCE = 0.005  # relative, yaml mass_kg vs MJCF total mass
 FLOOR_GEOM = "floor"
+STANDING_PENETRATION_M = 1e-5  # contact spheres into the floor in standing_state()
 
 
 def quat_wxyz_to_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
@@ -289,8 +290,10 @@ class RobotModel:
     def standing_state(self) -> tuple[np.ndarray, np.ndarray]:
         """MuJoCo (qpos, qvel) standing still in the nominal posture.
 
-        Pelvis orientation identity, feet flat with the lowest contact-sphere bottom at z = 0,
-        the midpoint of the two sole centres at the world origin, zero velocity.
+        Pelvis orientation identity, feet flat with the contact spheres
+        ``STANDING_PENETRATION_M`` (0.01 mm) into the floor, so that MuJoCo reports all 8
+        contacts from the first step; the midpoint of the two sole centres at the world
+        origin (x, y); zero velocity.
         """
         m, d = self.mj_model, self._mj_data
         qpos = m.qpos0.copy()
@@ -306,7 +309,7 @@ class RobotModel:
         mid = np.mean([d.site(s).xpos for s in soles], axis=0)
         qpos[0] -= mid[0]
         qpos[1] -= mid[1]
-        qpos[2] -= lowest
+        qpos[2] -= lowest + STANDING_PENETRATION_M
         return qpos, np.zeros(m.nv)
 
 
