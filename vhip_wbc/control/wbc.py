@@ -59,6 +59,10 @@ class WbcParams:
     foot_linear_weight: tuple[float, float, float] = (80.0, 80.0, 80.0)
     foot_linear_kp: float = 0.0
     foot_linear_kd: float = 0.0
+    swing_angular_kp: float = 200.0
+    swing_angular_kd: float = 20.0
+    swing_linear_kp: float = 150.0
+    swing_linear_kd: float = 17.0
     spine_weight: float = 10.0
     spine_kp: float = 50.0
     spine_kd: float = 11.0
@@ -210,6 +214,12 @@ class WholeBodyController:
         )
         self._initialized = False
         self.contact_active = np.ones(2, dtype=bool)
+        # per-foot task mode: stance rows (zero acceleration) or swing rows tracking
+        # a desired position / velocity / acceleration (world, m) — see set_swing_target
+        self.swing_active = np.zeros(2, dtype=bool)
+        self.swing_pos = np.zeros((2, 3))
+        self.swing_vel = np.zeros((2, 3))
+        self.swing_acc = np.zeros((2, 3))
         # references, set by set_references()
         self.pelvis_rot_ref = np.eye(3)
         self.chest_rot_ref = np.eye(3)
@@ -228,6 +238,32 @@ class WholeBodyController:
         self.pelvis_rot_ref = of[self.robot.pelvis_frame].rotation.copy()
         self.chest_rot_ref = of[self.robot.chest_frame].rotation.copy()
         self.foot_rot_ref = [of[f].rotation.copy() for f in self.feet]
+
+    def set_stance(self, foot: int) -> None:
+        """Foot ``foot`` (0 left, 1 right) in contact: stance-foot task rows, ρ free."""
+        self.contact_active[foot] = True
+        self.swing_active[foot] = False
+
+    def set_swing_target(
+        self,
+        foot: int,
+        pos_m: np.ndarray,
+        vel_mps: np.ndarray,
+        acc_mps2: np.ndarray,
+        rot_desired: np.ndarray | None = None,
+    ) -> None:
+        """Foot ``foot`` swinging: ρ = 0 and the Table A-1 swing-foot task rows.
+
+        Linear: a_d + kp (p_d − p) + kd (v_d − v) (kp 150, kd 17); angular: PD to
+        ``rot_desired`` (default: the foot's reference orientation) with kp 200, kd 20.
+        """
+        self.contact_active[foot] = False
+        self.swing_active[foot] = True
+        self.swing_pos[foot] = pos_m
+        self.swing_vel[foot] = vel_mps
+        self.swing_acc[foot] = acc_mps2
+        if rot_desired is not None:
+            self.foot_rot_ref[foot] = np.asarray(rot_desired, float).copy()
 
     # ------------------------------------------------------------------ kinematics
     def update_kinematics(self, q: np.ndarray, v: np.ndarray) -> Kinematics:
@@ -289,16 +325,30 @@ class WholeBodyController:
             err = rotation_error(rref, data.oMf[fid].rotation)
             J[rows, :nv] = Jf[3:]
             b[rows] = kp * err - kd * omega - drift
-        # --- feet: stance tasks (Table A-1), zero desired linear acceleration
+        # --- feet: stance tasks (Table A-1), zero desired linear acceleration, or
+        #     swing tasks tracking the swing trajectory (Table A-1 swing gains)
         for i, fid in enumerate(self.feet):
             Jf = pin.getFrameJacobian(model, data, fid, LWA)
             acc = pin.getFrameClassicalAcceleration(model, data, fid, LWA)
             tw = Jf @ v
             r0 = 9 + 6 * i
             J[r0 : r0 + 6, :nv] = Jf
-            b[r0 : r0 + 3] = -p.foot_linear_kd * tw[:3] - acc.linear
             err = rotation_error(self.foot_rot_ref[i], kin.foot_rot[i])
-            b[r0 + 3 : r0 + 6] = p.foot_angular_kp * err - p.foot_angular_kd * tw[3:] - acc.angular
+            if self.swing_active[i]:
+                b[r0 : r0 + 3] = (
+                    self.swing_acc[i]
+                    + p.swing_linear_kp * (self.swing_pos[i] - kin.foot_pos_m[i])
+                    + p.swing_linear_kd * (self.swing_vel[i] - tw[:3])
+                    - acc.linear
+                )
+                b[r0 + 3 : r0 + 6] = (
+                    p.swing_angular_kp * err - p.swing_angular_kd * tw[3:] - acc.angular
+                )
+            else:
+                b[r0 : r0 + 3] = -p.foot_linear_kd * tw[:3] - acc.linear
+                b[r0 + 3 : r0 + 6] = (
+                    p.foot_angular_kp * err - p.foot_angular_kd * tw[3:] - acc.angular
+                )
             if i == 0:
                 self._J_left = Jf
             else:
