@@ -13,8 +13,9 @@ import math
 from vhip_wbc.exceptions import PendulumInputError
 
 
-def _fmt(value: float) -> str:
-    return f"{value:.6g}"
+def fmt(value: float) -> str:
+    """As the user typed it for ordinary inputs: 1.0 -> '1.0', 1.065 -> '1.065'."""
+    return repr(float(value))
 
 
 def finite(name: str, value: float) -> float:
@@ -32,14 +33,14 @@ def positive(name: str, value: float, unit: str) -> float:
     """A finite, strictly positive quantity (height, velocity, acceleration, g)."""
     number = finite(name, value)
     if number <= 0.0:
-        raise PendulumInputError(f"{name}: must be positive ({unit}), got {_fmt(number)}")
+        raise PendulumInputError(f"{name}: must be positive ({unit}), got {fmt(number)}")
     return number
 
 
 def non_negative(name: str, value: float, unit: str) -> float:
     number = finite(name, value)
     if number < 0.0:
-        raise PendulumInputError(f"{name}: must be zero or positive ({unit}), got {_fmt(number)}")
+        raise PendulumInputError(f"{name}: must be zero or positive ({unit}), got {fmt(number)}")
     return number
 
 
@@ -47,7 +48,7 @@ def below(name: str, value: float, other_name: str, other: float, unit: str) -> 
     number = finite(name, value)
     if not number < other:
         raise PendulumInputError(
-            f"{name}: must be below {other_name} ({_fmt(other)} {unit}), got {_fmt(number)}"
+            f"{name}: must be below {other_name} ({fmt(other)} {unit}), got {fmt(number)}"
         )
     return number
 
@@ -56,6 +57,6 @@ def above(name: str, value: float, other_name: str, other: float, unit: str) -> 
     number = finite(name, value)
     if not number > other:
         raise PendulumInputError(
-            f"{name}: must be above {other_name} ({_fmt(other)} {unit}), got {_fmt(number)}"
+            f"{name}: must be above {other_name} ({fmt(other)} {unit}), got {fmt(number)}"
         )
     return number

@@ -106,8 +106,8 @@ def bangbang_profile(
     g = check.positive("g", g, "m/s²")
     if z_bound == z0:
         raise PendulumInputError(
-            f"z_bound: must differ from z0 ({z0:.6g} m): above for a first bang up, "
-            f"below for a first bang down, got {z_bound:.6g}"
+            f"z_bound: must differ from z0 ({check.fmt(z0)} m): above for a first bang up, "
+            f"below for a first bang down, got {check.fmt(z_bound)}"
         )
     if z_bound > z0:
         first, second = zdd_c, -min(zdd_c, g)

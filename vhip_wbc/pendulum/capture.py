@@ -47,7 +47,9 @@ def impact_capture_point(z0: float, xd0: float, zd0: float, g: float = G_DEFAULT
     zd0 = check.finite("zd0", zd0)
     limit = math.sqrt(z0 * g)
     if zd0 >= limit:
-        raise PendulumInputError(f"zd0: must be below √(z0·g) ({limit:.6g} m/s), got {zd0:.6g}")
+        raise PendulumInputError(
+            f"zd0: must be below √(z0·g) ({limit:.4g} m/s), got {check.fmt(zd0)}"
+        )
     return z0 * xd0 / (limit - zd0)
 
 

@@ -115,7 +115,9 @@ def vhip_orbital_energy(
 def _check_state(x0: float, xd0: float, z0: float, g: float) -> tuple[float, float, float, float]:
     x0 = check.finite("x0", x0)
     if x0 >= 0.0:
-        raise PendulumInputError(f"x0: must be negative (m, CoM behind the base), got {x0:.6g}")
+        raise PendulumInputError(
+            f"x0: must be negative (m, CoM behind the base), got {check.fmt(x0)}"
+        )
     return (
         x0,
         check.positive("xd0", xd0, "m/s"),
@@ -187,7 +189,7 @@ def final_velocity_lip(x0: float, xd0: float, z0: float, g: float = G_DEFAULT) -
     if squared <= 0.0:
         raise PendulumInputError(
             f"x0: must be closer to the base than the LIP capture point "
-            f"(-{xd0 * math.sqrt(z0 / g):.6g} m), got {x0:.6g}"
+            f"(-{xd0 * math.sqrt(z0 / g):.4g} m), got {check.fmt(x0)}"
         )
     return math.sqrt(squared)
 
@@ -260,8 +262,8 @@ def _search_final_velocity(
         if feasible(c):
             return CubicTrajectory(tuple(c), x0, xd0, z0, zd0, z_f, xd_f, final, g, iterations=i)
     raise PendulumInputError(
-        f"{bound_name}: no final velocity up to {start + max_steps * step:.6g} m/s keeps the cubic "
-        f"within the constraint (x0 = {x0:.6g} m, ẋ0 = {xd0:.6g} m/s, z0 = {z0:.6g} m)"
+        f"{bound_name}: no final velocity up to {start + max_steps * step:.4g} m/s keeps the cubic "
+        f"within it (x0 = {check.fmt(x0)} m, ẋ0 = {check.fmt(xd0)} m/s, z0 = {check.fmt(z0)} m)"
     )
 
 
@@ -333,7 +335,9 @@ def leg_length_constrained_trajectory(
     l_max = check.above("l_max", l_max, "the initial leg length", l_start, "m")
     z_f = check.positive("z_f", z_f, "m")
     if z_f > l_max:
-        raise PendulumInputError(f"z_f: must not exceed l_max ({l_max:.6g} m), got {z_f:.6g}")
+        raise PendulumInputError(
+            f"z_f: must not exceed l_max ({check.fmt(l_max)} m), got {check.fmt(z_f)}"
+        )
     n = int(check.positive("n", n, "steps"))
     high = final_velocity_lip(x0, xd0, z0, g)
     low = final_velocity_zmax(x0, xd0, z0, l_max, g)

@@ -1,0 +1,55 @@
+"""Dimensionless forms (Eqs. 3-32 to 3-36) and the LIP + flywheel region (3-37 to 3-39)."""
+
+import math
+
+import pytest
+
+from vhip_wbc.pendulum import bangbang, capture, dimensionless, flywheel
+
+
+@pytest.mark.parametrize("scale", [0.5, 1.7, 3.0])
+@pytest.mark.parametrize("z_bound_ratio", [1.065, 0.9])
+def test_scaling_height_and_velocity_together_leaves_x_prime_unchanged(scale, z_bound_ratio):
+    g, zdd = 9.81, 2.4
+    reference = dimensionless.capture_position(z_bound_ratio, zdd / g, 1.0)
+    z0 = scale
+    xd0 = math.sqrt(g * z0)  # ẋ'0 = 1
+    x_cp = bangbang.capture_position(z0, z_bound_ratio * z0, zdd, xd0, g)
+    assert dimensionless.position(x_cp, z0) == pytest.approx(reference, rel=1e-9)
+    bounds = capture.height_bounds(z0, 0.9 * z0, 1.065 * z0, xd0, g)
+    ratio = dimensionless.bounds(0.9, 1.065, 1.0)
+    assert bounds.zmax_bound / z0 == pytest.approx(ratio.zmax_bound, rel=1e-12)
+    assert bounds.zmin_bound / z0 == pytest.approx(ratio.zmin_bound, rel=1e-12)
+
+
+def test_dimensionless_lip_point_is_velocity():
+    assert dimensionless.bounds(0.9, 1.1, 0.7).lip == pytest.approx(0.7)
+    assert dimensionless.velocity(math.sqrt(9.81 * 1.2), 1.2) == pytest.approx(1.0)
+    assert dimensionless.vertical_acceleration(2.4525) == pytest.approx(0.25)
+
+
+def test_capture_velocity_is_reciprocal_of_position_for_unit_arguments():
+    x_prime = dimensionless.capture_position(1.065, 0.25, 1.0)
+    assert dimensionless.capture_velocity(1.065, 0.25, 1.0) == pytest.approx(1.0 / x_prime)
+
+
+def test_torque_is_cmp_offset():
+    m, z0, g = 127.3, 1.0, 9.81
+    tau = 50.0
+    offset_m = tau / (m * g)  # CMP offset from the CoP: τ/F_z (2-1, 2-2)
+    assert dimensionless.torque(tau, m, z0, g) == pytest.approx(offset_m / z0)
+    assert dimensionless.cmp_position(0.05, offset_m, z0) == pytest.approx(0.05 / z0 + offset_m / z0)
+    assert dimensionless.inertia(m * z0**2 / 6.0, m, z0) == pytest.approx(flywheel.BEAM_INERTIA_RATIO)
+
+
+def test_flywheel_bang_bang_offset():
+    assert flywheel.BEAM_INERTIA_RATIO == pytest.approx(1.0 / 6.0)
+    dt = flywheel.bang_time(1 / 6, 0.5, 0.05)
+    assert dt == pytest.approx(math.sqrt((1 / 6) * 0.5 / 0.05))
+    offset = flywheel.average_cmp_offset(1 / 6, 0.5, 0.05)
+    assert offset == pytest.approx((1 - math.exp(-dt)) ** 2 * 0.05)
+    assert 0.0 < offset < 0.05
+    low, high = flywheel.capture_region(1.0, 1 / 6, 0.5, 0.05)
+    assert low == pytest.approx(1.0 - offset) and high == pytest.approx(1.0 + offset)
+    # a heavier body or a larger lunge lets the torque act longer: larger effective offset
+    assert flywheel.average_cmp_offset(1 / 3, 0.5, 0.05) > offset

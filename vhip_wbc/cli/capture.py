@@ -1,0 +1,173 @@
+"""``vhip-wbc capture``: VHIP capture positions and velocities (thesis chapter 3).
+
+Three sub-commands, all in SI units with ż0 = 0 and g = 9.81 m/s² unless ``--g``:
+
+* ``bounds``: LIP capture point, ballistic bound and the height-constrained bounds;
+* ``bangbang``: force-constrained capture position under the bang-bang height law;
+* ``velocity``: the inverse problem, the initial velocity captured at a given distance.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+
+from vhip_wbc.exceptions import PendulumInputError
+
+#: library parameter name -> CLI flag, for error messages
+_FLAGS = {
+    "z0": "--z0",
+    "z_min": "--zmin",
+    "z_max": "--zmax",
+    "z_bound": "--zbound",
+    "zdd_c": "--zdd",
+    "xd0": "--xd0",
+    "x0": "--x0",
+    "g": "--g",
+}
+_NAME = re.compile(r"(?<![\w-])(" + "|".join(sorted(_FLAGS, key=len, reverse=True)) + r")(?![\w(])")
+
+_EPILOG_BOUNDS = (
+    "example: vhip-wbc capture bounds --z0 1.0 --zmin 0.935 --zmax 1.065 --xd0 1.0 --json"
+)
+_EPILOG_BANG = (
+    "example: vhip-wbc capture bangbang --z0 1.0 --zbound 1.065 --zdd 2.4 --xd0 1.0 --json"
+)
+_EPILOG_VEL = (
+    "example:\n  vhip-wbc capture velocity --z0 1.0 --zbound 1.065 --zdd 2.4 --x0 0.3 --json"
+)
+
+
+class _Formatter(argparse.HelpFormatter):
+    """Wraps the description but keeps the epilog's example on one line."""
+
+    def _fill_text(self, text, width, indent):
+        if text.startswith("example:"):
+            return "".join(indent + line for line in text.splitlines(keepends=True))
+        return super()._fill_text(text, width, indent)
+
+
+def _flagged(exc: PendulumInputError) -> PendulumInputError:
+    """The same error with library parameter names replaced by CLI flags."""
+    return PendulumInputError(_NAME.sub(lambda m: _FLAGS[m.group(1)], str(exc)))
+
+
+def _common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--z0", type=float, required=True, help="initial CoM height z0 in m (> 0)")
+    parser.add_argument("--g", type=float, default=9.81, help="gravity in m/s² (default 9.81)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object to stdout")
+
+
+def _bang(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--zbound",
+        type=float,
+        required=True,
+        help="height the law ends at, m: above --z0 = first bang up (z_max), below = down (z_min)",
+    )
+    parser.add_argument("--zdd", type=float, required=True, help="bang magnitude z̈_c in m/s² (> 0)")
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "capture",
+        help="VHIP capture positions and capture velocities (thesis chapter 3)",
+        description=(
+            "Capture positions of the variable-height inverted pendulum (van Hofslot 2019, "
+            "chapter 3): the distance behind the pendulum base (m) at which a mass moving "
+            "towards it with velocity ẋ0 > 0 (m/s) comes to rest, with ż0 = 0. Heights in m, "
+            "accelerations in m/s²."
+        ),
+    )
+    sub = parser.add_subparsers(dest="capture_command", metavar="SUBCOMMAND")
+    sub.required = True
+
+    bounds = sub.add_parser(
+        "bounds",
+        help="LIP point, ballistic bound and height-constrained bounds (Eqs. 2-8, 3-6, 3-17, 3-24)",
+        description=(
+            "Prints the LIP capture point (2-8), the ballistic touchdown point bounding the "
+            "unilateral-contact region (3-6), and the closest/farthest capture positions "
+            "reachable with z_min ≤ z ≤ z_max (3-17, 3-24; Lemma 1), all in m."
+        ),
+        epilog=_EPILOG_BOUNDS,
+        formatter_class=_Formatter,
+    )
+    _common(bounds)
+    bounds.add_argument("--zmin", type=float, required=True, help="minimum CoM height in m (< z0)")
+    bounds.add_argument("--zmax", type=float, required=True, help="maximum CoM height in m (> z0)")
+    bounds.add_argument("--xd0", type=float, required=True, help="initial velocity in m/s (> 0)")
+    bounds.set_defaults(func=run_bounds)
+
+    bang = sub.add_parser(
+        "bangbang",
+        help="force-constrained capture position under the bang-bang height law (section 3-3)",
+        description=(
+            "Capture position (m) when the height follows the bang-bang law of Eq. 3-29 with "
+            "bangs of magnitude --zdd (a downward bang is clipped at −g) from --z0 to rest at "
+            "--zbound. Computed from the fundamental solutions of ẍ = (g + z̈)/z·x (fast method)."
+        ),
+        epilog=_EPILOG_BANG,
+        formatter_class=_Formatter,
+    )
+    _common(bang)
+    _bang(bang)
+    bang.add_argument("--xd0", type=float, required=True, help="initial velocity in m/s (> 0)")
+    bang.set_defaults(func=run_bangbang)
+
+    velocity = sub.add_parser(
+        "velocity",
+        help="capture velocity: the ẋ0 whose bang-bang capture position is --x0 (Fig. 3-4 right)",
+        description=(
+            "Inverse capture problem: the initial horizontal velocity (m/s) for which the "
+            "force-constrained capture position under the bang-bang law equals --x0 (m)."
+        ),
+        epilog=_EPILOG_VEL,
+        formatter_class=_Formatter,
+    )
+    _common(velocity)
+    _bang(velocity)
+    velocity.add_argument(
+        "--x0", type=float, required=True, help="distance behind the base in m (> 0)"
+    )
+    velocity.set_defaults(func=run_velocity)
+
+
+def _emit(args: argparse.Namespace, result: dict[str, float], unit: str) -> int:
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for key, value in result.items():
+            print(f"{key:18s} {value:.6f} {unit}")
+    return 0
+
+
+def run_bounds(args: argparse.Namespace) -> int:
+    from vhip_wbc.pendulum.capture import height_bounds
+
+    try:
+        result = height_bounds(args.z0, args.zmin, args.zmax, args.xd0, args.g)
+    except PendulumInputError as exc:
+        raise _flagged(exc) from None
+    return _emit(args, result.as_dict(), "m")
+
+
+def run_bangbang(args: argparse.Namespace) -> int:
+    from vhip_wbc.pendulum.bangbang import capture_position
+
+    try:
+        value = capture_position(args.z0, args.zbound, args.zdd, args.xd0, args.g)
+    except PendulumInputError as exc:
+        raise _flagged(exc) from None
+    return _emit(args, {"capture_position": value}, "m")
+
+
+def run_velocity(args: argparse.Namespace) -> int:
+    from vhip_wbc.pendulum.bangbang import capture_velocity
+
+    try:
+        value = capture_velocity(args.z0, args.zbound, args.zdd, args.x0, args.g)
+    except PendulumInputError as exc:
+        raise _flagged(exc) from None
+    return _emit(args, {"capture_velocity": value}, "m/s")
