@@ -1,0 +1,153 @@
+"""``vhip-wbc regress``: CI check that the maximum recoverable push did not fall."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+from vhip_wbc.exceptions import RegressionFailure, SearchInputError
+from vhip_wbc.search.baseline import (
+    baseline_document,
+    compare,
+    comparison_table,
+    load_baseline,
+    parse_tolerance,
+)
+from vhip_wbc.search.executors import default_workers, resolve_callable
+from vhip_wbc.search.runner import write_atomic
+from vhip_wbc.search.session import SearchRequest, execute, prepare
+from vhip_wbc.search.spec import robot_name, scenario_digest
+
+DESCRIPTION = """\
+Re-run the search a baseline describes (scenario, overrides, directions, controllers,
+bracket, resolution) and compare each maximum recoverable normalized impulse (m/s)
+with the stored one. Exit 1 with a table when any fell by more than the tolerance;
+improvements are reported too. --update rewrites the baseline (atomically) instead.
+
+Tolerance: default one resolution step of the baseline (the bisection's own
+uncertainty); '--tolerance 0.02' is 0.02 m/s, '--tolerance 5%' is 5 % of each baseline
+value. A regression is now < baseline - tolerance.
+
+The baseline must match the scenario: the scenario file's content digest and robot are
+stored; if the scenario changed, the baseline is refused (exit 2) until re-made with
+--update. Create a baseline with `vhip-wbc search ... --save-baseline FILE`.
+"""
+
+EPILOG = """\
+examples:
+  vhip-wbc regress experiments/baselines/valkyrie_scale.json
+  vhip-wbc regress experiments/baselines/valkyrie_scale.json --tolerance 5% --workers 2
+  vhip-wbc regress experiments/baselines/valkyrie_scale.json --update
+"""
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "regress", help="CI regression check of the maximum recoverable push",
+        description=DESCRIPTION, epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("baseline", type=Path, metavar="BASELINE.json",
+                   help="baseline file, e.g. experiments/baselines/valkyrie_scale.json")
+    p.add_argument("--tolerance", default=None, metavar="T",
+                   help="allowed fall: m/s ('0.02') or percent ('5%%'); "
+                        "default one resolution step")
+    p.add_argument("--update", action="store_true",
+                   help="rewrite the baseline with the new results instead of failing")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="keep the re-run search here (default: a temporary folder, removed)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help=f"trials in parallel (default: cores, here {default_workers()})")
+    p.add_argument("--executor", choices=("local", "ray"), default="local",
+                   help="local process pool (default) or ray")
+    p.add_argument("--ray-address", default=None, metavar="ADDR",
+                   help="Ray cluster to join with --executor ray")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    base = load_baseline(args.baseline)
+    src = str(args.baseline)
+    tol = parse_tolerance(args.tolerance, base.spec.bracket.resolution)
+    scenario = base.scenario_path
+    if not scenario.is_file():
+        raise SearchInputError(f"the baseline's scenario {base.spec.scenario!r} does not exist",
+                               source=src, field="scenario")
+    if not base.results and not args.update:
+        raise SearchInputError("has no results yet; create them with --update", source=src,
+                               field="results")
+    digest = scenario_digest(scenario, base.spec.overrides)
+    if digest != base.spec.scenario_digest and not args.update:
+        raise SearchInputError(
+            f"does not match the scenario: {base.spec.scenario} (with its overrides) changed "
+            "since the baseline was made; re-make it with --update", source=src,
+            field="scenario_digest")
+    loader = resolve_callable(base.scenario_loader, source=f"{src}: scenario_loader")
+    mapping = loader(scenario, list(base.spec.overrides))
+    robot = robot_name(mapping)
+    if robot != base.robot and not args.update:
+        raise SearchInputError(
+            f"does not match the scenario: baseline robot {base.robot!r}, scenario robot "
+            f"{robot!r}", source=src, field="robot")
+
+    tmp = None
+    out = args.out
+    if out is None:
+        tmp = Path(tempfile.mkdtemp(prefix="vhip_regress_"))
+        out = tmp / "search"
+    req = SearchRequest(
+        scenario_path=scenario,
+        overrides=base.spec.overrides,
+        directions_deg=base.spec.directions_deg,
+        controllers=base.spec.controllers,
+        bracket=base.spec.bracket,
+        out_dir=out,
+        resume=False,
+        executor=args.executor,
+        workers=args.workers if args.workers is not None else default_workers(),
+        ray_address=args.ray_address,
+        boundary_logs=False,
+        trial_fn=base.spec.trial_fn,
+        scenario_loader=base.scenario_loader,
+        scenario_label=base.spec.scenario,
+    )
+    try:
+        prep = prepare(req)
+        report, doc = execute(prep, progress=not args.quiet)
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    records = doc["results"]
+
+    if args.update:
+        new = baseline_document(prep.spec, robot, base.scenario_loader, records)
+        write_atomic(args.baseline, json.dumps(new, indent=2) + "\n")
+        if base.results:
+            sys.stdout.write(comparison_table(compare(base, records, tol)))
+        sys.stdout.write(f"baseline {src} updated: {len(records)} results, "
+                         f"{report.trials_run} trials, {report.wall_s:.1f} s\n")
+        return 0
+
+    rows = compare(base, records, tol)
+    table = comparison_table(rows)
+    sys.stdout.write(table)
+    regressed = [r for r in rows if r.verdict == "regressed"]
+    improved = [r for r in rows if r.verdict == "improved"]
+    sys.stdout.write(
+        f"{len(regressed)} regressed, {len(improved)} improved, "
+        f"{len(rows) - len(regressed) - len(improved)} same (tolerance {tol.describe()}); "
+        f"{report.trials_run} trials, {report.wall_s:.1f} s\n")
+    if improved:
+        sys.stdout.write("improvements: run with --update to raise the baseline\n")
+    if regressed:
+        worst = ", ".join(
+            f"{r.direction_deg:g} deg {r.controller} {r.baseline or 0:.4f} -> {r.now or 0:.4f}"
+            for r in regressed)
+        raise RegressionFailure(
+            f"{len(regressed)} recoverable impulse(s) fell by more than {tol.describe()}: "
+            f"{worst}\n{table}")
+    return 0

@@ -1,0 +1,209 @@
+"""CI regression baselines of the maximum recoverable push.
+
+A baseline (JSON) describes a search — scenario path relative to the repository,
+its digest, overrides, directions, controllers, bracket and resolution — and stores its
+results. :func:`compare` re-checks a new search against it.
+
+Tolerance: by default one resolution step (m/s), the bisection's own uncertainty; a
+number ``T`` means ``T`` m/s, ``"5%"`` means 5 % of the baseline value. A result
+*regresses* when ``now < baseline − tolerance`` and *improves* when
+``now > baseline + tolerance``; anything between is *same*. A missing maximum (status
+``lower_failed``) counts as 0 m/s.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from vhip_wbc.exceptions import SearchInputError
+from vhip_wbc.paths import REPO_ROOT
+from vhip_wbc.search.bisection import Bracket
+from vhip_wbc.search.directions import parse_controllers
+from vhip_wbc.search.executors import DEFAULT_SCENARIO_LOADER, DEFAULT_TRIAL_FN
+from vhip_wbc.search.spec import SearchSpec
+
+BASELINE_FORMAT = "vhip_wbc.search.baseline/1"
+RESULT_FIELDS = ("direction_deg", "controller", "status", "max_normalized_impulse",
+                 "max_impulse_ns", "trials", "non_monotone")
+
+
+@dataclass(frozen=True)
+class Baseline:
+    path: Path
+    spec: SearchSpec
+    robot: str
+    scenario_loader: str
+    results: tuple[dict, ...]
+
+    @property
+    def scenario_path(self) -> Path:
+        p = Path(self.spec.scenario)
+        return p if p.is_absolute() else REPO_ROOT / p
+
+    def result_map(self) -> dict[tuple[float, str], dict]:
+        return {(float(r["direction_deg"]), str(r["controller"])): r for r in self.results}
+
+
+def repo_relative(path: Path) -> str:
+    """``path`` relative to the repository root if it is inside it, else absolute."""
+    resolved = path.resolve()
+    try:
+        return str(resolved.relative_to(REPO_ROOT))
+    except ValueError:
+        return str(resolved)
+
+
+def load_baseline(path: Path) -> Baseline:
+    """Read and check a baseline file; every problem is a one-line SearchInputError."""
+    src = str(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise SearchInputError(f"cannot read baseline ({exc.strerror})", source=src) from None
+    except json.JSONDecodeError as exc:
+        raise SearchInputError(f"not JSON ({exc.msg} at line {exc.lineno})", source=src) \
+            from None
+    if not isinstance(data, dict) or data.get("format") != BASELINE_FORMAT:
+        raise SearchInputError(f"not a search baseline (format must be {BASELINE_FORMAT!r})",
+                               source=src, field="format")
+    for name in ("scenario", "scenario_digest", "directions_deg", "controllers", "bracket",
+                 "results", "robot"):
+        if name not in data:
+            raise SearchInputError("missing", source=src, field=name)
+    try:
+        controllers = parse_controllers(",".join(map(str, data["controllers"])),
+                                        source=f"{src}: controllers")
+        spec = SearchSpec(
+            scenario=str(data["scenario"]),
+            scenario_digest=str(data["scenario_digest"]),
+            overrides=tuple(str(o) for o in data.get("overrides", ())),
+            directions_deg=tuple(float(d) for d in data["directions_deg"]),
+            controllers=controllers,
+            bracket=Bracket.from_dict(data["bracket"]),
+            trial_fn=str(data.get("trial_fn", DEFAULT_TRIAL_FN)),
+        )
+    except SearchInputError as exc:
+        raise SearchInputError(str(exc), source=src if src not in str(exc) else None) \
+            from None
+    except (TypeError, ValueError, KeyError) as exc:
+        raise SearchInputError(f"malformed search description ({exc})", source=src) from None
+    results = data["results"]
+    if not isinstance(results, list) or not all(isinstance(r, dict) for r in results):
+        raise SearchInputError("expected a list of records", source=src, field="results")
+    base = Baseline(path=path, spec=spec, robot=str(data["robot"]),
+                    scenario_loader=str(data.get("scenario_loader", DEFAULT_SCENARIO_LOADER)),
+                    results=tuple(results))
+    want = {(d, c) for d in spec.directions_deg for c in spec.controllers}
+    have = set(base.result_map())
+    if results and have != want:
+        missing = sorted(want - have)
+        extra = sorted(have - want)
+        raise SearchInputError(
+            f"results do not cover directions x controllers (missing {missing[:4]}, "
+            f"extra {extra[:4]})", source=src, field="results")
+    return base
+
+
+def baseline_document(spec: SearchSpec, robot: str, scenario_loader: str,
+                      records: list[dict]) -> dict:
+    return {
+        "format": BASELINE_FORMAT,
+        "scenario": spec.scenario,
+        "scenario_digest": spec.scenario_digest,
+        "robot": robot,
+        "overrides": list(spec.overrides),
+        "directions_deg": list(spec.directions_deg),
+        "controllers": list(spec.controllers),
+        "bracket": spec.bracket.to_dict(),
+        "trial_fn": spec.trial_fn,
+        "scenario_loader": scenario_loader,
+        "results": [{k: r.get(k) for k in RESULT_FIELDS} for r in records],
+    }
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """Absolute (m/s) or relative (fraction of the baseline value)."""
+
+    value: float
+    relative: bool
+
+    def allowed(self, baseline_value: float) -> float:
+        return self.value * abs(baseline_value) if self.relative else self.value
+
+    def describe(self) -> str:
+        return f"{100 * self.value:g} %" if self.relative else f"{self.value:g} m/s"
+
+
+def parse_tolerance(text: str | None, resolution: float) -> Tolerance:
+    if text is None:
+        return Tolerance(resolution, False)
+    raw = str(text).strip()
+    try:
+        if raw.endswith("%"):
+            value = float(raw[:-1]) / 100.0
+            rel = True
+        else:
+            value = float(raw)
+            rel = False
+    except ValueError:
+        raise SearchInputError(f"expected m/s (0.02) or percent (5%), got {text!r}",
+                               source="--tolerance") from None
+    if not value >= 0 or value == float("inf"):
+        raise SearchInputError(f"must be a finite value >= 0, got {text!r}",
+                               source="--tolerance")
+    return Tolerance(value, rel)
+
+
+@dataclass(frozen=True)
+class Comparison:
+    direction_deg: float
+    controller: str
+    baseline: float | None
+    now: float | None
+    allowed: float
+    verdict: str  # "regressed" | "improved" | "same"
+    note: str
+
+
+def compare(baseline: Baseline, records: list[dict], tol: Tolerance) -> list[Comparison]:
+    old = baseline.result_map()
+    out = []
+    for r in records:
+        key = (float(r["direction_deg"]), str(r["controller"]))
+        b = old[key].get("max_normalized_impulse")
+        n = r.get("max_normalized_impulse")
+        bv, nv = (b or 0.0), (n or 0.0)
+        allowed = tol.allowed(bv)
+        if nv < bv - allowed - 1e-12:
+            verdict = "regressed"
+        elif nv > bv + allowed + 1e-12:
+            verdict = "improved"
+        else:
+            verdict = "same"
+        notes = []
+        if r.get("status") != old[key].get("status"):
+            notes.append(f"status {old[key].get('status')} -> {r.get('status')}")
+        if r.get("non_monotone"):
+            notes.append("non-monotone")
+        out.append(Comparison(key[0], key[1], b, n, allowed, verdict, "; ".join(notes)))
+    return out
+
+
+def comparison_table(rows: list[Comparison]) -> str:
+    def f(x: float | None) -> str:
+        return "-" if x is None else f"{x:.4f}"
+
+    head = (f"{'dir(deg)':>8}  {'controller':<16} {'baseline':>9} {'now':>9} {'change':>8} "
+            f"{'change%':>8}  verdict")
+    lines = [head, "-" * len(head)]
+    for c in rows:
+        bv, nv = c.baseline or 0.0, c.now or 0.0
+        pct = f"{100 * (nv - bv) / bv:+.1f}" if bv > 0 else "-"
+        verdict = c.verdict.upper() if c.verdict == "regressed" else c.verdict
+        lines.append(f"{c.direction_deg:>8g}  {c.controller:<16} {f(c.baseline):>9} "
+                     f"{f(c.now):>9} {nv - bv:>+8.4f} {pct:>8}  {verdict}"
+                     + (f" ({c.note})" if c.note else ""))
+    return "\n".join(lines) + "\n"

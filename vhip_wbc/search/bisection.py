@@ -1,0 +1,267 @@
+"""Bisection for the maximum recoverable normalized impulse of one (direction, controller).
+
+Bracket and stopping rule
+-------------------------
+The search works on the normalized impulse ``i`` (m/s, eq. 5-7) with a :class:`Bracket`:
+
+1. *lower end* ``lo = min_normalized_impulse`` (default 0 m/s) is assumed recovered; with
+   ``verify_lower`` it is tried first and, if the robot falls, the pair ends with status
+   ``lower_failed`` and no maximum.
+2. *upper end* ``hi = max_normalized_impulse`` (default 1.0 m/s) is tried next. While it is
+   recovered the bracket moves up: ``lo = hi``, ``hi = min(2·hi, cap)``. If the cap itself is
+   recovered the pair ends with status ``capped`` and the maximum is the cap (a lower bound).
+3. *bisection*: while ``hi − lo > resolution`` try ``mid = (lo + hi) / 2``; a recovery moves
+   ``lo`` up, a fall moves ``hi`` down. The answer is ``lo``, the largest impulse seen
+   recovered; the true boundary lies in ``(lo, lo + resolution]`` if outcomes are monotone.
+4. *re-checks* (``rechecks = K``, default 2): bisection alone can never see a non-monotone
+   outcome (every recovery it sees is below every fall by construction), so after
+   convergence K extra trials at ``lo·j/(K+1)``, j = 1…K, probe the inside of the bracket.
+   Any recovered impulse above a failed one of the same pair is an *inversion*: the pair
+   is reported ``non_monotone`` with the offending impulses, and ``max_normalized_impulse``
+   stays the bisection's boundary (it is not silently replaced).
+
+Determinism: the impulses requested depend only on the bracket and on the outcomes of
+this pair's earlier trials, so results do not depend on the executor, on the number of
+workers or on the order in which other pairs finish. This is also what makes resuming
+exact: replaying the recorded outcomes reproduces the same requests.
+
+Warm starts from a neighbouring direction's bracket are deliberately not used: a
+different starting bracket yields a different midpoint sequence and hence (within one
+resolution step) a different answer, so it would break "same results as the plain method".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from vhip_wbc.exceptions import SearchInputError
+
+#: Slack on the stopping rule so that a width equal to the resolution in exact arithmetic
+#: is not split once more because of rounding (m/s).
+_WIDTH_EPS = 1e-12
+
+
+def impulse_key(normalized_impulse: float) -> float:
+    """The impulse rounded to 1e-12 m/s: how trials are matched across runs."""
+    return round(float(normalized_impulse), 12)
+
+
+@dataclass(frozen=True)
+class Bracket:
+    """Initial bracket and stopping rule, all impulses normalized (m/s)."""
+
+    resolution: float
+    min_normalized_impulse: float = 0.0
+    max_normalized_impulse: float = 1.0
+    cap_normalized_impulse: float = 4.0
+    verify_lower: bool = False
+    rechecks: int = 2
+
+    def __post_init__(self) -> None:
+        def finite(name: str, value: float) -> None:
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise SearchInputError(f"expected a finite number, got {value!r}", field=name)
+
+        for name in ("resolution", "min_normalized_impulse", "max_normalized_impulse",
+                     "cap_normalized_impulse"):
+            finite(name, getattr(self, name))
+        if self.resolution <= 0:
+            raise SearchInputError(f"must be > 0 m/s, got {self.resolution:g}",
+                                   field="resolution")
+        if self.min_normalized_impulse < 0:
+            raise SearchInputError(f"must be >= 0 m/s, got {self.min_normalized_impulse:g}",
+                                   field="min_impulse")
+        if self.max_normalized_impulse <= self.min_normalized_impulse:
+            raise SearchInputError(
+                f"must exceed min_impulse ({self.min_normalized_impulse:g} m/s), "
+                f"got {self.max_normalized_impulse:g}", field="max_impulse")
+        if self.resolution >= self.max_normalized_impulse - self.min_normalized_impulse:
+            raise SearchInputError(
+                f"must be smaller than the bracket width "
+                f"{self.max_normalized_impulse - self.min_normalized_impulse:g} m/s, "
+                f"got {self.resolution:g}", field="resolution")
+        if self.cap_normalized_impulse < self.max_normalized_impulse:
+            raise SearchInputError(
+                f"must be >= max_impulse ({self.max_normalized_impulse:g} m/s), "
+                f"got {self.cap_normalized_impulse:g}", field="impulse_cap")
+        if not isinstance(self.rechecks, int) or not 0 <= self.rechecks <= 20:
+            raise SearchInputError(f"must be an integer in [0, 20], got {self.rechecks!r}",
+                                   field="rechecks")
+
+    def to_dict(self) -> dict:
+        return {
+            "resolution": self.resolution,
+            "min_normalized_impulse": self.min_normalized_impulse,
+            "max_normalized_impulse": self.max_normalized_impulse,
+            "cap_normalized_impulse": self.cap_normalized_impulse,
+            "verify_lower": self.verify_lower,
+            "rechecks": self.rechecks,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Bracket:
+        return cls(
+            resolution=float(data["resolution"]),
+            min_normalized_impulse=float(data.get("min_normalized_impulse", 0.0)),
+            max_normalized_impulse=float(data.get("max_normalized_impulse", 1.0)),
+            cap_normalized_impulse=float(data.get("cap_normalized_impulse", 4.0)),
+            verify_lower=bool(data.get("verify_lower", False)),
+            rechecks=int(data.get("rechecks", 2)),
+        )
+
+
+@dataclass(frozen=True)
+class BisectionOutcome:
+    """What one pair's bisection found (impulses normalized, m/s)."""
+
+    status: str  # "converged" | "capped" | "lower_failed"
+    max_normalized_impulse: float | None  # largest recovered on the boundary (lo)
+    min_failed_normalized_impulse: float | None  # smallest failed on the boundary (hi)
+    trials: int
+    non_monotone: bool
+    #: (failed impulse, recovered impulse above it) for every inversion seen.
+    inversions: tuple[tuple[float, float], ...]
+    #: every impulse tried, in the order requested, with its outcome.
+    sequence: tuple[tuple[float, bool], ...] = field(default=())
+
+
+class Bisection:
+    """The state machine of one pair: ask :meth:`pending`, feed :meth:`record`.
+
+    :meth:`pending` returns the impulses needed now (several only for the independent
+    re-checks); once all of them are recorded, the next step is decided.
+    """
+
+    def __init__(self, bracket: Bracket):
+        self.bracket = bracket
+        self.lo = bracket.min_normalized_impulse
+        self.hi = bracket.max_normalized_impulse
+        self._outcomes: dict[float, bool] = {}
+        self._order: list[float] = []
+        self._pending: tuple[float, ...] = ()
+        self.status: str | None = None
+        if bracket.verify_lower:
+            self._phase = "verify"
+            self._request(self.lo)
+        else:
+            self._phase = "upper"
+            self._request(self.hi)
+
+    # -- state machine ------------------------------------------------------------------
+    def _request(self, *impulses: float) -> None:
+        self._pending = tuple(impulse_key(i) for i in impulses)
+        self._order.extend(self._pending)
+
+    @property
+    def done(self) -> bool:
+        return self._phase == "done"
+
+    def pending(self) -> tuple[float, ...]:
+        """Impulses (m/s) that must be tried before the bisection can advance."""
+        return tuple(i for i in self._pending if i not in self._outcomes)
+
+    def record(self, normalized_impulse: float, recovered: bool) -> None:
+        key = impulse_key(normalized_impulse)
+        if key not in self._pending or key in self._outcomes:
+            raise ValueError(f"impulse {key} m/s was not requested")
+        self._outcomes[key] = bool(recovered)
+        if not self.pending():
+            self._advance()
+
+    def _advance(self) -> None:
+        b = self.bracket
+        if self._phase == "verify":
+            if not self._outcomes[impulse_key(self.lo)]:
+                self._finish("lower_failed")
+                return
+            self._phase = "upper"
+            self._request(self.hi)
+            return
+        if self._phase == "upper":
+            if self._outcomes[impulse_key(self.hi)]:
+                self.lo = self.hi
+                if self.hi >= b.cap_normalized_impulse:
+                    self._finish("capped")
+                    return
+                self.hi = min(2.0 * self.hi, b.cap_normalized_impulse)
+                self._request(self.hi)
+                return
+            self._phase = "bisect"
+            self._next_mid_or_recheck()
+            return
+        if self._phase == "bisect":
+            mid = self._pending[0]
+            if self._outcomes[mid]:
+                self.lo = mid
+            else:
+                self.hi = mid
+            self._next_mid_or_recheck()
+            return
+        if self._phase == "recheck":
+            self._finish("converged")
+            return
+        raise AssertionError(self._phase)  # pragma: no cover
+
+    def _next_mid_or_recheck(self) -> None:
+        if self.hi - self.lo > self.bracket.resolution + _WIDTH_EPS:
+            self._request((self.lo + self.hi) / 2.0)
+            return
+        k = self.bracket.rechecks
+        points = []
+        for j in range(1, k + 1):
+            p = impulse_key(self.lo * j / (k + 1))
+            if p > self.bracket.min_normalized_impulse and p not in self._outcomes \
+                    and p not in points:
+                points.append(p)
+        if points:
+            self._phase = "recheck"
+            self._request(*points)
+        else:
+            self._finish("converged")
+
+    def _finish(self, status: str) -> None:
+        self._phase = "done"
+        self._pending = ()
+        self.status = status
+
+    # -- result -------------------------------------------------------------------------
+    def outcome(self) -> BisectionOutcome:
+        if not self.done:
+            raise ValueError("the bisection has not finished")
+        sequence = tuple((i, self._outcomes[i]) for i in self._order if i in self._outcomes)
+        recovered = [i for i, ok in sequence if ok]
+        failed = [i for i, ok in sequence if not ok]
+        inversions = tuple(sorted(
+            (f, r) for f in failed for r in recovered if r > f))
+        if self.status == "lower_failed":
+            best, worst = None, impulse_key(self.lo)
+        elif self.status == "capped":
+            best, worst = impulse_key(self.lo), None
+        else:
+            best, worst = impulse_key(self.lo), impulse_key(self.hi)
+        return BisectionOutcome(
+            status=self.status or "",
+            max_normalized_impulse=best,
+            min_failed_normalized_impulse=worst,
+            trials=len(sequence),
+            non_monotone=bool(inversions),
+            inversions=inversions,
+            sequence=sequence,
+        )
+
+    def expected_remaining(self) -> int:
+        """A guess of the trials still to run (for the ETA), assuming no more expansion."""
+        if self.done:
+            return 0
+        if self._phase in ("verify", "upper"):
+            width = self.hi - self.lo
+            extra = 1 if self._phase == "verify" else 0
+        elif self._phase == "bisect":
+            width = self.hi - self.lo
+            extra = 0
+        else:
+            return len(self.pending())
+        steps = max(0, math.ceil(math.log2(max(width, 1e-300) / self.bracket.resolution)
+                                 - 1e-9))
+        return extra + len(self.pending()) + steps + self.bracket.rechecks

@@ -1,0 +1,140 @@
+"""Result tables: ``results.json``, ``results.csv``, ``gains.csv``, ``gains.md``.
+
+The *gain* of a direction is the percentage change of the maximum recoverable normalized
+impulse from the ``default`` controller to ``vertical_motion``:
+``100 · (i_vm − i_default) / i_default``. The thesis's summary (5-2-1) is +9 % from
+the rear (0°), +4 % from the side and −7 % from the front (180°); here *side* is the mean
+of the 90° and 270° gains when both were searched (else the one present).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+
+from vhip_wbc.search.runner import SearchReport
+
+#: Thesis 5-2-1: vertical motion vs default, percent.
+THESIS_SUMMARY_PCT = {"rear": 9.0, "side": 4.0, "front": -7.0}
+SUMMARY_DIRECTIONS = {"rear": (0.0,), "side": (90.0, 270.0), "front": (180.0,)}
+
+CSV_FIELDS = ("direction_deg", "controller", "status", "max_normalized_impulse",
+              "max_impulse_ns", "min_failed_normalized_impulse", "resolution", "trials",
+              "non_monotone", "inversions", "max_com_height_m", "boundary_recovered_mcap",
+              "boundary_failed_mcap")
+
+
+def result_records(report: SearchReport) -> list[dict]:
+    res = report.spec.bracket.resolution
+    return [p.to_dict(res) for p in report.pairs]
+
+
+def gains(records: list[dict]) -> list[dict]:
+    """Per direction with both controllers: default, vertical motion, change in percent."""
+    by_dir: dict[float, dict[str, float | None]] = {}
+    for r in records:
+        by_dir.setdefault(r["direction_deg"], {})[r["controller"]] = r["max_normalized_impulse"]
+    out = []
+    for d, row in by_dir.items():
+        if "default" not in row or "vertical_motion" not in row:
+            continue
+        a, b = row["default"], row["vertical_motion"]
+        pct = None if a is None or b is None or a <= 0 else 100.0 * (b - a) / a
+        out.append({"direction_deg": d, "default": a, "vertical_motion": b, "change_pct": pct})
+    return out
+
+
+def summary(gain_rows: list[dict]) -> dict:
+    """Rear / side / front gains (percent) with the thesis's values beside them."""
+    by_dir = {g["direction_deg"]: g["change_pct"] for g in gain_rows}
+    out = {}
+    for name, dirs in SUMMARY_DIRECTIONS.items():
+        vals = [by_dir[d] for d in dirs if by_dir.get(d) is not None]
+        out[name] = {
+            "directions_deg": [d for d in dirs if by_dir.get(d) is not None],
+            "change_pct": sum(vals) / len(vals) if vals else None,
+            "thesis_pct": THESIS_SUMMARY_PCT[name],
+        }
+    return out
+
+
+def results_document(report: SearchReport) -> dict:
+    records = result_records(report)
+    g = gains(records)
+    return {
+        "format": "vhip_wbc.search.results/1",
+        "search": report.spec.to_dict(),
+        "results": records,
+        "gains": g,
+        "summary": summary(g),
+        "stats": {"trials_run": report.trials_run, "trials_reused": report.trials_reused,
+                  "wall_s": report.wall_s},
+    }
+
+
+def _fmt(x: float | None, spec: str = ".4f") -> str:
+    return "" if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, spec)
+
+
+def results_csv(records: list[dict]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(CSV_FIELDS)
+    for r in records:
+        w.writerow([
+            r["direction_deg"], r["controller"], r["status"],
+            _fmt(r["max_normalized_impulse"], ".6f"), _fmt(r["max_impulse_ns"], ".4f"),
+            _fmt(r["min_failed_normalized_impulse"], ".6f"), r["resolution"], r["trials"],
+            int(r["non_monotone"]),
+            ";".join(f"{f:g}<{ok:g}" for f, ok in r["inversions"]),
+            _fmt(r["max_com_height_m"], ".4f"),
+            r["boundary_mcap"].get("recovered") or "", r["boundary_mcap"].get("failed") or "",
+        ])
+    return buf.getvalue()
+
+
+def gains_csv(gain_rows: list[dict]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(("direction_deg", "default_normalized_impulse",
+                "vertical_motion_normalized_impulse", "change_pct"))
+    for g in gain_rows:
+        w.writerow((g["direction_deg"], _fmt(g["default"], ".6f"),
+                    _fmt(g["vertical_motion"], ".6f"), _fmt(g["change_pct"], ".2f")))
+    return buf.getvalue()
+
+
+def gains_markdown(gain_rows: list[dict], summ: dict) -> str:
+    lines = ["| direction (deg) | default i (m/s) | vertical motion i (m/s) | change (%) |",
+             "|---:|---:|---:|---:|"]
+    for g in gain_rows:
+        lines.append(f"| {g['direction_deg']:g} | {_fmt(g['default'])} | "
+                     f"{_fmt(g['vertical_motion'])} | {_fmt(g['change_pct'], '+.1f')} |")
+    lines += ["", "| summary | directions (deg) | change (%) | thesis 5-2-1 (%) |",
+              "|---|---|---:|---:|"]
+    for name, s in summ.items():
+        dirs = ", ".join(f"{d:g}" for d in s["directions_deg"]) or "not searched"
+        lines.append(f"| {name} | {dirs} | {_fmt(s['change_pct'], '+.1f')} | "
+                     f"{s['thesis_pct']:+.0f} |")
+    return "\n".join(lines) + "\n"
+
+
+def results_table(records: list[dict]) -> str:
+    """Plain-text table for the terminal."""
+    head = (f"{'dir(deg)':>8}  {'controller':<16} {'max i (m/s)':>11}  {'max (N s)':>9}  "
+            f"{'trials':>6}  status")
+    lines = [head, "-" * len(head)]
+    for r in records:
+        flag = r["status"] + (" NON-MONOTONE " + ", ".join(
+            f"fell at {f:g} < recovered {ok:g}" for f, ok in r["inversions"][:3])
+            if r["non_monotone"] else "")
+        lines.append(f"{r['direction_deg']:>8g}  {r['controller']:<16} "
+                     f"{_fmt(r['max_normalized_impulse']):>11}  "
+                     f"{_fmt(r['max_impulse_ns'], '.2f'):>9}  {r['trials']:>6}  {flag}")
+    return "\n".join(lines) + "\n"
+
+
+def dumps(doc: dict) -> str:
+    return json.dumps(doc, indent=2, sort_keys=False) + "\n"

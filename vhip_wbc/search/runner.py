@@ -1,0 +1,335 @@
+"""The scheduler: one :class:`~vhip_wbc.search.bisection.Bisection` per (direction,
+controller), trials fanned out to an executor, every finished trial appended to the
+store before anything else happens, outcomes replayed from the store on ``--resume``.
+
+Boundary logs (issue 6 item 3): with ``boundary_logs`` every trial writes its MCAP into
+``OUT/trials/<pair>/``; a log is deleted as soon as its trial is off the bracket (a
+recovery below ``lo`` or a fall above ``hi``), and when the pair is done the last
+recovered and the first failed trial move to ``OUT/boundary/<controller>/d<deg>/`` (and
+any failed re-check, the evidence of a non-monotone outcome, beside them).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from vhip_wbc.search.bisection import Bisection, BisectionOutcome, impulse_key
+from vhip_wbc.search.executors import Executor, TrialTask
+from vhip_wbc.search.spec import SearchSpec, trial_mapping
+from vhip_wbc.search.store import TrialRecord, TrialStore, index_records, read_records, trial_key
+
+TRIALS_FILE = "trials.jsonl"
+SPEC_FILE = "search.json"
+
+Pair = tuple[float, str]
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` via a temporary file, fsync and rename."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def pair_slug(direction_deg: float, controller: str) -> str:
+    return f"{controller}/d{direction_deg:06.2f}"
+
+
+@dataclass(frozen=True)
+class PairResult:
+    """The search's answer for one (direction, controller)."""
+
+    direction_deg: float
+    controller: str
+    outcome: BisectionOutcome
+    max_impulse_ns: float | None
+    robot: str
+    robot_mass_kg: float | None
+    max_com_height_m: float | None
+    boundary: dict
+
+    def to_dict(self, resolution: float) -> dict:
+        o = self.outcome
+        return {
+            "direction_deg": self.direction_deg,
+            "controller": self.controller,
+            "status": o.status,
+            "max_normalized_impulse": o.max_normalized_impulse,
+            "max_impulse_ns": self.max_impulse_ns,
+            "min_failed_normalized_impulse": o.min_failed_normalized_impulse,
+            "resolution": resolution,
+            "trials": o.trials,
+            "non_monotone": o.non_monotone,
+            "inversions": [list(pair) for pair in o.inversions],
+            "robot": self.robot,
+            "robot_mass_kg": self.robot_mass_kg,
+            "max_com_height_m": self.max_com_height_m,
+            "sequence": [[i, ok] for i, ok in o.sequence],
+            "boundary_mcap": self.boundary,
+        }
+
+
+@dataclass(frozen=True)
+class SearchReport:
+    spec: SearchSpec
+    pairs: tuple[PairResult, ...]
+    trials_run: int
+    trials_reused: int
+    wall_s: float
+
+
+class Progress:
+    """A one-line progress bar on stderr: trials done, pairs done, ETA (no dependency)."""
+
+    def __init__(self, enabled: bool, stream=None):
+        self.enabled = enabled
+        self.stream = stream or sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.start = time.monotonic()
+        self._last = 0.0
+
+    def update(self, run: int, reused: int, remaining: int, pairs_done: int, pairs: int,
+               final: bool = False) -> None:
+        if not self.enabled:
+            return
+        now = time.monotonic()
+        if not final and now - self._last < (0.2 if self.tty else 10.0):
+            return
+        self._last = now
+        elapsed = now - self.start
+        done = run + reused
+        total = done + remaining
+        frac = done / total if total else 1.0
+        width = 24
+        bar = "#" * int(round(frac * width))
+        eta = (elapsed / run * remaining) if run else float("nan")
+        eta_text = "--" if eta != eta else f"{eta:.0f} s"
+        line = (f"[{bar:<{width}}] {done}/~{total} trials ({reused} reused)  "
+                f"{pairs_done}/{pairs} pairs  {elapsed:.0f} s  ETA {eta_text}")
+        if self.tty:
+            self.stream.write("\r" + line + ("\n" if final else ""))
+        else:
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+
+class _PairState:
+    def __init__(self, pair: Pair, bisection: Bisection):
+        self.pair = pair
+        self.bisection = bisection
+        self.logs: dict[float, Path] = {}
+        self.records: dict[float, TrialRecord] = {}
+        self.in_flight: set[float] = set()
+
+
+def load_previous(out_dir: Path) -> list[TrialRecord]:
+    return read_records(out_dir / TRIALS_FILE)
+
+
+def run_search(
+    spec: SearchSpec,
+    base_mapping: dict,
+    out_dir: Path,
+    executor: Executor,
+    *,
+    source: str,
+    boundary_logs: bool = True,
+    progress: Progress | None = None,
+    on_trial: Callable[[TrialRecord], None] | None = None,
+) -> SearchReport:
+    """Run (or finish) the search ``spec`` into ``out_dir``; the caller validated everything.
+
+    Trials already in ``out_dir/trials.jsonl`` are not run again: their outcomes are fed
+    to the bisections as if they had just finished.
+    """
+    started = time.monotonic()
+    progress = progress or Progress(False)
+    previous = index_records(load_previous(out_dir))
+    pairs = [(d, c) for d in spec.directions_deg for c in spec.controllers]
+    states = {p: _PairState(p, Bisection(spec.bracket)) for p in pairs}
+    run = reused = 0
+    in_flight = 0
+    store = TrialStore(out_dir / TRIALS_FILE)
+    store.open_for_append()
+
+    def tidy(state: _PairState) -> None:
+        b = state.bisection
+        for impulse, path in list(state.logs.items()):
+            rec = state.records[impulse]
+            stale = (rec.recovered and impulse < impulse_key(b.lo)) or \
+                    (not rec.recovered and impulse > impulse_key(b.hi))
+            if b.done:
+                stale = stale or impulse not in _boundary_impulses(b.outcome())
+            if stale:
+                path.unlink(missing_ok=True)
+                del state.logs[impulse]
+
+    def finish_logs(state: _PairState) -> dict:
+        o = state.bisection.outcome()
+        d, c = state.pair
+        dest_dir = out_dir / "boundary" / pair_slug(d, c)
+        out: dict = {"recovered": None, "failed": None, "inversions": []}
+        if not boundary_logs:
+            return out
+        roles = _boundary_roles(o)
+        for impulse, role in roles:
+            src = state.logs.get(impulse)
+            dest = dest_dir / f"{role}_i{impulse:.6f}.mcap"
+            if src is not None and src.exists():
+                dest_dir.mkdir(parents=True, exist_ok=True)
+                os.replace(src, dest)
+            if dest.exists():
+                rel = str(dest.relative_to(out_dir))
+                if role == "inversion_failed":
+                    out["inversions"].append(rel)
+                else:
+                    out[role] = rel
+        shutil.rmtree(out_dir / "trials" / pair_slug(d, c), ignore_errors=True)
+        return out
+
+    def accept(state: _PairState, record: TrialRecord) -> None:
+        impulse = impulse_key(record.normalized_impulse)
+        state.records[impulse] = record
+        mcap = record.result.get("mcap")
+        if mcap:
+            state.logs[impulse] = Path(mcap)
+        state.bisection.record(impulse, record.recovered)
+        tidy(state)
+
+    def remaining() -> int:
+        return sum(s.bisection.expected_remaining() for s in states.values())
+
+    def pairs_done() -> int:
+        return sum(s.bisection.done for s in states.values())
+
+    try:
+        while True:
+            # Feed every outcome already on record, and submit what is missing.
+            progressed = True
+            while progressed:
+                progressed = False
+                for pair in pairs:
+                    state = states[pair]
+                    for impulse in state.bisection.pending():
+                        key = trial_key(pair[0], pair[1], impulse)
+                        if key in previous and impulse not in state.in_flight:
+                            accept(state, previous[key])
+                            reused += 1
+                            progressed = True
+                            break
+            for pair in pairs:
+                state = states[pair]
+                for impulse in state.bisection.pending():
+                    if in_flight >= executor.slots:
+                        break
+                    if impulse in state.in_flight:
+                        continue
+                    d, c = pair
+                    trial_dir = out_dir / "trials" / pair_slug(d, c) / f"i{impulse:.6f}"
+                    task = TrialTask(
+                        trial_fn=spec.trial_fn,
+                        mapping=trial_mapping(base_mapping, d, c, impulse),
+                        source=f"{source} [search {c} {d:g} deg i={impulse:g} m/s]",
+                        out_dir=str(trial_dir) if boundary_logs else None,
+                        log=boundary_logs,
+                    )
+                    executor.submit((pair, impulse), task)
+                    state.in_flight.add(impulse)
+                    in_flight += 1
+            if in_flight == 0:
+                break
+            for (pair, impulse), result in executor.wait():
+                in_flight -= 1
+                state = states[pair]
+                state.in_flight.discard(impulse)
+                record = TrialRecord(direction_deg=pair[0], controller=pair[1],
+                                     normalized_impulse=impulse,
+                                     recovered=bool(result["recovered"]), result=result)
+                store.append(record)  # durable before the bisection moves on
+                run += 1
+                if on_trial is not None:
+                    on_trial(record)
+                accept(state, record)
+            progress.update(run, reused, remaining(), pairs_done(), len(pairs))
+    except BaseException:
+        executor.close(cancel=True)
+        store.close()
+        raise
+    executor.close()
+    store.close()
+    results = []
+    for pair in pairs:
+        state = states[pair]
+        results.append(_pair_result(state, finish_logs(state)))
+    progress.update(run, reused, 0, len(pairs), len(pairs), final=True)
+    return SearchReport(spec=spec, pairs=tuple(results), trials_run=run, trials_reused=reused,
+                        wall_s=time.monotonic() - started)
+
+
+def _boundary_roles(o: BisectionOutcome) -> list[tuple[float, str]]:
+    roles = []
+    if o.max_normalized_impulse is not None:
+        roles.append((o.max_normalized_impulse, "recovered"))
+    if o.min_failed_normalized_impulse is not None:
+        roles.append((o.min_failed_normalized_impulse, "failed"))
+    failed_inverted = sorted({f for f, _ in o.inversions})
+    roles.extend((f, "inversion_failed") for f in failed_inverted
+                 if f != o.min_failed_normalized_impulse)
+    return roles
+
+
+def _boundary_impulses(o: BisectionOutcome) -> set[float]:
+    return {i for i, _ in _boundary_roles(o)}
+
+
+def _pair_result(state: _PairState, boundary: dict) -> PairResult:
+    o = state.bisection.outcome()
+    mass = None
+    robot = ""
+    for rec in state.records.values():
+        robot = robot or str(rec.result.get("robot", ""))
+        ns = rec.result.get("impulse_ns")
+        if ns is not None and rec.normalized_impulse > 0:
+            mass = float(ns) / rec.normalized_impulse
+            break
+    best = o.max_normalized_impulse
+    max_ns = None
+    com = None
+    if best is not None:
+        rec = state.records.get(best)
+        if rec is not None and rec.result.get("impulse_ns") is not None:
+            max_ns = float(rec.result["impulse_ns"])
+        elif mass is not None:
+            max_ns = best * mass
+        elif best == 0.0:
+            max_ns = 0.0
+        if rec is not None and rec.result.get("max_com_height_m") is not None:
+            com = float(rec.result["max_com_height_m"])
+    return PairResult(
+        direction_deg=state.pair[0], controller=state.pair[1], outcome=o,
+        max_impulse_ns=max_ns, robot=robot,
+        robot_mass_kg=None if mass is None else round(mass, 6),
+        max_com_height_m=com, boundary=boundary,
+    )
+
+
+def spec_path(out_dir: Path) -> Path:
+    return out_dir / SPEC_FILE
+
+
+def read_spec(out_dir: Path) -> SearchSpec | None:
+    path = spec_path(out_dir)
+    if not path.exists():
+        return None
+    return SearchSpec.from_dict(json.loads(path.read_text(encoding="utf-8")))

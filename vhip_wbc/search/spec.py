@@ -1,0 +1,113 @@
+"""The frozen description of one search: what ``--resume`` and baselines compare."""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from vhip_wbc.exceptions import SearchInputError
+from vhip_wbc.search.bisection import Bracket
+
+SPEC_FORMAT = "vhip_wbc.search.spec/1"
+
+
+def scenario_digest(path: Path, overrides: tuple[str, ...]) -> str:
+    """SHA-256 of the scenario file's YAML content (canonical JSON) and the overrides.
+
+    Comments and key order do not matter; any change of a value does. It is computed on
+    the raw file, not on the validated mapping, so that new defaults in the code do not
+    look like a different scenario (they are what a regression check must catch).
+    """
+    try:
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise SearchInputError(f"cannot read scenario ({exc.strerror})", source=str(path)) \
+            from None
+    except yaml.YAMLError as exc:
+        raise SearchInputError(f"not valid YAML ({exc})", source=str(path)) from None
+    text = json.dumps({"scenario": raw, "overrides": list(overrides)}, sort_keys=True,
+                      default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def robot_name(mapping: dict) -> str:
+    robot = mapping.get("robot")
+    if isinstance(robot, dict):
+        robot = robot.get("name")
+    return str(robot)
+
+
+@dataclass(frozen=True)
+class SearchSpec:
+    """Everything that decides a search's results (the scenario by digest)."""
+
+    scenario: str
+    scenario_digest: str
+    overrides: tuple[str, ...]
+    directions_deg: tuple[float, ...]
+    controllers: tuple[str, ...]
+    bracket: Bracket
+    trial_fn: str
+
+    def to_dict(self) -> dict:
+        return {
+            "format": SPEC_FORMAT,
+            "scenario": self.scenario,
+            "scenario_digest": self.scenario_digest,
+            "overrides": list(self.overrides),
+            "directions_deg": list(self.directions_deg),
+            "controllers": list(self.controllers),
+            "bracket": self.bracket.to_dict(),
+            "trial_fn": self.trial_fn,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> SearchSpec:
+        return cls(
+            scenario=str(data["scenario"]),
+            scenario_digest=str(data["scenario_digest"]),
+            overrides=tuple(data.get("overrides", ())),
+            directions_deg=tuple(float(d) for d in data["directions_deg"]),
+            controllers=tuple(data["controllers"]),
+            bracket=Bracket.from_dict(data["bracket"]),
+            trial_fn=str(data["trial_fn"]),
+        )
+
+    def differences(self, other: SearchSpec) -> list[str]:
+        """Names of the fields (other than the scenario's path spelling) that differ."""
+        a, b = self.to_dict(), other.to_dict()
+        return [k for k in a if k != "scenario" and a[k] != b[k]]
+
+
+def trial_overrides(direction_deg: float, controller: str,
+                    normalized_impulse: float) -> list[str]:
+    """:func:`trial_mapping` as ``--set`` overrides (to validate through the loader)."""
+    return [f"push.direction_deg={float(direction_deg)!r}",
+            f"push.normalized_impulse={float(normalized_impulse)!r}",
+            "push.impulse_ns=null", "push.force_n=null", f"controller.type={controller}"]
+
+
+def trial_mapping(base: dict, direction_deg: float, controller: str,
+                  normalized_impulse: float) -> dict:
+    """The scenario mapping of one trial: the search's three keys set, other impulses removed."""
+    mapping = copy.deepcopy(base)
+    push = mapping.get("push")
+    if push is None:  # an unpushed scenario: the trial's push defaults apply
+        push = mapping["push"] = {}
+    if not isinstance(push, dict):
+        raise SearchInputError("expected a mapping to vary", field="push")
+    push["direction_deg"] = float(direction_deg)
+    push["normalized_impulse"] = float(normalized_impulse)
+    push.pop("impulse_ns", None)
+    push.pop("force_n", None)
+    ctrl = mapping.get("controller")
+    if isinstance(ctrl, dict):
+        ctrl["type"] = controller
+    else:
+        mapping["controller"] = {"type": controller}
+    return mapping
