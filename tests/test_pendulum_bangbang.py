@@ -26,7 +26,8 @@ def test_profile_ends_at_rest_on_the_bound(z_bound, zdd):
 
 
 @pytest.mark.parametrize(
-    "z_bound,zdd,xd0", [(1.065, 2.4525, 1.0), (0.935, 2.4, 0.6), (1.2, 20.0, 1.0), (0.8, 4.0, 1.5), (1.1, 9.81, 0.3)]
+    "z_bound,zdd,xd0",
+    [(1.065, 2.4525, 1.0), (0.935, 2.4, 0.6), (1.2, 20.0, 1.0), (0.8, 4.0, 1.5), (1.1, 9.81, 0.3)],
 )
 def test_fast_method_agrees_with_integration_and_search(z_bound, zdd, xd0):
     fast = bangbang.capture_position(1.0, z_bound, zdd, xd0)

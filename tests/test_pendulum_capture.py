@@ -34,7 +34,9 @@ def test_bounds_tend_to_lip_and_to_region_edges():
     assert capture.zmax_bound(z0, z0 + 1e-10, xd0) == pytest.approx(x_lip, rel=1e-4)
     assert capture.zmin_bound(z0, z0 - 1e-10, xd0) == pytest.approx(x_lip, rel=1e-4)
     # no height limits: the unilateral region (0, x_bal) of Eq. 3-7
-    assert capture.zmin_bound(z0, 1e-9, xd0) == pytest.approx(capture.ballistic_touchdown(z0, xd0), rel=1e-3)
+    assert capture.zmin_bound(z0, 1e-9, xd0) == pytest.approx(
+        capture.ballistic_touchdown(z0, xd0), rel=1e-3
+    )
     assert capture.zmax_bound(z0, 1e9, xd0) < 1e-3
 
 
@@ -57,7 +59,9 @@ def test_zmin_bound_matches_its_construction():
 
 
 def test_impact_capture_point_without_fall_is_lip():
-    assert capture.impact_capture_point(1.0, 1.0, 0.0) == pytest.approx(lip.lip_capture_point(1.0, 1.0))
+    assert capture.impact_capture_point(1.0, 1.0, 0.0) == pytest.approx(
+        lip.lip_capture_point(1.0, 1.0)
+    )
     assert capture.impact_capture_point(1.0, 1.0, -1.0) < lip.lip_capture_point(1.0, 1.0)
 
 
@@ -70,7 +74,11 @@ def _random_profile(rng, z0, zmin, zmax):
 
     def height(t):
         s = np.clip(np.asarray(t, dtype=float) / duration, 0.0, 1.0)[..., None]
-        return z0 + np.sum(a * (1 - np.cos(2 * np.pi * k * s)), axis=-1) + b * (3 * s[..., 0] ** 2 - 2 * s[..., 0] ** 3)
+        return (
+            z0
+            + np.sum(a * (1 - np.cos(2 * np.pi * k * s)), axis=-1)
+            + b * (3 * s[..., 0] ** 2 - 2 * s[..., 0] ** 3)
+        )
 
     def acceleration(t):
         s = np.clip(np.asarray(t, dtype=float) / duration, 0.0, 1.0)[..., None]

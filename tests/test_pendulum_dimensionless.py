@@ -38,8 +38,12 @@ def test_torque_is_cmp_offset():
     tau = 50.0
     offset_m = tau / (m * g)  # CMP offset from the CoP: τ/F_z (2-1, 2-2)
     assert dimensionless.torque(tau, m, z0, g) == pytest.approx(offset_m / z0)
-    assert dimensionless.cmp_position(0.05, offset_m, z0) == pytest.approx(0.05 / z0 + offset_m / z0)
-    assert dimensionless.inertia(m * z0**2 / 6.0, m, z0) == pytest.approx(flywheel.BEAM_INERTIA_RATIO)
+    assert dimensionless.cmp_position(0.05, offset_m, z0) == pytest.approx(
+        0.05 / z0 + offset_m / z0
+    )
+    assert dimensionless.inertia(m * z0**2 / 6.0, m, z0) == pytest.approx(
+        flywheel.BEAM_INERTIA_RATIO
+    )
 
 
 def test_flywheel_bang_bang_offset():
