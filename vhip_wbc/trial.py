@@ -103,6 +103,8 @@ class _Recorder:
         self.qp_solve_time = z(n)
         self.base_residual = z(n)
         self.tau_clamped = z(n, dtype=np.int64)
+        self.rho_min = z(n)
+        self.friction_ratio = z(n)
         self.qp_forces = z((n, 8, 3))
         self.mj_forces = z((n, 8, 3))
         self.contact_points = z((n, 8, 3))
@@ -145,7 +147,7 @@ def run_trial(
     momentum_err = 0.0
     max_foot_rot = 0.0
     max_slip = 0.0
-    for k in range(n_ticks):
+    for _ in range(n_ticks):
         d = sim.data
         t = float(d.time)
         q = robot.q_pin(d.qpos)
@@ -196,6 +198,8 @@ def run_trial(
         rec.qp_solve_time[i] = sol.solve_time_s
         rec.base_residual[i] = sol.base_residual
         rec.tau_clamped[i] = sol.tau_clamped
+        rec.rho_min[i] = sol.rho.min()
+        rec.friction_ratio[i] = friction_ratio
         rec.qp_forces[i] = sol.contact_forces_n
         rec.mj_forces[i] = forces
         rec.contact_points[i] = kin.contact_points_m
@@ -213,7 +217,6 @@ def run_trial(
             break
         tau_hold = sol.tau_nm
         sim.step(tau_hold)
-        del friction_ratio
     sim_s = float(sim.data.time)
     n = rec.n
     recovered = False
@@ -225,11 +228,6 @@ def run_trial(
     law = ctrl.height_law
     bang_up = getattr(law, "bang_up_s", None)
     bang_down = getattr(law, "bang_down_s", None)
-    mjf = rec.trimmed("mj_forces")
-    fn = mjf[..., 2]
-    ft = np.hypot(mjf[..., 0], mjf[..., 1])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(fn > 1e-6, ft / (fn * _floor_friction(robot)), 0.0)
     impulse = 0.0 if push is None else float(np.linalg.norm(push_vec)) * push.duration_s
     com = rec.trimmed("com")
     result_kwargs: dict[str, Any] = dict(
@@ -250,8 +248,8 @@ def run_trial(
         min_com_height_m=float(com[:, 2].min()) if n else 0.0,
         bang_up_s=bang_up,
         bang_down_s=bang_down,
-        max_friction_ratio=float(ratio.max()) if n else 0.0,
-        min_rho=float(ctrl.wbc.qp.results.x[robot.nv:].min()),
+        max_friction_ratio=float(rec.trimmed("friction_ratio").max()) if n else 0.0,
+        min_rho=float(rec.trimmed("rho_min").min()) if n else 0.0,
         max_base_residual=float(rec.trimmed("base_residual").max()) if n else 0.0,
         max_momentum_error_rel=momentum_err,
         tau_clamped_ticks=int(np.count_nonzero(rec.trimmed("tau_clamped"))),
@@ -269,10 +267,6 @@ def run_trial(
         write_trial_recording(path, scenario, robot, rec, result_kwargs)
     result_kwargs["wall_s"] = time.perf_counter() - wall0
     return TrialResult(**result_kwargs)
-
-
-def _floor_friction(robot: RobotModel) -> float:
-    return float(robot.mj_model.geom_friction[robot.mj_floor_geom_id, 0])
 
 
 def load_scenario_mapping(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> dict:

@@ -15,6 +15,7 @@ another equilibrium).
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -93,7 +94,9 @@ class StandingController:
         self.height_law.reset()
 
     def tick(self, t_s: float, q: np.ndarray, v: np.ndarray, *, measure: bool = False) -> TickOutput:
+        t0 = time.perf_counter() if measure else 0.0
         kin = self.wbc.update_kinematics(q, v)
+        t1 = time.perf_counter() if measure else 0.0
         polygon = SupportPolygon.from_points(kin.contact_points_m[:, :2])
         c, cd = kin.com_m, kin.com_vel_mps
         xi = icp(c[:2], cd[:2], c[2])
@@ -107,5 +110,9 @@ class StandingController:
             c[:2], icp_cmd.cop_desired_xy_m, float(c[2]), self.mass, ldot_z, GRAVITY
         )
         ldot[2] = ldot_z
+        t2 = time.perf_counter() if measure else 0.0
         sol = self.wbc.solve(ldot, measure=measure)
+        if measure:
+            sol.timings_s["pinocchio"] = t1 - t0
+            sol.timings_s["icp_height"] = t2 - t1
         return TickOutput(sol.tau_nm, kin, icp_cmd, height, ldot, sol, polygon)

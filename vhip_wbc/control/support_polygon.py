@@ -13,20 +13,22 @@ import numpy as np
 
 def convex_hull(points_xy: np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull (Andrew's monotone chain) of (k, 2) points."""
-    pts = np.unique(np.asarray(points_xy, dtype=float).reshape(-1, 2), axis=0)
+    arr = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+    arr = arr[np.lexsort((arr[:, 1], arr[:, 0]))]
+    pts = [(float(x), float(y)) for x, y in arr]
     if len(pts) <= 2:
-        return pts
+        return arr
 
-    def cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    def cross(o: tuple, a: tuple, b: tuple) -> float:
         return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
-    lower: list[np.ndarray] = []
+    lower: list[tuple] = []
     for p in pts:
         while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
             lower.pop()
         lower.append(p)
-    upper: list[np.ndarray] = []
-    for p in pts[::-1]:
+    upper: list[tuple] = []
+    for p in reversed(pts):
         while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
             upper.pop()
         upper.append(p)
@@ -47,16 +49,24 @@ class SupportPolygon:
     def centroid_xy(self) -> np.ndarray:
         return self.vertices_xy.mean(axis=0)
 
+    def _edges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        a = self.vertices_xy
+        b = np.concatenate([a[1:], a[:1]])
+        e = b - a
+        n = np.stack([e[:, 1], -e[:, 0]], axis=1)  # outward normals of a CCW polygon
+        n /= np.sqrt((n * n).sum(axis=1))[:, None]
+        return a, e, n
+
     def signed_distance(self, p_xy: np.ndarray) -> float:
         """Distance from ``p_xy`` to the boundary, positive inside, negative outside (m)."""
-        v = self.vertices_xy
-        e = np.roll(v, -1, axis=0) - v
-        n = np.stack([e[:, 1], -e[:, 0]], axis=1)  # outward normals (CCW polygon)
-        n /= np.linalg.norm(n, axis=1, keepdims=True)
-        d = np.einsum("ij,ij->i", np.asarray(p_xy) - v, n)  # >0 outside of edge line
-        if np.all(d <= 0):
+        a, e, n = self._edges()
+        rel = np.asarray(p_xy, dtype=float) - a
+        d = (rel * n).sum(axis=1)  # > 0: outside the edge's line
+        if d.max() <= 0.0:
             return float(-d.max())
-        return -float(np.min([_segment_distance(p_xy, a, b) for a, b in zip(v, v + e)]))
+        t = np.clip((rel * e).sum(axis=1) / (e * e).sum(axis=1), 0.0, 1.0)
+        gap = rel - t[:, None] * e
+        return -float(np.sqrt((gap * gap).sum(axis=1)).min())
 
     def clamp(self, p_xy: np.ndarray, margin_m: float = 0.0) -> tuple[np.ndarray, bool]:
         """Closest point of the polygon (shrunk by ``margin_m``) to ``p_xy``.
@@ -67,31 +77,20 @@ class SupportPolygon:
         p = np.asarray(p_xy, dtype=float)
         if self.signed_distance(p) >= margin_m:
             return p.copy(), False
-        v = self.vertices_xy
+        poly = self
         if margin_m > 0.0:
             c = self.centroid_xy
-            v = c + (v - c) * _shrink_factor(v, c, margin_m)
-        best, best_d = v[0], np.inf
-        for a, b in zip(v, np.roll(v, -1, axis=0)):
-            q = _closest_on_segment(p, a, b)
-            d = float(np.hypot(*(q - p)))
-            if d < best_d:
-                best, best_d = q, d
-        return best, True
+            poly = SupportPolygon(c + (self.vertices_xy - c) * _shrink_factor(self.vertices_xy, c, margin_m))
+        a, e, _ = poly._edges()
+        rel = p - a
+        t = np.clip((rel * e).sum(axis=1) / (e * e).sum(axis=1), 0.0, 1.0)
+        q = a + t[:, None] * e
+        gap = q - p
+        k = int(np.argmin((gap * gap).sum(axis=1)))
+        return q[k], True
 
 
 def _shrink_factor(v: np.ndarray, c: np.ndarray, margin: float) -> float:
     poly = SupportPolygon(v)
     inner = poly.signed_distance(c)
     return max(0.0, (inner - margin) / inner) if inner > 0 else 0.0
-
-
-def _closest_on_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ab = b - a
-    t = float(np.clip(np.dot(p - a, ab) / max(np.dot(ab, ab), 1e-18), 0.0, 1.0))
-    return a + t * ab
-
-
-def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    q = _closest_on_segment(np.asarray(p, dtype=float), a, b)
-    return float(np.hypot(*(q - p)))

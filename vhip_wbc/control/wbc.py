@@ -192,6 +192,7 @@ class WholeBodyController:
         reg[nv:] = p.rho_weight + self.rho_rate_w
         self.reg_diag = np.diag(reg)
         # equality: [A | -Q] x = W_g - Ȧ q̇
+        self._Q = np.zeros((6, self.n_rho))
         self.A_eq = np.zeros((6, n))
         self.b_eq = np.zeros(6)
         # box: joint accelerations and ρ
@@ -283,7 +284,9 @@ class WholeBodyController:
             feet_rot[i] = m.rotation
             pts[4 * i : 4 * i + 4] = m.translation + self.contact_in_foot @ m.rotation.T
         com = data.com[0].copy()
-        vcom = data.hg.linear / self.mass
+        # CoM velocity from the centroidal momentum, l = (A v)_lin = m ċ (Eq. 2-15);
+        # data.hg is not filled by computeCentroidalMapTimeVariation's Python binding.
+        vcom = (data.Ag[:3] @ v) / self.mass
         self.kin = Kinematics(com, vcom.copy(), pts, feet_pos, feet_rot)
         return self.kin
 
@@ -301,10 +304,13 @@ class WholeBodyController:
         J, b = self.J, self.b
         com = kin.com_m
         # --- Q: contact-point basis vectors and their moments about the CoM
-        rel = kin.contact_points_m - com  # (8, 3)
+        r = np.repeat(kin.contact_points_m - com, N_BASIS, axis=0)  # (32, 3)
         lin = self.basis_rows  # (32, 3)
-        ang = np.cross(np.repeat(rel, N_BASIS, axis=0), lin)  # (32, 3)
-        Q = np.vstack([lin.T, ang.T])  # (6, 32)
+        Q = self._Q
+        Q[:3] = lin.T
+        Q[3] = r[:, 1] * lin[:, 2] - r[:, 2] * lin[:, 1]  # (r × β), per column
+        Q[4] = r[:, 2] * lin[:, 0] - r[:, 0] * lin[:, 2]
+        Q[5] = r[:, 0] * lin[:, 1] - r[:, 1] * lin[:, 0]
         # --- equality: A q̈ − Q ρ = W_g − Ȧ q̇
         self.A_eq[:, :nv] = data.Ag
         self.A_eq[:, nv:] = -Q
@@ -390,7 +396,8 @@ class WholeBodyController:
         for i, Jf in ((0, self._J_left), (1, self._J_right)):
             f = forces[4 * i : 4 * i + 4]
             r = kin.contact_points_m[4 * i : 4 * i + 4] - kin.foot_pos_m[i]
-            wrench = np.concatenate([f.sum(axis=0), np.cross(r, f).sum(axis=0)])
+            m = r[:, [1, 2, 0]] * f[:, [2, 0, 1]] - r[:, [2, 0, 1]] * f[:, [1, 2, 0]]
+            wrench = np.concatenate([f.sum(axis=0), m.sum(axis=0)])
             tau_full -= Jf.T @ wrench
         base_residual = float(np.max(np.abs(tau_full[:6])))
         tau_d = tau_full[6:]

@@ -28,7 +28,8 @@ class Simulator:
         self.push_body = int(self.model.site_bodyid[self.push_site])
         self.push_force_world = np.zeros(3)
         foot_geoms = np.concatenate(robot.mj_foot_geom_ids)
-        self.sphere_slot = {int(g): k for k, g in enumerate(foot_geoms)}  # geom -> 0..7
+        self._slot_of_geom = np.full(self.model.ngeom, -1, dtype=int)  # geom -> sphere 0..7
+        self._slot_of_geom[foot_geoms] = np.arange(len(foot_geoms))
         self.floor = robot.mj_floor_geom_id
         self._ft = np.zeros(6)
         self._torque = np.zeros(3)
@@ -66,34 +67,50 @@ class Simulator:
     def contacts(self) -> tuple[np.ndarray, np.ndarray, bool, float]:
         """Floor contact forces on the 8 foot spheres (world, N), their positions, whether
         any other geom touches the floor, and the worst friction-cone ratio |f_t|/(μ f_n).
+
+        Vectorized over contacts; for MuJoCo's pyramidal cone with condim 3 the contact-frame
+        force is decoded from the 4 pyramid-edge multipliers as ``mj_contactForce`` does
+        (f_n = Σ f_k, f_t,j = μ_j (f_2j − f_2j+1)); other cones go through ``mj_contactForce``.
         """
         m, d = self.model, self.data
         forces = np.zeros((8, 3))
         points = np.full((8, 3), np.nan)
-        other = False
-        worst = 0.0
-        for i in range(d.ncon):
-            c = d.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            if g1 != self.floor and g2 != self.floor:
-                continue
-            g = g2 if g1 == self.floor else g1
-            slot = self.sphere_slot.get(g)
-            if slot is None:
-                if c.dist < 0.0:
-                    other = True
-                continue
-            mujoco.mj_contactForce(m, d, i, self._ft)
-            frame = c.frame.reshape(3, 3)
-            f_world = frame.T @ self._ft[:3]  # force on geom2 from geom1
-            if g1 != self.floor:
-                f_world = -f_world
-            forces[slot] += f_world
-            points[slot] = c.pos
-            fn = self._ft[0]
-            if fn > 1e-9:
-                worst = max(worst, float(np.hypot(self._ft[1], self._ft[2]) / (c.friction[0] * fn)))
-        return forces, points, other, worst
+        ncon = d.ncon
+        if ncon == 0:
+            return forces, points, False, 0.0
+        con = d.contact
+        geom = con.geom[:ncon]
+        on_floor = (geom == self.floor).any(axis=1)
+        other_geom = np.where(geom[:, 0] == self.floor, geom[:, 1], geom[:, 0])
+        slot = self._slot_of_geom[other_geom]
+        body_contact = bool(np.any(on_floor & (slot < 0) & (con.dist[:ncon] < 0.0)))
+        idx = np.flatnonzero(on_floor & (slot >= 0) & (con.efc_address[:ncon] >= 0))
+        if idx.size == 0:
+            return forces, points, body_contact, 0.0
+        f_local = np.empty((idx.size, 3))
+        if m.opt.cone == 0 and np.all(con.dim[idx] == 3):  # mjCONE_PYRAMIDAL
+            adr = con.efc_address[idx]
+            e = d.efc_force[adr[:, None] + np.arange(4)]
+            mu = con.friction[idx, :2]
+            f_local[:, 0] = e.sum(axis=1)
+            f_local[:, 1] = mu[:, 0] * (e[:, 0] - e[:, 1])
+            f_local[:, 2] = mu[:, 1] * (e[:, 2] - e[:, 3])
+        else:
+            for k, i in enumerate(idx):
+                mujoco.mj_contactForce(m, d, int(i), self._ft)
+                f_local[k] = self._ft[:3]
+        frames = con.frame[idx].reshape(-1, 3, 3)  # rows: normal, tangent 1, tangent 2
+        f_world = np.einsum("kij,ki->kj", frames, f_local)  # force on geom2 from geom1
+        sign = np.where(geom[idx, 0] == self.floor, 1.0, -1.0)
+        f_world *= sign[:, None]
+        np.add.at(forces, slot[idx], f_world)
+        points[slot[idx]] = con.pos[idx]
+        fn = f_local[:, 0]
+        ft = np.hypot(f_local[:, 1], f_local[:, 2])
+        mu0 = con.friction[idx, 0]
+        ok = fn > 1e-9
+        worst = float((ft[ok] / (mu0[ok] * fn[ok])).max()) if ok.any() else 0.0
+        return forces, points, body_contact, worst
 
 
 def measured_cop(forces: np.ndarray, points: np.ndarray) -> np.ndarray:

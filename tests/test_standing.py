@@ -1,0 +1,114 @@
+"""Physics of the standing whole-body controller (issue 2).
+
+Stands and pushes run the real loop; the QP tests drive the controller at a fixed state.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from vhip_wbc.control.standing import StandingController
+from vhip_wbc.robot.model import load_robot
+from vhip_wbc.scenario import ControllerSpec, parse_scenario
+from vhip_wbc.sim.simulator import Simulator
+from vhip_wbc.trial import run_trial
+
+
+def _stand(robot: str, duration: float, push: dict | None = None, controller: str = "default"):
+    m = {"robot": robot, "motion": "standing", "controller": {"type": controller},
+         "duration_s": duration}
+    if push:
+        m["push"] = push
+    return run_trial(parse_scenario(m, source="<test>"))
+
+
+@pytest.mark.parametrize("robot", ["valkyrie_scale", "atlas_scale"])
+def test_ten_second_stand(robot):
+    r = _stand(robot, 10.0)
+    assert r.recovered and r.reason == "recovered"
+    assert r.max_com_drift_m < 1e-3
+    assert r.max_foot_slip_m < 0.5e-3
+    assert r.max_foot_rotation_deg < 0.5
+    assert r.max_friction_ratio <= 1.0 + 1e-9  # MuJoCo's forces inside its friction cones
+    assert r.min_rho >= -1e-6  # ρ ≥ ρ_min = 0 at every tick (solver tolerance)
+    assert r.tau_clamped_ticks == 0
+    assert r.max_base_residual < 1e-4  # floating-base rows of M q̈ + h − Jᵀf vanish
+
+
+def test_push_from_behind_recovered_and_fallen():
+    small = _stand("valkyrie_scale", 4.0, {"direction_deg": 0, "normalized_impulse": 0.15,
+                                           "duration_s": 0.15, "start_s": 1.0})
+    assert small.recovered, small.reason
+    assert small.impulse_ns == pytest.approx(0.15 * 127.3, rel=1e-3)
+    big = _stand("valkyrie_scale", 4.0, {"direction_deg": 0, "normalized_impulse": 0.6,
+                                         "duration_s": 0.15, "start_s": 1.0})
+    assert not big.recovered
+    assert big.reason in {"pelvis_low", "body_contact", "foot_tipped", "foot_slipped"}
+    assert big.sim_s < 4.0  # the trial ends at the fall
+
+
+def _controller_at_rest(robot_name: str = "valkyrie_scale"):
+    robot = load_robot(robot_name)
+    ctrl = StandingController(robot, ControllerSpec(), 0.002)
+    sim = Simulator(robot, 0.001, 0.002)
+    sim.reset(*robot.standing_state())
+    d = sim.data
+    q, v = robot.q_pin(d.qpos), robot.v_pin(d.qpos, d.qvel)
+    ctrl.reset(q, v)
+    return robot, ctrl, sim, q, v
+
+
+@pytest.mark.parametrize("ldot", [[30.0, -20.0, 60.0], [-50.0, 10.0, -100.0], [0.0, 40.0, 0.0]])
+def test_qp_achieves_a_static_feasible_momentum_rate(ldot):
+    robot, ctrl, _, q, v = _controller_at_rest()
+    wbc = ctrl.wbc
+    ldot = np.asarray(ldot)
+    for _ in range(20):  # warm start converges; the jerk regularization ties ticks
+        wbc.update_kinematics(q, v)
+        sol = wbc.solve(ldot)
+    achieved = sol.momentum_rate_achieved[:3]
+    assert sol.status == 0
+    assert np.linalg.norm(achieved - ldot) <= 0.05 * np.linalg.norm(ldot)
+    # the same rate follows from the contact forces: Σf + m g
+    total = sol.contact_forces_n.sum(axis=0) + np.array([0, 0, -robot.total_mass_kg * 9.81])
+    np.testing.assert_allclose(total, achieved, atol=1e-4)
+    # unilateral contacts, forces inside the QP's friction cones
+    f = sol.contact_forces_n
+    assert np.all(f[:, 2] >= -1e-9)
+    assert np.all(np.hypot(f[:, 0], f[:, 1]) <= robot.description.friction_mu * f[:, 2] + 1e-6)
+    assert sol.base_residual < 1e-4
+
+
+def test_mujoco_realizes_the_qp():
+    """After the initial settling, MuJoCo's joint accelerations equal the QP's q̈_d and its
+    contact forces equal the forces of ρ (the torques are consistent with both)."""
+    robot, ctrl, sim, _, _ = _controller_at_rest()
+    d = sim.data
+    for _ in range(150):
+        out = ctrl.tick(float(d.time), robot.q_pin(d.qpos), robot.v_pin(d.qpos, d.qvel))
+        sim.step(out.tau_nm)
+    forces, _, other, _ = sim.contacts()
+    assert not other
+    qdd = out.solution.qdd
+    assert np.max(np.abs(d.qacc[robot.mj_dof_index] - qdd[6:])) < 0.05
+    np.testing.assert_allclose(forces[:, 2], out.solution.contact_forces_n[:, 2], rtol=0.02)
+
+
+def test_controller_com_state_matches_mujoco():
+    """The CoM position and velocity the ICP law uses (Pinocchio) equal MuJoCo's, mid-push."""
+    robot, ctrl, sim, _, _ = _controller_at_rest()
+    d = sim.data
+    sim.push_force_world = np.array([150.0, 60.0, 0.0])
+    for _ in range(60):
+        out = ctrl.tick(float(d.time), robot.q_pin(d.qpos), robot.v_pin(d.qpos, d.qvel))
+        sim.step(out.tau_nm)
+    kin = ctrl.wbc.update_kinematics(robot.q_pin(d.qpos), robot.v_pin(d.qpos, d.qvel))
+    import mujoco
+
+    mujoco.mj_forward(robot.mj_model, d)
+    mujoco.mj_subtreeVel(robot.mj_model, d)
+    root = 1
+    np.testing.assert_allclose(kin.com_m, d.subtree_com[root], atol=1e-10)
+    np.testing.assert_allclose(kin.com_vel_mps, d.subtree_linvel[root], atol=1e-10)
+    assert np.linalg.norm(kin.com_vel_mps[:2]) > 0.02  # the push is moving the CoM

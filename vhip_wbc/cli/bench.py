@@ -1,0 +1,43 @@
+"""``vhip-wbc bench``: control-tick breakdown and closed-loop real-time factor."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "bench",
+        help="time the 500 Hz control tick and the closed loop",
+        description=(
+            "Time an unpushed stand: per-tick breakdown (state conversion, Pinocchio, ICP and "
+            "height law, QP build, QP solve, inverse dynamics, mj_step, contact read-out) as "
+            "median and p99, and the closed-loop real-time factor (sim time / wall time of the "
+            "real trial loop, median of --repeats runs). Run it on an idle machine."
+        ),
+        epilog="example: vhip-wbc bench --robot valkyrie_scale --json",
+    )
+    p.add_argument("--robot", default="valkyrie_scale", help="robot folder under robots/")
+    p.add_argument("--duration", type=float, default=4.0, help="simulated seconds per run (4)")
+    p.add_argument("--repeats", type=int, default=3, help="closed-loop runs for the median (3)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from vhip_wbc.bench import run_benchmark
+    from vhip_wbc.robot.description import load_description
+
+    load_description(args.robot)  # RobotError (exit 2) for an unknown robot
+    res = run_benchmark(args.robot, args.duration, args.repeats)
+    if args.json:
+        print(json.dumps(res))
+        return 0
+    print(f"robot {res['robot']}: {res['ticks']} ticks")
+    print(f"control tick  median {res['tick_median_ms']:.3f} ms   p99 {res['tick_p99_ms']:.3f} ms")
+    for k, v in res["breakdown_ms"].items():
+        print(f"  {k:<17} median {v['median']:.3f} ms   p99 {v['p99']:.3f} ms")
+    print(f"closed loop: {res['realtime_factor']:.2f}x real time "
+          f"(trial wall {res['trial_wall_s_median']:.2f} s for {res['sim_s']:.1f} s)")
+    return 0

@@ -1,0 +1,56 @@
+"""``vhip-wbc trial SCENARIO.yaml``: run one push trial."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+EPILOG = """\
+examples:
+  vhip-wbc trial scenarios/valkyrie_rear_default.yaml
+  vhip-wbc trial scenarios/valkyrie_rear_default.yaml --set push.normalized_impulse=0.25 --json
+  vhip-wbc trial scenarios/valkyrie_rear_vertical.yaml --out runs/ --json
+
+The scenario's push is a constant horizontal force at the chest push point:
+direction_deg 0 = from behind, 90 = from the robot's right, 180 = front, 270 = left;
+normalized_impulse in m/s is ∫F dt / robot mass (thesis Eq. 5-7).
+A trial falls when the pelvis drops below the robot's limit, a body other than a foot
+touches the floor, or a foot tips (>15°) or slides (>5 cm); it is recovered when it did
+not fall and ends at rest with the ICP inside the support polygon.
+"""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "trial",
+        help="run one push trial from a scenario YAML",
+        description="Simulate one scenario (MuJoCo, 500 Hz whole-body QP) and report the outcome.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("scenario", type=Path, help="scenario YAML file")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
+                   help="override a scenario value, e.g. --set push.direction_deg=90 (repeatable)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="write the trial's MCAP log into this folder (default: runs/)")
+    p.add_argument("--no-log", action="store_true", help="do not write an MCAP log")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from vhip_wbc.scenario import load_scenario
+    from vhip_wbc.trial import run_trial
+
+    scenario = load_scenario(args.scenario, args.overrides)
+    result = run_trial(scenario, out_dir=args.out, log=not args.no_log).to_dict()
+    if args.json:
+        print(json.dumps(result))
+    else:
+        width = max(len(k) for k in result)
+        for k, v in result.items():
+            if isinstance(v, float):
+                v = f"{v:.6g}"
+            print(f"{k:<{width}}  {v}")
+    return 0
