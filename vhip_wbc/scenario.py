@@ -18,6 +18,15 @@ Example::
       normalized_impulse: 0.2  # m/s = ∫F dt / m (Eq. 5-7); or impulse_ns, or force_n
       duration_s: 0.15
       start_s: 1.0
+
+Walking (``motion: walking``, thesis chapter 6; ``duration_s`` defaults to the plan's
+end plus 1 s)::
+
+    motion: walking
+    walking: {steps: 10, step_length_m: 0.5, step_width_m: 0.25,
+              single_support_s: 0.6, double_support_s: 0.25}
+    push: {direction_deg: 0, normalized_impulse: 0.1, duration_s: 0.03,
+           step: 2, support_fraction: 0.0}   # single support 2, at Δ_push,SS = 0
 """
 
 from __future__ import annotations
@@ -34,7 +43,7 @@ import yaml
 from vhip_wbc.exceptions import ScenarioError
 
 CONTROLLER_TYPES = ("default", "vertical_motion")
-MOTIONS = ("standing",)
+MOTIONS = ("standing", "walking")
 
 
 @dataclass(frozen=True)
@@ -51,6 +60,8 @@ class PushSpec:
     normalized_impulse: float | None = None
     impulse_ns: float | None = None
     force_n: float | None = None
+    step: int | None = None
+    support_fraction: float | None = None
 
     def force_magnitude_n(self, mass_kg: float) -> float:
         if self.force_n is not None:
@@ -85,6 +96,39 @@ class ControllerSpec:
 
 
 @dataclass(frozen=True)
+class WalkingSpec:
+    """``motion: walking`` parameters (thesis Table 6-1 defaults, section 6-3-1).
+
+    ``com_height_m`` None: the walking controller plans it for kinematic reach.
+    ``cmp_outside_polygon_m``: how far r_cmp,d may leave the support polygon (Fig. 6-7).
+    ``phi_max_rad``/``delta_min_m``: the section 6-2-3 thresholds (φ in (−φ_max, φ_max)).
+    """
+
+    steps: int = 10
+    step_length_m: float = 0.5
+    step_width_m: float = 0.25
+    single_support_s: float = 0.6
+    double_support_s: float = 0.25
+    swing_height_m: float = 0.1
+    com_height_m: float | None = None
+    cmp_outside_polygon_m: float = 0.0
+    phi_max_rad: float = 0.85
+    delta_min_m: float = 0.04
+
+    #: fixed parts of the walking timeline (s), see vhip_wbc.walking.state_machine
+    HOLD_S = 0.5
+    INITIAL_TRANSFER_S = 1.0
+    FINAL_TRANSFER_S = 1.0
+    SETTLE_S = 1.0
+
+    def single_start_s(self, k: int) -> float:
+        return self.HOLD_S + self.INITIAL_TRANSFER_S + k * (self.single_support_s + self.double_support_s)
+
+    def plan_end_s(self) -> float:
+        return self.single_start_s(self.steps - 1) + self.single_support_s + self.FINAL_TRANSFER_S
+
+
+@dataclass(frozen=True)
 class Scenario:
     robot: str
     motion: str
@@ -95,6 +139,7 @@ class Scenario:
     control_dt_s: float
     source: str
     mapping: Mapping[str, Any]
+    walking: WalkingSpec | None = None
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(_plain(self.mapping), sort_keys=False)
@@ -193,10 +238,34 @@ class _Reader:
             )
 
 
-def _parse_push(r: _Reader) -> PushSpec:
+def _parse_push(r: _Reader, walking: WalkingSpec | None = None) -> PushSpec:
     direction = r.number("direction_deg", required=True, lo=0.0, hi=360.0, hi_open=True)
-    duration = r.number("duration_s", 0.15, lo=0.0, hi=2.0, lo_open=True)
-    start = r.number("start_s", 1.0, lo=0.0)
+    duration = r.number("duration_s", 0.15 if walking is None else 0.03, lo=0.0, hi=2.0,
+                        lo_open=True)
+    step = fraction = None
+    if walking is None:
+        start = r.number("start_s", 1.0, lo=0.0)
+    else:  # thesis 6-3-1: in single support ``step``, at fraction Δ_push,SS of it
+        step_v = r.mapping.get("step", 0)
+        if isinstance(step_v, bool) or not isinstance(step_v, int):
+            raise r.error("step", f"expected an integer single-support index, got {step_v!r}")
+        r.used.add("step")
+        last = walking.steps - 5
+        if last < 0:
+            raise r.error(
+                "step",
+                f"walking.steps = {walking.steps} leaves no single support with the four "
+                "further steps that recovery needs; use walking.steps >= 5",
+            )
+        if not 0 <= step_v <= last:
+            raise r.error(
+                "step",
+                f"expected an integer in [0, {last}] (walking.steps = {walking.steps}; "
+                f"recovery needs four more steps after the pushed one), got {step_v!r}",
+            )
+        step = step_v
+        fraction = r.number("support_fraction", 0.0, lo=0.0, hi=1.0)
+        start = walking.single_start_s(step) + fraction * walking.single_support_s
     kind = r.choice("kind", ("force",), default="force")
     del kind
     given = {
@@ -212,7 +281,8 @@ def _parse_push(r: _Reader) -> PushSpec:
             field=r.prefix,
         )
     r.finish()
-    return PushSpec(direction_deg=direction, duration_s=duration, start_s=start, **given)
+    return PushSpec(direction_deg=direction, duration_s=duration, start_s=start, step=step,
+                    support_fraction=fraction, **given)
 
 
 def _parse_controller(r: _Reader | None, source: str) -> ControllerSpec:
@@ -234,6 +304,29 @@ def _parse_controller(r: _Reader | None, source: str) -> ControllerSpec:
     return spec
 
 
+def _parse_walking(r: _Reader | None) -> WalkingSpec:
+    if r is None:
+        return WalkingSpec()
+    steps_v = r.mapping.get("steps", 10)
+    r.used.add("steps")
+    if isinstance(steps_v, bool) or not isinstance(steps_v, int) or not 1 <= steps_v <= 200:
+        raise r.error("steps", f"expected an integer in [1, 200], got {steps_v!r}")
+    spec = WalkingSpec(
+        steps=steps_v,
+        step_length_m=r.number("step_length_m", 0.5, lo=0.0, hi=2.0, lo_open=True),
+        step_width_m=r.number("step_width_m", 0.25, lo=0.0, hi=1.0, lo_open=True),
+        single_support_s=r.number("single_support_s", 0.6, lo=0.0, hi=10.0, lo_open=True),
+        double_support_s=r.number("double_support_s", 0.25, lo=0.0, hi=10.0, lo_open=True),
+        swing_height_m=r.number("swing_height_m", 0.1, lo=0.0, hi=0.5, lo_open=True),
+        com_height_m=r.number("com_height_m", lo=0.0, lo_open=True),
+        cmp_outside_polygon_m=r.number("cmp_outside_polygon_m", 0.0, lo=0.0, hi=0.5),
+        phi_max_rad=r.number("phi_max_rad", 0.85, lo=0.0, hi=math.pi / 2, lo_open=True),
+        delta_min_m=r.number("delta_min_m", 0.04, lo=0.0),
+    )
+    r.finish()
+    return spec
+
+
 def parse_scenario(mapping: Mapping[str, Any], source: str = "<scenario>") -> Scenario:
     """Validate a scenario mapping into a :class:`Scenario` (Raises ScenarioError)."""
     r = _Reader(mapping, "", source)
@@ -241,8 +334,19 @@ def parse_scenario(mapping: Mapping[str, Any], source: str = "<scenario>") -> Sc
     motion = r.choice("motion", MOTIONS, default="standing")
     controller = _parse_controller(r.sub("controller"), source)
     duration = r.number("duration_s", 4.0, lo=0.0, hi=600.0, lo_open=True)
+    walking = None
+    if motion == "walking":
+        walking = _parse_walking(r.sub("walking"))
+        needed = walking.plan_end_s() + walking.SETTLE_S
+        if "duration_s" not in mapping or mapping["duration_s"] is None:
+            duration = needed
+        elif duration < needed:
+            raise ScenarioError(
+                f"the walking plan needs at least {needed:g} s, got {duration:g}",
+                source=source, field="duration_s",
+            )
     push_r = r.sub("push")
-    push = _parse_push(push_r) if push_r is not None else None
+    push = _parse_push(push_r, walking) if push_r is not None else None
     sim_r = r.sub("sim")
     physics_dt, control_dt = 0.001, 0.002
     if sim_r is not None:
@@ -274,6 +378,7 @@ def parse_scenario(mapping: Mapping[str, Any], source: str = "<scenario>") -> Sc
         control_dt_s=control_dt,
         source=source,
         mapping=copy.deepcopy(dict(mapping)),
+        walking=walking,
     )
 
 
