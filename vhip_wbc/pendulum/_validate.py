@@ -47,16 +47,12 @@ def non_negative(name: str, value: float, unit: str) -> float:
 def below(name: str, value: float, other_name: str, other: float, unit: str) -> float:
     number = finite(name, value)
     if not number < other:
-        raise PendulumInputError(
-            f"{name}: must be below {other_name} ({fmt(other)} {unit}), got {fmt(number)}"
-        )
+        raise PendulumInputError(f"{name}: must be below {other_name} ({fmt(other)} {unit}), got {fmt(number)}")
     return number
 
 
 def above(name: str, value: float, other_name: str, other: float, unit: str) -> float:
     number = finite(name, value)
     if not number > other:
-        raise PendulumInputError(
-            f"{name}: must be above {other_name} ({fmt(other)} {unit}), got {fmt(number)}"
-        )
+        raise PendulumInputError(f"{name}: must be above {other_name} ({fmt(other)} {unit}), got {fmt(number)}")
     return number

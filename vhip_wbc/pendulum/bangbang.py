@@ -92,9 +92,7 @@ class BangBangProfile:
         return g / self.z_bound
 
 
-def bangbang_profile(
-    z0: float, z_bound: float, zdd_c: float, g: float = G_DEFAULT
-) -> BangBangProfile:
+def bangbang_profile(z0: float, z_bound: float, zdd_c: float, g: float = G_DEFAULT) -> BangBangProfile:
     """The bang-bang profile from z0 (ż0 = 0) to rest at z_bound with bang magnitude z̈_c.
 
     Raises :class:`PendulumInputError` for non-positive heights, z_bound = z0 or a
@@ -126,9 +124,7 @@ def _check_velocity(xd0: float) -> float:
 @lru_cache(maxsize=4096)
 def _cached_gain(z0: float, z_bound: float, zdd_c: float, g: float, steps: int) -> float:
     profile = bangbang_profile(z0, z_bound, zdd_c, g)
-    phase1 = transition_matrix(
-        _phase_stiffness(profile.z0, 0.0, profile.zdd_first, g), 0.0, profile.t1, steps
-    )
+    phase1 = transition_matrix(_phase_stiffness(profile.z0, 0.0, profile.zdd_first, g), 0.0, profile.t1, steps)
     phase2 = transition_matrix(
         _phase_stiffness(profile.z_switch, profile.zd_switch, profile.zdd_second, g),
         0.0,
@@ -152,9 +148,7 @@ def capture_gain(z0: float, z_bound: float, zdd_c: float, g: float = G_DEFAULT) 
     return _cached_gain(float(z0), float(z_bound), float(zdd_c), float(g), STEPS_PER_BANG)
 
 
-def capture_position(
-    z0: float, z_bound: float, zdd_c: float, xd0: float, g: float = G_DEFAULT
-) -> float:
+def capture_position(z0: float, z_bound: float, zdd_c: float, xd0: float, g: float = G_DEFAULT) -> float:
     """Force-constrained capture position x_cp in m (section 3-3), fast method.
 
     ``z_bound`` above ``z0``: first bang up towards z_max; below: first bang down towards
@@ -164,9 +158,7 @@ def capture_position(
     return capture_gain(z0, z_bound, zdd_c, g) * _check_velocity(xd0)
 
 
-def capture_velocity(
-    z0: float, z_bound: float, zdd_c: float, x0: float, g: float = G_DEFAULT
-) -> float:
+def capture_velocity(z0: float, z_bound: float, zdd_c: float, x0: float, g: float = G_DEFAULT) -> float:
     """Capture velocity in m/s: the ẋ0 whose force-constrained capture position is ``x0``.
 
     The inverse problem of Fig. 3-4 (right). ``x0`` is the distance behind the base (m, > 0).
@@ -201,9 +193,7 @@ def _rk4_path(profile: BangBangProfile, x0: float, xd0: float, g: float, dt: flo
             yield ta + h, x, v
 
 
-def _trial(
-    profile: BangBangProfile, x0: float, xd0: float, g: float, dt: float, t_max: float
-) -> int:
+def _trial(profile: BangBangProfile, x0: float, xd0: float, g: float, dt: float, t_max: float) -> int:
     """+1: the mass crossed the base; −1: it stopped (ẋ = 0) behind it; 0: neither by t_max."""
     for _, x, v in _rk4_path(profile, x0, xd0, g, dt, t_max):
         if x >= 0.0:

@@ -47,9 +47,7 @@ def impact_capture_point(z0: float, xd0: float, zd0: float, g: float = G_DEFAULT
     zd0 = check.finite("zd0", zd0)
     limit = math.sqrt(z0 * g)
     if zd0 >= limit:
-        raise PendulumInputError(
-            f"zd0: must be below √(z0·g) ({limit:.4g} m/s), got {check.fmt(zd0)}"
-        )
+        raise PendulumInputError(f"zd0: must be below √(z0·g) ({limit:.4g} m/s), got {check.fmt(zd0)}")
     return z0 * xd0 / (limit - zd0)
 
 
@@ -109,9 +107,7 @@ class HeightBounds:
         }
 
 
-def height_bounds(
-    z0: float, z_min: float, z_max: float, xd0: float, g: float = G_DEFAULT
-) -> HeightBounds:
+def height_bounds(z0: float, z_min: float, z_max: float, xd0: float, g: float = G_DEFAULT) -> HeightBounds:
     """The height-constrained capture region [x_cp,zmax, x_cp,zmin] with its references."""
     return HeightBounds(
         lip=lip_capture_point(check.positive("z0", z0, "m"), check.positive("xd0", xd0, "m/s"), g),

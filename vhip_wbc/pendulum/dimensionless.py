@@ -37,16 +37,12 @@ def vertical_acceleration(zdd: float, g: float = 9.81) -> float:
 
 def inertia(inertia_kgm2: float, mass_kg: float, z0: float) -> float:
     """I'_y = I_y/(m z0²) (Eq. 3-34)."""
-    return float(inertia_kgm2) / (
-        check.positive("mass_kg", mass_kg, "kg") * check.positive("z0", z0, "m") ** 2
-    )
+    return float(inertia_kgm2) / (check.positive("mass_kg", mass_kg, "kg") * check.positive("z0", z0, "m") ** 2)
 
 
 def torque(torque_nm: float, mass_kg: float, z0: float, g: float = 9.81) -> float:
     """τ'_y = τ_y/(m g z0) (Eq. 3-34); equal to the CMP offset δx'_cmp (Eq. 3-36)."""
-    return float(torque_nm) / (
-        check.positive("mass_kg", mass_kg, "kg") * g * check.positive("z0", z0, "m")
-    )
+    return float(torque_nm) / (check.positive("mass_kg", mass_kg, "kg") * g * check.positive("z0", z0, "m"))
 
 
 def cmp_position(cop_x: float, cmp_offset_x: float, z0: float) -> float:

@@ -59,9 +59,7 @@ def ordered_product(step_matrices: np.ndarray) -> np.ndarray:
     return stack[0]
 
 
-def transition_matrix(
-    stiffness: Stiffness, t_start: float, t_end: float, n_steps: int
-) -> np.ndarray:
+def transition_matrix(stiffness: Stiffness, t_start: float, t_end: float, n_steps: int) -> np.ndarray:
     """Transition matrix Φ(t_end, t_start) of ẍ = k(t)·x by n_steps of RK4.
 
     ``stiffness`` maps an array of times (s) to k = (g + z̈)/z (1/s²).

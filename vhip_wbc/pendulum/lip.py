@@ -44,9 +44,7 @@ def instantaneous_capture_point(
     return np.asarray(com_xy, dtype=float) + np.asarray(com_velocity_xy, dtype=float) / omega
 
 
-def icp_velocity(
-    icp_xy: np.ndarray, reference_point_xy: np.ndarray, z0: float, g: float = G_DEFAULT
-) -> np.ndarray:
+def icp_velocity(icp_xy: np.ndarray, reference_point_xy: np.ndarray, z0: float, g: float = G_DEFAULT) -> np.ndarray:
     """ICP dynamics ξ̇ = √(g/z0)·(ξ − r) in m/s (Eq. 2-10); r is the CMP (or CoP)."""
     omega = natural_frequency(z0, g)
     return omega * (np.asarray(icp_xy, dtype=float) - np.asarray(reference_point_xy, dtype=float))

@@ -73,9 +73,7 @@ class CubicTrajectory:
     def horizontal_velocity(self, x: np.ndarray) -> np.ndarray:
         """ẋ(x) in m/s from energy conservation (Eq. 2-20); NaN where ẋ² < 0."""
         x = np.asarray(x, dtype=float)
-        potential = self.g * x**2 * self.height(x) - 3.0 * self.g * _moment_integral(
-            self.coefficients, x
-        )
+        potential = self.g * x**2 * self.height(x) - 3.0 * self.g * _moment_integral(self.coefficients, x)
         fbar = self.height(x) - self.slope(x) * x
         squared = 2.0 * (self.energy() - potential) / fbar**2
         return np.sqrt(np.where(squared >= 0.0, squared, np.nan))
@@ -105,19 +103,13 @@ def vhip_orbital_energy(
     c0, c1, c2, c3 = (float(v) for v in coefficients)
     f = c0 + x * (c1 + x * (c2 + x * c3))
     fbar = f - (c1 + x * (2.0 * c2 + 3.0 * c3 * x)) * x
-    return (
-        0.5 * xd**2 * fbar**2
-        + g * x**2 * f
-        - 3.0 * g * float(_moment_integral((c0, c1, c2, c3), x))
-    )
+    return 0.5 * xd**2 * fbar**2 + g * x**2 * f - 3.0 * g * float(_moment_integral((c0, c1, c2, c3), x))
 
 
 def _check_state(x0: float, xd0: float, z0: float, g: float) -> tuple[float, float, float, float]:
     x0 = check.finite("x0", x0)
     if x0 >= 0.0:
-        raise PendulumInputError(
-            f"x0: must be negative (m, CoM behind the base), got {check.fmt(x0)}"
-        )
+        raise PendulumInputError(f"x0: must be negative (m, CoM behind the base), got {check.fmt(x0)}")
     return (
         x0,
         check.positive("xd0", xd0, "m/s"),
@@ -126,9 +118,7 @@ def _check_state(x0: float, xd0: float, z0: float, g: float) -> tuple[float, flo
     )
 
 
-def _constraint_system(
-    x0: float, xd0: float, z0: float, zd0: float, final: str, g: float
-) -> np.ndarray:
+def _constraint_system(x0: float, xd0: float, z0: float, zd0: float, final: str, g: float) -> np.ndarray:
     """The constraint matrix A of Eq. 4-2 (final="height") or Eq. 4-8 (final="gradient")."""
     if final not in FINAL_CONDITIONS:
         raise PendulumInputError(f"final: must be one of {FINAL_CONDITIONS}, got {final!r}")
@@ -172,9 +162,7 @@ def cubic_trajectory(
     xd_f = check.non_negative("xd_f", xd_f, "m/s")
     zd0 = check.finite("zd0", zd0)
     if final == "gradient" and xd_f == 0.0:
-        raise PendulumInputError(
-            "xd_f: must be positive with final='gradient' (f'(0) = ż_f/ẋ_f), got 0"
-        )
+        raise PendulumInputError("xd_f: must be positive with final='gradient' (f'(0) = ż_f/ẋ_f), got 0")
     matrix = _constraint_system(x0, xd0, z0, zd0, final, g)
     first = z_f if final == "height" else check.finite("zd_f", zd_f) / xd_f
     k = _energy_constant(x0, xd0, z0, zd0, g) - 0.5 * z_f**2 * xd_f**2
@@ -194,9 +182,7 @@ def final_velocity_lip(x0: float, xd0: float, z0: float, g: float = G_DEFAULT) -
     return math.sqrt(squared)
 
 
-def final_velocity_zmax(
-    x0: float, xd0: float, z0: float, z_max: float, g: float = G_DEFAULT
-) -> float:
+def final_velocity_zmax(x0: float, xd0: float, z0: float, z_max: float, g: float = G_DEFAULT) -> float:
     """ẋ_f,zmax in m/s (Eq. 4-10): final velocity after the x_cp,zmax impact + flight + LIP.
 
     Clipped at 0 when that trajectory would stop before the base.
@@ -241,24 +227,56 @@ def _leg_peak(c: list[float], x0: float, z0: float) -> float:
     return float(max(squared(np.array(candidates))))
 
 
-def _search_final_velocity(
-    x0, xd0, z0, zd0, z_f, final, zd_f, g, n, start, step, feasible, bound_name
-):
-    matrix = _constraint_system(x0, xd0, z0, zd0, final, g)
-    inverse = np.linalg.inv(matrix)
+def _inverse3(m: list[list[float]]) -> list[list[float]]:
+    """Inverse of a 3×3 matrix by cofactors (plain floats: cheaper than numpy at this size)."""
+    (a, b, c), (d, e, f), (g, h, i) = m
+    co = [
+        [e * i - f * h, c * h - b * i, b * f - c * e],
+        [f * g - d * i, a * i - c * g, c * d - a * f],
+        [d * h - e * g, b * g - a * h, a * e - b * d],
+    ]
+    det = a * co[0][0] + b * co[1][0] + c * co[2][0]
+    return [[v / det for v in row] for row in co]
+
+
+def _search_final_velocity(x0, xd0, z0, zd0, z_f, final, zd_f, g, n, start, step, feasible, bound_name):
+    """The search loop shared by Algorithms 1 and 2.
+
+    The first row of Eq. 4-2 / 4-8 fixes c0 = z_f (or c1 = ż_f/ẋ_f); the other three
+    rows form a constant 3×3 system in the remaining coefficients whose right-hand side
+    is affine in ẋ_f² (through k, Eq. 4-5), so it is inverted once, not per step.
+    """
+    if final not in FINAL_CONDITIONS:
+        raise PendulumInputError(f"final: must be one of {FINAL_CONDITIONS}, got {final!r}")
+    fixed = 0 if final == "height" else 1
+    free = [j for j in range(4) if j != fixed]
+    rows = [
+        [1.0, x0, x0**2, x0**3],
+        [0.0, 1.0, 2.0 * x0, 3.0 * x0**2],
+        [1.5 * g * x0**2, g * x0**3, 0.75 * g * x0**4, 0.6 * g * x0**5],
+    ]
+    inverse = _inverse3([[row[j] for j in free] for row in rows])
+    fixed_column = [row[fixed] for row in rows]
     k_const = _energy_constant(x0, xd0, z0, zd0, g)
-    head = z_f if final == "height" else 0.0
-    base = (inverse @ np.array([head, z0, zd0 / xd0, k_const])).tolist()
-    per_speed_sq = (inverse[:, 3] * (-0.5 * z_f**2)).tolist()  # ∂c/∂(ẋ_f²)
-    per_inverse_speed = (inverse[:, 0] * zd_f).tolist() if final == "gradient" else [0.0] * 4
+    rhs_const = [z0, zd0 / xd0, k_const]
     max_steps = 4 * n  # up to three times past ẋ_f,lip
+    (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = inverse
+    f0, f1, f2 = fixed_column
+    r0, r1, k_part = rhs_const
+    half_zf2 = 0.5 * z_f * z_f
     for i in range(max_steps + 1):
         xd_f = start + i * step
-        if xd_f <= 0.0 and final == "gradient":
-            continue
-        s = xd_f * xd_f
-        r = 1.0 / xd_f if final == "gradient" else 0.0
-        c = [base[j] + s * per_speed_sq[j] + r * per_inverse_speed[j] for j in range(4)]
+        if final == "gradient":
+            if xd_f <= 0.0:
+                continue
+            value = zd_f / xd_f
+        else:
+            value = z_f
+        b0, b1, b2 = r0 - f0 * value, r1 - f1 * value, k_part - half_zf2 * xd_f * xd_f - f2 * value
+        u = i00 * b0 + i01 * b1 + i02 * b2
+        v = i10 * b0 + i11 * b1 + i12 * b2
+        w = i20 * b0 + i21 * b1 + i22 * b2
+        c = [value, u, v, w] if fixed == 0 else [u, value, v, w]
         if feasible(c):
             return CubicTrajectory(tuple(c), x0, xd0, z0, zd0, z_f, xd_f, final, g, iterations=i)
     raise PendulumInputError(
@@ -335,9 +353,7 @@ def leg_length_constrained_trajectory(
     l_max = check.above("l_max", l_max, "the initial leg length", l_start, "m")
     z_f = check.positive("z_f", z_f, "m")
     if z_f > l_max:
-        raise PendulumInputError(
-            f"z_f: must not exceed l_max ({check.fmt(l_max)} m), got {check.fmt(z_f)}"
-        )
+        raise PendulumInputError(f"z_f: must not exceed l_max ({check.fmt(l_max)} m), got {check.fmt(z_f)}")
     n = int(check.positive("n", n, "steps"))
     high = final_velocity_lip(x0, xd0, z0, g)
     low = final_velocity_zmax(x0, xd0, z0, l_max, g)
