@@ -24,8 +24,8 @@ def synthetic_log(n_ticks: int = 2000, n_bodies: int = 25, seed: int = 0) -> Tri
     """A log shaped like a real standing-push trial (values are random)."""
     rng = np.random.default_rng(seed)
 
-    def f(*shape: int) -> np.ndarray:
-        return rng.standard_normal((n_ticks, *shape))
+    def f(*shape: int) -> np.ndarray:  # smooth random walks, like sampled trajectories
+        return np.cumsum(rng.standard_normal((n_ticks, *shape)) * 1e-3, axis=0)
 
     def i(high: int) -> np.ndarray:
         return rng.integers(0, high, n_ticks)
@@ -68,27 +68,29 @@ def main() -> None:
     log = synthetic_log(args.ticks, args.bodies)
     n_fields = sum(len(c) for c in log.channels.values())
     print(f"{args.ticks} ticks, {len(log.channels)} topics ({n_fields} fields), {args.bodies} bodies, {args.runs} runs")
-    from vhip_wbc.recording import mcap_log
-
-    write_s, read_s, encode_s = [], [], []
+    results: dict[str, list[tuple[float, float]]] = {"encode": [], "write": [], "read": []}
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "trial.mcap"
+        steps = {
+            "encode": lambda: _encode_only(log),
+            "write": lambda: write_trial_log(path, log),
+            "read": lambda: read_trial_log(path),
+        }
         for _ in range(args.runs):
-            t0 = time.perf_counter()
-            mcap_log.encode_channel_messages  # noqa: B018 - imported for the breakdown below
-            t0 = time.perf_counter()
-            write_trial_log(path, log)
-            write_s.append(time.perf_counter() - t0)
-            t0 = time.perf_counter()
-            read_trial_log(path)
-            read_s.append(time.perf_counter() - t0)
-            t0 = time.perf_counter()
-            _encode_only(log)
-            encode_s.append(time.perf_counter() - t0)
+            for name, step in steps.items():
+                w0, c0 = time.perf_counter(), time.process_time()
+                step()
+                results[name].append((time.perf_counter() - w0, time.process_time() - c0))
         size = path.stat().st_size
-    print(f"encode only (numpy wire encoding): median {statistics.median(encode_s) * 1e3:7.1f} ms")
-    print(f"write_trial_log (total):           median {statistics.median(write_s) * 1e3:7.1f} ms")
-    print(f"read_trial_log:                    median {statistics.median(read_s) * 1e3:7.1f} ms")
+    labels = {
+        "encode": "encode only (numpy wire encoding)",
+        "write": "write_trial_log (total, + fsync)",
+        "read": "read_trial_log",
+    }
+    for name, runs in results.items():
+        wall = statistics.median(r[0] for r in runs) * 1e3
+        cpu = statistics.median(r[1] for r in runs) * 1e3
+        print(f"{labels[name]:34s} median wall {wall:7.1f} ms   cpu {cpu:7.1f} ms")
     print(f"file size: {size / 1e6:.2f} MB")
 
 

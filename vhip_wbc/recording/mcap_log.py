@@ -17,7 +17,8 @@ File layout:
 * metadata record ``vhip_wbc``: ``TrialLog.metadata`` verbatim (scenario YAML, robot
   MJCF and its SHA-256, package version, result JSON — see :func:`trial_metadata`);
   record ``vhip_wbc.format``: format version, tick count, body names;
-* chunks compressed with zstd, with message indices and a summary section.
+* chunks of ~1 MB compressed with zstd (fast level -1: the float payload hardly
+  compresses, the framing does), with message indexes and a summary section.
 
 Atomicity: the file is written to ``path.with_suffix(".mcap.tmp")`` in the same folder,
 fsynced and renamed over ``path`` with :func:`os.replace`; on any exception the
@@ -314,7 +315,7 @@ def _write_mcap(stream, encoded, time_ns: np.ndarray, metadata: list[tuple[str, 
     channel_ids = np.arange(1, n_topics + 1, dtype=np.uint16)
     views = [memoryview(data) for *_, data, _ in encoded]
     offs = [offsets.tolist() for *_, offsets in encoded]
-    compressor = zstandard.ZstdCompressor(level=1)
+    compressor = zstandard.ZstdCompressor(level=-1)
     chunk_indexes = []
     for i0, i1 in zip(bounds[:-1], bounds[1:], strict=True):
         t = i1 - i0

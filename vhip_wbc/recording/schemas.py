@@ -253,7 +253,26 @@ class RowBytes:
         return self
 
     def varint(self, values: np.ndarray) -> RowBytes:
-        self._pieces.append(varint_columns(values))
+        values = np.asarray(values)
+        if values.size and values.min() >= 0 and values.max() < 0x80:  # one byte each
+            self._pieces.append((values.astype(np.uint8)[:, None], None))
+        else:
+            self._pieces.append(varint_columns(values))
+        return self
+
+    def compact(self) -> RowBytes:
+        """Merge the pieces into one (N, w) piece (cheaper to reuse many times)."""
+        if len(self._pieces) > 1:
+            matrix = np.concatenate([m for m, _ in self._pieces], axis=1)
+            if all(lens is None for _, lens in self._pieces):
+                self._pieces = [(matrix, None)]
+            else:
+                data, offsets = self.pack()
+                lens = np.diff(offsets)
+                width = int(lens.max()) if self.n else 0
+                out = np.zeros((self.n, width), dtype=np.uint8)
+                out[np.arange(width) < lens[:, None]] = np.frombuffer(data, dtype=np.uint8)
+                self._pieces = [(out, lens)]
         return self
 
     def fixed64(self, number: int, values: np.ndarray, packed: bool) -> RowBytes:
@@ -345,7 +364,7 @@ def encode_frame_transforms(
     xyzw = np.ascontiguousarray(np.asarray(quat_wxyz, dtype="<f8")[..., [1, 2, 3, 0]])
     quat[..., 1:] = xyzw.view(np.uint8).reshape(n, nb, 4, 8)
 
-    stamp = _timestamp_content(time_ns)
+    stamp = RowBytes(n).message(1, _timestamp_content(time_ns)).compact()
     parent = parent_frame.encode()
     head_vec = tag_bytes(4, WIRE_LEN) + varint_bytes(27)
     head_quat = tag_bytes(5, WIRE_LEN) + varint_bytes(36)
@@ -365,6 +384,6 @@ def encode_frame_transforms(
         transform.raw(vec[:, b].reshape(n, 27))
         transform.const(head_quat)
         transform.raw(quat[:, b].reshape(n, 36))
-        transform.message(1, stamp)
+        transform._pieces.extend(stamp._pieces)
         rows.message(1, transform)
     return rows.pack()
