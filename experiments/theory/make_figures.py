@@ -58,10 +58,11 @@ def fig_3_1() -> None:
     x_lip = pd.lip_capture_point(Z0, XD0)
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     ax.axvspan(0.0, x_bal, color="0.85", label="unilateral region $(0, x_{bal})$ (3-7)")
-    for x_cp in np.linspace(0.03, 0.97, 24) * x_bal:
-        path = _capture_cubic(x_cp, Z0)
-        if path is not None:
-            ax.plot(*path, color="k", lw=0.6)
+    for z_f in (1.0, 0.6, 0.3):  # lower final heights reach farther
+        for x_cp in np.linspace(0.03, 0.99, 30) * x_bal:
+            path = _capture_cubic(x_cp, z_f)
+            if path is not None:
+                ax.plot(*path, color="k", lw=0.5)
     ax.plot([x_lip], [Z0], "o", color="tab:red", label=f"LIPCP {x_lip:.3f} m")
     ax.plot([x_bal], [0.0], "s", color="k", label=f"$x_{{bal}}$ = {x_bal:.3f} m")
     ax.set(xlabel="x [m] (start at 0, final point above the base)", ylabel="z [m]", ylim=(0, 3.0),
