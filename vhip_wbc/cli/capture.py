@@ -28,15 +28,9 @@ _FLAGS = {
 }
 _NAME = re.compile(r"(?<![\w-])(" + "|".join(sorted(_FLAGS, key=len, reverse=True)) + r")(?![\w(])")
 
-_EPILOG_BOUNDS = (
-    "example: vhip-wbc capture bounds --z0 1.0 --zmin 0.935 --zmax 1.065 --xd0 1.0 --json"
-)
-_EPILOG_BANG = (
-    "example: vhip-wbc capture bangbang --z0 1.0 --zbound 1.065 --zdd 2.4 --xd0 1.0 --json"
-)
-_EPILOG_VEL = (
-    "example:\n  vhip-wbc capture velocity --z0 1.0 --zbound 1.065 --zdd 2.4 --x0 0.3 --json"
-)
+_EPILOG_BOUNDS = "example:\n  vhip-wbc capture bounds --z0 1.0 --zmin 0.935 --zmax 1.065 --xd0 1.0 --json"
+_EPILOG_BANG = "example:\n  vhip-wbc capture bangbang --z0 1.0 --zbound 1.065 --zdd 2.4 --xd0 1.0 --json"
+_EPILOG_VEL = "example:\n  vhip-wbc capture velocity --z0 1.0 --zbound 1.065 --zdd 2.4 --x0 0.3 --json"
 
 
 class _Formatter(argparse.HelpFormatter):
@@ -128,9 +122,7 @@ def register(subparsers) -> None:
     )
     _common(velocity)
     _bang(velocity)
-    velocity.add_argument(
-        "--x0", type=float, required=True, help="distance behind the base in m (> 0)"
-    )
+    velocity.add_argument("--x0", type=float, required=True, help="distance behind the base in m (> 0)")
     velocity.set_defaults(func=run_velocity)
 
 
