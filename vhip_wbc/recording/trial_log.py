@@ -1,0 +1,302 @@
+"""A trial's per-tick recording as an MCAP log, and back (the glue between trial and log).
+
+:func:`write_trial_recording` groups the trial loop's preallocated arrays into topics
+and writes them with :func:`~vhip_wbc.recording.mcap_log.write_trial_log`;
+:func:`read_trial_recording` reads a log back and checks that it is a *trial* log (every
+topic below present), so the replay and the plots can rely on the fields. Topics, with
+one row per 2 ms control tick (SI units; joint columns in ``joint_names`` order, the
+robot's Pinocchio joint order):
+
+==========  ========================================================================
+/state      qpos (N, nq), qvel (N, nv): MuJoCo's state (free joint first)
+/torque     desired, applied (N, n_joints) [N·m], clamped (N,) 1 if limits clamped τ
+/com        position, velocity (N, 3) [m, m/s]
+/icp        position, reference (N, 2) [m], error (N,) [m] = |ξ − ξ_r|
+/cop        desired, unclamped, measured (N, 2) [m], saturated (N,) 1 on the edge
+/polygon    vertices (N, 9, 2) [m]: closed CCW support polygon, padded by repeating the
+            first vertex; n_vertices (N,); margin (N,) [m] ICP distance, + inside
+/momentum   ldot_desired, ldot_achieved, kdot_achieved (N, 3) [N, N·m]: l̇_d and the
+            QP's [l̇; k̇] (thesis Fig. 5-3)
+/height     phase (N,) :class:`~vhip_wbc.control.height.HeightPhase`, zdd_desired
+            (N,) [m/s²], z_ref (N,) [m]
+/qp         status, iterations (N,), solve_time (N,) [s], base_residual (N,),
+            rho_min (N,) smallest contact-basis weight
+/contact    qp_forces, mj_forces, points (N, 8, 3) [N, m]: per contact point;
+            friction_ratio (N,): largest |f_t| / (μ f_n) in MuJoCo's contacts
+/push       force, point (N, 3) [N, m]: zero force outside the push window
+==========  ========================================================================
+
+Body poses: every named MuJoCo body but ``world``, world frame, quaternions w, x, y, z.
+Metadata (:data:`META_KEYS`): the scenario YAML, the robot's MJCF text and its SHA-256,
+the robot name, the joint names (JSON), z0 and z_max (m), the package version and the
+trial result (JSON).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from vhip_wbc.control.support_polygon import convex_hull
+from vhip_wbc.exceptions import LogFileError
+from vhip_wbc.recording.mcap_log import TrialLog, read_trial_log, trial_metadata, write_trial_log
+
+__all__ = [
+    "DEFAULT_RUNS_DIR",
+    "REQUIRED_FIELDS",
+    "TrialInfo",
+    "joint_column",
+    "read_trial_recording",
+    "recording_to_log",
+    "trial_info",
+    "trial_log_path",
+    "write_trial_recording",
+]
+
+DEFAULT_RUNS_DIR = Path("runs")
+POLYGON_MAX_POINTS = 9  # 8 contact points + the closing vertex
+
+#: The fields the replay and the plots read; a log without one of them is not a trial log.
+REQUIRED_FIELDS: dict[str, tuple[str, ...]] = {
+    "/state": ("qpos", "qvel"),
+    "/torque": ("desired", "applied", "clamped"),
+    "/com": ("position", "velocity"),
+    "/icp": ("position", "reference", "error"),
+    "/cop": ("desired", "unclamped", "measured", "saturated"),
+    "/polygon": ("vertices", "n_vertices", "margin"),
+    "/momentum": ("ldot_desired", "ldot_achieved", "kdot_achieved"),
+    "/height": ("phase", "zdd_desired", "z_ref"),
+    "/qp": ("status", "iterations", "solve_time", "base_residual"),
+    "/contact": ("qp_forces", "mj_forces", "points"),
+    "/push": ("force", "point"),
+}
+#: Recorder arrays logged when the trial loop records them: (topic, field, recorder name).
+_OPTIONAL = (("/qp", "rho_min", "rho_min"), ("/contact", "friction_ratio", "friction_ratio"))
+META_KEYS = ("scenario", "robot_mjcf", "robot_mjcf_sha256", "robot", "joint_names", "z0_m",
+             "z_max_m", "vhip_wbc_version", "result")
+
+
+# --------------------------------------------------------------------------------------
+# Writing
+
+
+def trial_log_path(out_dir: Path | None, scenario: Any, log_name: str | None = None) -> Path:
+    """Where a trial's log goes; creates ``out_dir`` (default ``runs/``).
+
+    Default name: ``{robot}_{controller}_{direction}deg_{i:.3f}_{hash}.mcap`` with ``i``
+    the normalized impulse (m/s, Eq. 5-7) and ``hash`` the scenario mapping's hash;
+    ``{robot}_{controller}_nopush_{hash}.mcap`` without a push.
+    """
+    folder = DEFAULT_RUNS_DIR if out_dir is None else Path(out_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    if log_name:
+        name = log_name if log_name.endswith(".mcap") else f"{log_name}.mcap"
+        return folder / name
+    from vhip_wbc.trial import scenario_hash
+
+    digest = scenario_hash(dict(_plain(scenario.mapping)))
+    stem = f"{scenario.robot}_{scenario.controller.type}"
+    push = scenario.push
+    if push is None:
+        return folder / f"{stem}_nopush_{digest}.mcap"
+    from vhip_wbc.robot.model import load_robot
+
+    mass = load_robot(scenario.robot).total_mass_kg
+    impulse = push.force_magnitude_n(mass) * push.duration_s / mass
+    return folder / f"{stem}_{push.direction_deg:g}deg_{impulse:.3f}_{digest}.mcap"
+
+
+def _plain(obj: Any) -> Any:
+    if isinstance(obj, dict) or hasattr(obj, "items"):
+        return {k: _plain(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_plain(v) for v in obj]
+    return obj
+
+
+def polygon_columns(contact_points_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Closed, padded support polygons of (N, P, 3) contact points: (N, P+1, 2), (N,)."""
+    n, p = contact_points_m.shape[:2]
+    verts = np.zeros((n, p + 1, 2))
+    counts = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        hull = convex_hull(contact_points_m[i, :, :2])
+        k = len(hull)
+        counts[i] = k
+        if k == 0:
+            continue
+        verts[i, :k] = hull
+        verts[i, k:] = hull[0]
+    return verts, counts
+
+
+def body_poses_from_qpos(m: Any, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World poses of every body, (N, nbody, 3) and (N, nbody, 4) wxyz, from ``qpos``.
+
+    Recomputed with ``mj_kinematics`` rather than taken from the recorder's ``xpos``:
+    MuJoCo fills ``data.xpos`` during the previous ``mj_step``, i.e. for the state one
+    physics step before the tick's ``qpos``; recomputing makes the poses agree with
+    every other channel of the tick (~5 µs per tick).
+    """
+    import mujoco
+
+    d = mujoco.MjData(m)
+    n = len(qpos)
+    xpos = np.empty((n, m.nbody, 3))
+    xquat = np.empty((n, m.nbody, 4))
+    for i in range(n):
+        d.qpos[:] = qpos[i]
+        mujoco.mj_kinematics(m, d)
+        xpos[i] = d.xpos
+        xquat[i] = d.xquat
+    return xpos, xquat
+
+
+def recording_to_log(scenario: Any, robot: Any, rec: Any, result: dict[str, Any]) -> TrialLog:
+    """Group the trial loop's ``_Recorder`` arrays into topics (see the module docstring)."""
+    g = rec.trimmed
+    hdot = g("hdot_achieved")
+    verts, counts = polygon_columns(g("contact_points"))
+    channels = {
+        "/state": {"qpos": g("qpos"), "qvel": g("qvel")},
+        "/torque": {"desired": g("tau_desired"), "applied": g("tau_applied"),
+                    "clamped": g("tau_clamped")},
+        "/com": {"position": g("com"), "velocity": g("com_vel")},
+        "/icp": {"position": g("icp"), "reference": g("icp_ref"), "error": g("icp_error")},
+        "/cop": {"desired": g("cop_desired"), "unclamped": g("cop_unclamped"),
+                 "measured": g("cop_measured"), "saturated": g("cop_saturated")},
+        "/polygon": {"vertices": verts, "n_vertices": counts, "margin": g("polygon_margin")},
+        "/momentum": {"ldot_desired": g("ldot_desired"), "ldot_achieved": hdot[:, :3],
+                      "kdot_achieved": hdot[:, 3:]},
+        "/height": {"phase": g("phase"), "zdd_desired": g("zdd_desired"), "z_ref": g("z_ref")},
+        "/qp": {"status": g("qp_status"), "iterations": g("qp_iterations"),
+                "solve_time": g("qp_solve_time"), "base_residual": g("base_residual")},
+        "/contact": {"qp_forces": g("qp_forces"), "mj_forces": g("mj_forces"),
+                     "points": g("contact_points")},
+        "/push": {"force": g("push_force"), "point": g("push_point")},
+    }
+    for topic, field, name in _OPTIONAL:  # recorder arrays newer than this module's table
+        if hasattr(rec, name):
+            channels[topic][field] = g(name)
+    import mujoco
+
+    m = robot.mj_model
+    xpos, xquat = body_poses_from_qpos(m, g("qpos"))
+    body_poses = {}
+    for b in range(1, m.nbody):  # body 0 is the world
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b)
+        if name:
+            body_poses[name] = (np.ascontiguousarray(xpos[:, b]), np.ascontiguousarray(xquat[:, b]))
+    desc = robot.description
+    z_max = scenario.controller.z_max_m if scenario.controller.z_max_m is not None else desc.z_max_m
+    metadata = trial_metadata(
+        scenario.to_yaml(),
+        Path(desc.mjcf_path).read_text(),
+        json.dumps(result, sort_keys=True),
+        robot=desc.name,
+        joint_names=json.dumps(list(robot.joint_names)),
+        z0_m=repr(float(desc.z0_m)),
+        z_max_m=repr(float(z_max)),
+    )
+    return TrialLog(time_s=g("t").copy(), channels=channels, body_poses=body_poses,
+                    metadata=metadata)
+
+
+def write_trial_recording(path: Path, scenario: Any, robot: Any, rec: Any,
+                          result: dict[str, Any]) -> Path:
+    """Write one trial's MCAP log atomically; returns ``path``."""
+    return write_trial_log(Path(path), recording_to_log(scenario, robot, rec, result))
+
+
+# --------------------------------------------------------------------------------------
+# Reading
+
+
+@dataclass(frozen=True)
+class TrialInfo:
+    """What a trial log's metadata says about the trial.
+
+    ``label``: a short name for legends and entity paths, e.g. ``"vertical_motion"``
+    or, with ``with_impulse``, ``"vertical_motion i=0.271"``.
+    """
+
+    robot: str
+    controller: str
+    scenario: dict[str, Any]
+    result: dict[str, Any]
+    joint_names: tuple[str, ...]
+    z0_m: float
+    z_max_m: float
+    mjcf: str
+    mjcf_sha256: str
+    normalized_impulse: float
+    push_start_s: float | None
+    direction_deg: float | None
+
+    def label(self, with_impulse: bool = False) -> str:
+        if with_impulse and self.push_start_s is not None:
+            return f"{self.controller} i={self.normalized_impulse:.3f}"
+        return self.controller
+
+
+def trial_info(log: TrialLog, source: str = "<log>") -> TrialInfo:
+    """Parse the metadata of a trial log (LogFileError naming the missing key)."""
+    meta = log.metadata
+    missing = [k for k in META_KEYS if k not in meta]
+    if missing:
+        raise LogFileError(f"not a vhip_wbc trial log: metadata lacks {', '.join(missing)}",
+                           source=source)
+    try:
+        scenario = yaml.safe_load(meta["scenario"]) or {}
+        result = json.loads(meta["result"])
+        joints = tuple(json.loads(meta["joint_names"]))
+        z0, z_max = float(meta["z0_m"]), float(meta["z_max_m"])
+    except (yaml.YAMLError, json.JSONDecodeError, TypeError, ValueError) as exc:
+        raise LogFileError(f"unreadable trial metadata ({exc})", source=source) from None
+    push = scenario.get("push") if isinstance(scenario, dict) else None
+    return TrialInfo(
+        robot=meta["robot"],
+        controller=str(result.get("controller", scenario.get("controller", {}).get("type", "?"))),
+        scenario=scenario,
+        result=result,
+        joint_names=joints,
+        z0_m=z0,
+        z_max_m=z_max,
+        mjcf=meta["robot_mjcf"],
+        mjcf_sha256=meta["robot_mjcf_sha256"],
+        normalized_impulse=float(result.get("normalized_impulse") or 0.0),
+        push_start_s=None if not push else float(push.get("start_s", 1.0)),
+        direction_deg=None if not push else float(push.get("direction_deg", math.nan)),
+    )
+
+
+def read_trial_recording(path: Path) -> TrialLog:
+    """Read a trial log; LogFileError if missing, truncated, foreign or lacking a field."""
+    log = read_trial_log(Path(path))
+    for topic, fields in REQUIRED_FIELDS.items():
+        have = log.channels.get(topic)
+        if have is None:
+            raise LogFileError(f"not a vhip_wbc trial log: no channel {topic!r}", source=str(path))
+        lacking = [f for f in fields if f not in have]
+        if lacking:
+            raise LogFileError(
+                f"not a vhip_wbc trial log: channel {topic!r} lacks {', '.join(lacking)}",
+                source=str(path))
+    if log.n_ticks == 0:
+        raise LogFileError("empty trial log (no ticks)", source=str(path))
+    trial_info(log, str(path))
+    return log
+
+
+def joint_column(log: TrialLog, joint: str, field: str = "applied") -> np.ndarray:
+    """(N,) torque [N·m] of one joint from ``/torque`` (``applied`` or ``desired``)."""
+    names = json.loads(log.metadata["joint_names"])
+    if joint not in names:
+        raise LogFileError(f"no joint {joint!r} in this log (joints: {', '.join(names)})")
+    return log.channels["/torque"][field][:, names.index(joint)]
