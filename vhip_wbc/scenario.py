@@ -136,6 +136,8 @@ class Scenario:
     duration_s: float
     push: PushSpec | None
     physics_dt_s: float
+    #: end a standing trial as "recovered" once the robot is certainly at rest (see trial.py)
+    early_stop: bool
     control_dt_s: float
     source: str
     mapping: Mapping[str, Any]
@@ -204,6 +206,13 @@ class _Reader:
             interval += ")" if hi_open or hi is None else "]"
             raise self.error(key, f"expected a number in {interval}, got {v!r}")
         return float(v)
+
+    def boolean(self, key: str, default: bool) -> bool:
+        self.used.add(key)
+        v = self.mapping.get(key, default)
+        if not isinstance(v, bool):
+            raise self.error(key, f"expected true or false, got {v!r}")
+        return v
 
     def choice(self, key: str, allowed: Iterable[str], default: str | None = None) -> str:
         self.used.add(key)
@@ -348,10 +357,11 @@ def parse_scenario(mapping: Mapping[str, Any], source: str = "<scenario>") -> Sc
     push_r = r.sub("push")
     push = _parse_push(push_r, walking) if push_r is not None else None
     sim_r = r.sub("sim")
-    physics_dt, control_dt = 0.001, 0.002
+    physics_dt, control_dt, early_stop = 0.001, 0.002, True
     if sim_r is not None:
         physics_dt = sim_r.number("physics_dt_s", 0.001, lo=1e-5, hi=0.002)
         control_dt = sim_r.number("control_dt_s", 0.002, lo=1e-4, hi=0.02)
+        early_stop = sim_r.boolean("early_stop", True)
         sim_r.finish()
     ratio = control_dt / physics_dt
     if abs(ratio - round(ratio)) > 1e-9:
@@ -375,6 +385,7 @@ def parse_scenario(mapping: Mapping[str, Any], source: str = "<scenario>") -> Sc
         duration_s=duration,
         push=push,
         physics_dt_s=physics_dt,
+        early_stop=early_stop,
         control_dt_s=control_dt,
         source=source,
         mapping=copy.deepcopy(dict(mapping)),

@@ -28,6 +28,19 @@ from vhip_wbc.scenario import Scenario, apply_overrides, parse_scenario, read_sc
 from vhip_wbc.sim.outcome import FallCriteria, check_fall, foot_tilt_rad
 from vhip_wbc.sim.simulator import Simulator, measured_cop
 
+#: Early stop of a standing trial (``sim.early_stop``, default on): once the push is over
+#: by EARLY_STOP_AFTER_PUSH_S, the height law is idle (re-armed), the CoM speed is below
+#: EARLY_STOP_SPEED_MPS, the ICP is EARLY_STOP_MARGIN_M inside the polygon and the CoM is
+#: within EARLY_STOP_HEIGHT_M of z0 — all of it without a break for EARLY_STOP_HOLD_S —
+#: the trial ends as recovered. These bounds are 5x stricter than the end-of-trial test
+#: (speed < 0.05 m/s, ICP inside); experiments/bench_early_stop.py checks that searches
+#: give the same answers with and without it.
+EARLY_STOP_AFTER_PUSH_S = 0.5
+EARLY_STOP_SPEED_MPS = 0.01
+EARLY_STOP_MARGIN_M = 0.03
+EARLY_STOP_HEIGHT_M = 0.005
+EARLY_STOP_HOLD_S = 0.25
+
 
 @dataclass(frozen=True)
 class TrialResult:
@@ -65,6 +78,8 @@ class TrialResult:
     wall_s: float
     ticks: int
     mcap: str | None
+    steps_completed: int | None = None  # walking only
+    max_footstep_error_m: float | None = None  # walking only
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -121,6 +136,10 @@ def run_trial(
     scenario: Scenario, *, out_dir: Path | None = None, log: bool = False, log_name: str | None = None
 ) -> TrialResult:
     """Simulate ``scenario``; with ``log`` write its MCAP into ``out_dir`` (default ``runs/``)."""
+    if scenario.motion == "walking":
+        from vhip_wbc.walking.trial import run_walking_trial
+
+        return run_walking_trial(scenario, out_dir=out_dir, log=log, log_name=log_name)
     wall0 = time.perf_counter()
     robot = load_robot(scenario.robot)
     ctrl = StandingController(robot, scenario.controller, scenario.control_dt_s, source=scenario.source)
@@ -145,6 +164,9 @@ def run_trial(
     reason: str | None = None
     tau_hold = np.zeros(robot.n_joints)
     momentum_err = 0.0
+    settled_since: float | None = None
+    push_end = 0.0 if push is None else push.start_s + push.duration_s
+    z0 = robot.description.z0_m
     max_foot_rot = 0.0
     max_slip = 0.0
     for _ in range(n_ticks):
@@ -215,6 +237,18 @@ def run_trial(
         reason = check_fall(crit, float(d.xpos[pelvis_body, 2]), body_contact, kin.foot_rot, slip)
         if reason is not None:
             break
+        if scenario.early_stop:
+            at_rest = (
+                push is not None
+                and t >= push_end + EARLY_STOP_AFTER_PUSH_S
+                and out.height.phase == HeightPhase.IDLE
+                and float(np.linalg.norm(kin.com_vel_mps)) < EARLY_STOP_SPEED_MPS
+                and rec.polygon_margin[i] > EARLY_STOP_MARGIN_M
+                and abs(kin.com_m[2] - z0) < EARLY_STOP_HEIGHT_M
+            )
+            settled_since = (settled_since if settled_since is not None else t) if at_rest else None
+            if settled_since is not None and t - settled_since >= EARLY_STOP_HOLD_S:
+                break
         tau_hold = sol.tau_nm
         sim.step(tau_hold)
     sim_s = float(sim.data.time)

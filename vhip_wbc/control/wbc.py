@@ -393,13 +393,16 @@ class WholeBodyController:
         # --- inverse dynamics, Eq. (2-19)
         forces = (rho.reshape(self.n_points, N_BASIS, 1) * self.basis[None]).sum(axis=1)
         tau_full = pin.rnea(model, data, q, v, qdd).copy()
-        for i, Jf in ((0, self._J_left), (1, self._J_right)):
-            f = forces[4 * i : 4 * i + 4]
-            r = kin.contact_points_m[4 * i : 4 * i + 4] - kin.foot_pos_m[i]
-            m = r[:, [1, 2, 0]] * f[:, [2, 0, 1]] - r[:, [2, 0, 1]] * f[:, [1, 2, 0]]
-            wrench = np.concatenate([f.sum(axis=0), m.sum(axis=0)])
-            tau_full -= Jf.T @ wrench
-        base_residual = float(np.max(np.abs(tau_full[:6])))
+        r = kin.contact_points_m - np.repeat(kin.foot_pos_m, 4, axis=0)  # (8, 3) from foot origin
+        wrench = np.empty((2, 6))
+        wrench[:, :3] = forces.reshape(2, 4, 3).sum(axis=1)
+        mom = np.empty((8, 3))
+        mom[:, 0] = r[:, 1] * forces[:, 2] - r[:, 2] * forces[:, 1]
+        mom[:, 1] = r[:, 2] * forces[:, 0] - r[:, 0] * forces[:, 2]
+        mom[:, 2] = r[:, 0] * forces[:, 1] - r[:, 1] * forces[:, 0]
+        wrench[:, 3:] = mom.reshape(2, 4, 3).sum(axis=1)
+        tau_full -= self._J_left.T @ wrench[0] + self._J_right.T @ wrench[1]
+        base_residual = float(abs(tau_full[:6]).max())
         tau_d = tau_full[6:]
         tau_cmd = tau_d + self.damping * v[6:]
         tau = np.clip(tau_cmd, -self.tau_limit, self.tau_limit)
