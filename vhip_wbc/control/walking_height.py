@@ -1,0 +1,343 @@
+"""The walking vertical-motion law (thesis section 6-2) and the walking default height law.
+
+Every tick in single support the law computes its decision variables (section 6-2-2)
+from the ICP controller's output::
+
+    leg  = r_cop,d − c_xy          (the local virtual leg, horizontal)
+    φ    = ∠(leg, ξ_e)  ∈ (−π, π]  alignment angle
+    δ    = leg · ξ_e / |ξ_e|       effective distance
+    φ_f, δ_f: the same with c_xy the ICP plan's CoM at the end of single support
+              (r_cop,d and ξ_e held: observations 1 and 2 of section 6-1)
+
+The push is *sagittal* if the stance polygon's edge nearest r_cop,d runs across the
+foot (front or back edge), else *coronal* (a left or right edge). Actions (6-2-3)::
+
+    POSITIVE_ALIGNMENT  |ξ_e| > ξ_e,min, r_cop,d saturated, δ > δ_min and
+                        (sagittal: φ_min < φ < φ_max; coronal: |φ| < π/2)
+    PREPARE             |ξ_e| > ξ_e,min, r_cop,d saturated, not the above, and
+                        φ_min < φ_f < φ_max, δ_f > δ_min
+    DEFAULT             otherwise: PD to the walking height (Eq. 2-18)
+
+Phases once an action fires (it runs to completion; the law re-arms in the next single
+support once it has returned to the walking height)::
+
+    POSITIVE_ALIGNMENT: BANG_UP (+z̈_c) ─ z + sgn(ż) ż²/(2 α z̈_c) > z_max(t) ─► BANG_DOWN (−z̈_c)
+        ─ ż < 0 ─► CIRCLE: z̈_d of Eq. (6-8) about the stance ankle until single support ends
+        ─► RETURN (PD to the walking height)
+    PREPARE: LOWER, z̈_d of Eqs. (6-12)-(6-14) with t_{z→z_min} of (6-10), (6-11),
+        until t_{z→z_min} < 0 ─► BANG_UP ─► … as above
+
+Decisions the thesis leaves open, made here:
+
+* The switching test is the paper's Eq. (27) (α once, as Eqs. 6-9, 6-12; DESIGN §10).
+* z_max(t) (Fig. 6-5): the standing z_max over the first half of single support, then
+  linear to z_max,end at its end, z_max,end the CoM height at which the stance leg would
+  be at ``reach.REACH_LIMIT`` over the planned end-of-support CoM (capped at z_max).
+  The prepare action uses z_max,end in Eq. (6-10).
+* Eq. (6-13)'s constant term prints α z̈_d in a denominator; the derivation from (6-12)
+  gives α z̈_c, used here. With no real root (b² < 4ac) the vertex −b/2a is used, and
+  the result is clamped to [−z̈_c, z̈_c].
+* Circle (6-5)-(6-8): x_ankle is the CoM's sagittal distance to the stance ankle and the
+  circle is centred at the ankle with radius l_max = the CoM-ankle distance when the
+  phase starts (so the feed-forward is that of the circle through the current state).
+* α (α_z̈c) is the standing value of the robot description (0.4); section 6-3-1 gives
+  no walking value. Outside single support the law does not fire.
+* The jerk limit applies to the vertical-motion law's output in every phase.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from vhip_wbc.control.height import HeightPdGains
+from vhip_wbc.control.support_polygon import SupportPolygon
+from vhip_wbc.exceptions import ScenarioError
+from vhip_wbc.robot.model import RobotModel
+from vhip_wbc.scenario import ControllerSpec, WalkingSpec
+
+
+class WalkingAction(enum.IntEnum):
+    """The action chosen this tick (logged every tick)."""
+
+    DEFAULT = 0
+    POSITIVE_ALIGNMENT = 1
+    PREPARE = 2
+
+
+class WalkingHeightPhase(enum.IntEnum):
+    IDLE = 0
+    BANG_UP = 1
+    BANG_DOWN = 2
+    CIRCLE = 3
+    LOWER = 4
+    RETURN = 5
+
+
+@dataclass(frozen=True)
+class WalkingHeightParams:
+    """Section 6-3-1 defaults: ξ_e,min 0.03 m, φ ∈ (−0.85, 0.85) rad, δ_min 0.04 m,
+    z̈_c 5.0 m/s², jerk 200 m/s³; heights in m (z_walk the walking CoM height)."""
+
+    z_walk_m: float
+    z_min_m: float
+    z_max_m: float
+    icp_error_min_m: float = 0.03
+    phi_min_rad: float = -0.85
+    phi_max_rad: float = 0.85
+    delta_min_m: float = 0.04
+    zdd_c: float = 5.0
+    jerk_max: float = 200.0
+    alpha: float = 0.4
+    reach_leg_m: float = 0.837 * 0.96  # hip-ankle length at the reach limit
+    com_above_hip_m: float = 0.163
+    ankle_height_m: float = 0.09
+    gains: HeightPdGains = HeightPdGains()
+    rearm_height_tol_m: float = 0.01
+    rearm_speed_tol_mps: float = 0.05
+
+    def __post_init__(self) -> None:
+        if not self.z_min_m < self.z_walk_m < self.z_max_m:
+            raise ScenarioError(
+                f"need z_min < walking height < z_max, got {self.z_min_m:g}, "
+                f"{self.z_walk_m:g}, {self.z_max_m:g} m",
+                field="walking.com_height_m",
+            )
+
+    @classmethod
+    def for_walking(
+        cls, robot: RobotModel, controller: ControllerSpec, walking: WalkingSpec,
+        z_walk_m: float, source: str,
+    ) -> WalkingHeightParams:
+        """Scenario values over the section 6-3-1 defaults (controller.* keys)."""
+        from vhip_wbc.walking.reach import REACH_LIMIT, leg_geometry
+
+        desc = robot.description
+        geo = leg_geometry(robot)
+        kw: dict[str, float] = {}
+        for key in ("zdd_c", "jerk_max", "alpha", "icp_error_min_m", "z_max_m"):
+            v = getattr(controller, key)
+            if v is not None:
+                kw[key] = v
+        if "alpha" not in kw and "alpha" in desc.vertical_motion:
+            kw["alpha"] = float(desc.vertical_motion["alpha"])
+        z_max = kw.pop("z_max_m", desc.z_max_m)
+        z_min = float(desc.z_min_m)
+        try:
+            return cls(
+                z_walk_m=z_walk_m,
+                z_min_m=z_min,
+                z_max_m=z_max,
+                phi_min_rad=-walking.phi_max_rad,
+                phi_max_rad=walking.phi_max_rad,
+                delta_min_m=walking.delta_min_m,
+                reach_leg_m=REACH_LIMIT * geo.leg_length_m,
+                com_above_hip_m=geo.com_above_hip_m,
+                ankle_height_m=geo.ankle_height_m,
+                gains=HeightPdGains(kp=controller.height_kp, kd=controller.height_kd),
+                **kw,
+            )
+        except ScenarioError as exc:
+            raise ScenarioError(str(exc).split(": ", 1)[-1], source=source, field=exc.field) from None
+
+
+@dataclass(frozen=True)
+class SingleSupportInfo:
+    """What the law needs to know about the current single support (world, m, s)."""
+
+    remaining_s: float
+    duration_s: float
+    planned_com_end_xy_m: np.ndarray
+    stance_ankle_in_world_m: np.ndarray
+
+
+@dataclass(frozen=True)
+class WalkingHeightCommand:
+    zdd_d: float
+    z_ref_m: float
+    action: WalkingAction
+    phase: WalkingHeightPhase
+    phi_rad: float
+    delta_m: float
+    phi_f_rad: float
+    delta_f_m: float
+    sagittal: bool
+    z_max_now_m: float
+
+
+def alignment(leg_xy: np.ndarray, error_xy: np.ndarray) -> tuple[float, float]:
+    """Alignment angle φ (rad, in (−π, π]) of ``leg_xy`` to ``error_xy`` and the
+    effective distance δ = leg · ê (m), section 6-2-2."""
+    n = math.hypot(error_xy[0], error_xy[1])
+    if n < 1e-12:
+        return 0.0, 0.0
+    ex, ey = error_xy[0] / n, error_xy[1] / n
+    lx, ly = leg_xy[0], leg_xy[1]
+    dot = lx * ex + ly * ey
+    cross = ex * ly - ey * lx
+    return math.atan2(cross, dot), dot
+
+
+def nearest_edge_is_sagittal(polygon: SupportPolygon, p_xy: np.ndarray) -> bool:
+    """True if the polygon edge nearest ``p_xy`` is a front/back edge (runs along y)."""
+    v = polygon.vertices_xy
+    best, sag = math.inf, True
+    for a, b in zip(v, np.roll(v, -1, axis=0), strict=True):
+        ab = b - a
+        t = float(np.clip(np.dot(p_xy - a, ab) / max(float(np.dot(ab, ab)), 1e-18), 0.0, 1.0))
+        d = float(np.hypot(*(a + t * ab - p_xy)))
+        if d < best:
+            best, sag = d, abs(ab[1]) > abs(ab[0])
+    return sag
+
+
+def circle_acceleration(x_ankle_m: float, xd_mps: float, l_max_m: float) -> float:
+    """Eq. (6-8): z̈ of a point on a circle of radius l_max about the ankle, ẍ = 0."""
+    r2 = l_max_m * l_max_m - x_ankle_m * x_ankle_m
+    if r2 <= 1e-6:
+        return 0.0
+    r = math.sqrt(r2)
+    return -xd_mps * xd_mps / r - x_ankle_m * x_ankle_m * xd_mps * xd_mps / (r2 * r)
+
+
+def prepare_time_up_s(z_min: float, z_max: float, zdd_c: float, alpha: float) -> float:
+    """Eq. (6-10): time from z_min at rest to z_max (bang +z̈_c, stop with α z̈_c)."""
+    return math.sqrt(2.0 * max(z_max - z_min, 0.0) / (zdd_c + zdd_c / alpha))
+
+
+def prepare_acceleration(z: float, zd: float, t_s: float, z_min: float, zdd_c: float, alpha: float) -> float:
+    """Eqs. (6-12)-(6-14): z̈_d reaching z_min in ``t_s`` (then stopping with α z̈_c)."""
+    k = 1.0 / (alpha * zdd_c)
+    a = -0.5 * t_s * t_s * k
+    b = 0.5 * t_s * t_s - t_s * k * zd
+    c = z - z_min + zd * t_s - 0.5 * zd * zd * k
+    disc = b * b - 4.0 * a * c
+    zdd = -b / (2.0 * a) if disc < 0.0 else (-b + math.sqrt(disc)) / (2.0 * a)
+    return max(-zdd_c, min(zdd_c, zdd))
+
+
+class WalkingHeightLaw:
+    """PD to the walking height (``vertical_motion=False``) or the section 6-2 law."""
+
+    def __init__(self, params: WalkingHeightParams, dt_s: float, *, vertical_motion: bool):
+        self.p = params
+        self.dt = dt_s
+        self.vertical_motion = vertical_motion
+        self.reset()
+
+    def reset(self) -> None:
+        self.phase = WalkingHeightPhase.IDLE
+        self.action = WalkingAction.DEFAULT
+        self._zdd_prev = 0.0
+        self._l_max = 0.0
+        self.actions_fired: list[tuple[float, int]] = []
+
+    def z_max_at(self, ss: SingleSupportInfo | None) -> float:
+        """Fig. 6-5: z_max over the first half, linear to z_max,end over the second."""
+        p = self.p
+        if ss is None:
+            return p.z_max_m
+        end = self.z_max_end(ss)
+        frac = 1.0 - ss.remaining_s / ss.duration_s
+        if frac <= 0.5:
+            return p.z_max_m
+        return p.z_max_m + (end - p.z_max_m) * min(1.0, (frac - 0.5) / 0.5)
+
+    def z_max_end(self, ss: SingleSupportInfo) -> float:
+        p = self.p
+        dx = float(np.hypot(*(ss.planned_com_end_xy_m - ss.stance_ankle_in_world_m[:2])))
+        r2 = p.reach_leg_m ** 2 - dx * dx
+        z = (math.sqrt(r2) if r2 > 0 else 0.0) + p.com_above_hip_m + p.ankle_height_m
+        return max(p.z_walk_m + 0.005, min(p.z_max_m, z))
+
+    def update(
+        self,
+        *,
+        t_s: float,
+        z_m: float,
+        zd_mps: float,
+        z_ref_m: float,
+        com_xy_m: np.ndarray,
+        com_vel_xy_mps: np.ndarray,
+        icp_error_xy_m: np.ndarray,
+        cop_desired_xy_m: np.ndarray,
+        cop_saturated: bool,
+        polygon: SupportPolygon,
+        single_support: SingleSupportInfo | None,
+    ) -> WalkingHeightCommand:
+        p = self.p
+        pd = p.gains.kp * (z_ref_m - z_m) - p.gains.kd * zd_mps
+        ss = single_support
+        phi = delta = phi_f = delta_f = 0.0
+        sagittal = True
+        z_max = self.z_max_at(ss)
+        if ss is not None:
+            phi, delta = alignment(cop_desired_xy_m - com_xy_m, icp_error_xy_m)
+            phi_f, delta_f = alignment(cop_desired_xy_m - ss.planned_com_end_xy_m, icp_error_xy_m)
+            sagittal = nearest_edge_is_sagittal(polygon, cop_desired_xy_m)
+        if not self.vertical_motion:
+            return WalkingHeightCommand(pd, z_ref_m, WalkingAction.DEFAULT, WalkingHeightPhase.IDLE,
+                                        phi, delta, phi_f, delta_f, sagittal, z_max)
+        # --- action selection (section 6-2-3)
+        err = float(np.hypot(*icp_error_xy_m))
+        action = WalkingAction.DEFAULT
+        if ss is not None and err > p.icp_error_min_m and cop_saturated:
+            aligned = (p.phi_min_rad < phi < p.phi_max_rad) if sagittal else abs(phi) < 0.5 * math.pi
+            if aligned and delta > p.delta_min_m:
+                action = WalkingAction.POSITIVE_ALIGNMENT
+            elif p.phi_min_rad < phi_f < p.phi_max_rad and delta_f > p.delta_min_m:
+                action = WalkingAction.PREPARE
+        phase = self.phase
+        if phase == WalkingHeightPhase.IDLE and action != WalkingAction.DEFAULT:
+            phase = (WalkingHeightPhase.BANG_UP if action == WalkingAction.POSITIVE_ALIGNMENT
+                     else WalkingHeightPhase.LOWER)
+            self.action = action
+            self.actions_fired.append((t_s, int(action)))
+        if phase == WalkingHeightPhase.IDLE:
+            self.action = WalkingAction.DEFAULT
+        t_up = prepare_time_up_s(p.z_min_m, self.z_max_end(ss) if ss else p.z_max_m, p.zdd_c, p.alpha)
+        if phase == WalkingHeightPhase.LOWER:
+            t_lower = (ss.remaining_s if ss else 0.0) - t_up  # Eq. (6-11)
+            if t_lower < 0.0:
+                phase = WalkingHeightPhase.BANG_UP
+        if phase == WalkingHeightPhase.BANG_UP and z_m + zd_mps * abs(zd_mps) / (2.0 * p.alpha * p.zdd_c) > z_max:
+            phase = WalkingHeightPhase.BANG_DOWN
+        elif phase == WalkingHeightPhase.BANG_DOWN and zd_mps < 0.0:
+            if ss is not None:
+                phase = WalkingHeightPhase.CIRCLE
+                dx = float(com_xy_m[0] - ss.stance_ankle_in_world_m[0])
+                self._l_max = math.hypot(dx, z_m - p.ankle_height_m)
+            else:
+                phase = WalkingHeightPhase.RETURN
+        elif phase == WalkingHeightPhase.CIRCLE and ss is None:
+            phase = WalkingHeightPhase.RETURN
+        elif phase == WalkingHeightPhase.RETURN and (
+            abs(z_m - z_ref_m) < p.rearm_height_tol_m and abs(zd_mps) < p.rearm_speed_tol_mps
+        ):
+            phase = WalkingHeightPhase.IDLE
+        self.phase = phase
+        # --- phase targets
+        if phase == WalkingHeightPhase.BANG_UP:
+            target = p.zdd_c
+        elif phase == WalkingHeightPhase.BANG_DOWN:
+            target = -p.zdd_c
+        elif phase == WalkingHeightPhase.CIRCLE:
+            assert ss is not None
+            dx = float(com_xy_m[0] - ss.stance_ankle_in_world_m[0])
+            target = circle_acceleration(dx, float(com_vel_xy_mps[0]), self._l_max)
+            target = max(-p.zdd_c, min(p.zdd_c, target))
+        elif phase == WalkingHeightPhase.LOWER:
+            assert ss is not None
+            t_lower = ss.remaining_s - t_up
+            target = prepare_acceleration(z_m, zd_mps, max(t_lower, 1e-3), p.z_min_m, p.zdd_c, p.alpha)
+        else:
+            target = pd
+        step = p.jerk_max * self.dt
+        prev = self._zdd_prev
+        target = min(prev + step, max(prev - step, target))
+        self._zdd_prev = target
+        return WalkingHeightCommand(target, z_ref_m, self.action, phase, phi, delta, phi_f, delta_f,
+                                    sagittal, z_max)

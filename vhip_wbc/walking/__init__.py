@@ -1,0 +1,1 @@
+"""Walking (thesis chapter 6): footstep plan, ICP plan, swing trajectories, controller."""

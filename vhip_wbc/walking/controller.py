@@ -1,0 +1,313 @@
+"""The walking controller: footstep plan, ICP plan and feedback, swing feet, the QP.
+
+Per 2 ms control tick::
+
+    phase (state_machine) → contacts: stance rows / swing rows per foot (wbc)
+    ξ = c_xy + √(z/g) ċ_xy                                           Eq. (2-9)
+    r_cmp,d = r_cmp,r + k_ξ (ξ − ξ_r)                                 Eq. (2-12)
+        kept within ``cmp_outside_polygon_m`` of the support polygon (Fig. 6-7);
+    r_cop,d = r_cmp,d projected on the polygon                        (section 6-2-1)
+    z̈_d from the walking height law (PD to the walking height, or section 6-2)
+    l̇_d,xy = (c − r_cmp,d)/z0 · m g + (c − r_cop,d)/z · l̇_d,z        Eq. (6-4)
+    (q̈_d, ρ) = QP ; τ = inverse dynamics                              Eq. (2-17), (2-19)
+
+Eq. (6-4) is used for both controllers: with the default PD height law its second term
+is the small PD part, and with r_cmp,d inside the polygon it equals Eq. (5-6) to first
+order. No angular momentum rate is asked for; whatever the QP needs to realise a CMP
+outside the polygon comes out of its costs (Table A-1).
+
+**Walking height.** The CoM walks lower than it stands (DESIGN.md §10): the default is
+the highest height (≤ z0) at which the double-support leg, hip to ankle with the feet
+half a step length before and behind the hip, is at most 92 % of its straight length
+(:mod:`vhip_wbc.walking.reach`); a step that cannot be reached raises ScenarioError. The height is reached during the
+initial hold and transfer with a minimum-jerk ramp.
+
+**Touchdown.** The swing foot follows its trajectory for the planned single support.
+It becomes a stance foot (contact switch in the QP) as soon as, after 80 % of the swing,
+its sole is down: the foot frame and its lowest sole point both within
+``TOUCHDOWN_HEIGHT_M`` of their standing heights (a toe or heel strike alone is no
+touchdown); if it has not
+touched down at the planned time it keeps descending at ``LATE_DESCENT_MPS`` for at most
+``LATE_MAX_S`` and is then switched to stance anyway. The footstep error of step k is
+the horizontal distance between the foot and its planned foothold at the start of the
+next single support (the foot has settled), or at the plan's end for the last step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from vhip_wbc.control.height import HeightPdGains
+from vhip_wbc.control.icp import icp
+from vhip_wbc.control.support_polygon import SupportPolygon
+from vhip_wbc.control.walking_height import (
+    SingleSupportInfo,
+    WalkingAction,
+    WalkingHeightCommand,
+    WalkingHeightLaw,
+    WalkingHeightParams,
+)
+from vhip_wbc.control.wbc import GRAVITY, Kinematics, WbcParams, WbcSolution, WholeBodyController
+from vhip_wbc.robot.model import RobotModel
+from vhip_wbc.scenario import ControllerSpec, WalkingSpec
+from vhip_wbc.walking.footsteps import LEFT, RIGHT, FootstepPlan, straight_line_plan
+from vhip_wbc.walking.icp_plan import CmpSegment, IcpPlan
+from vhip_wbc.walking.reach import walking_height
+from vhip_wbc.walking.state_machine import WalkingTiming, WalkPhase
+from vhip_wbc.walking.swing import SwingTrajectory, _quintic
+
+TOUCHDOWN_HEIGHT_M = 0.003
+LATE_DESCENT_MPS = 0.2
+LATE_MAX_S = 0.1
+
+
+@dataclass
+class WalkingTickOutput:
+    tau_nm: np.ndarray
+    kin: Kinematics
+    solution: WbcSolution
+    polygon: SupportPolygon
+    phase: WalkPhase
+    step_index: int
+    icp_xy_m: np.ndarray
+    icp_ref_xy_m: np.ndarray
+    cmp_ref_xy_m: np.ndarray
+    cmp_desired_xy_m: np.ndarray
+    cmp_unclamped_xy_m: np.ndarray
+    cop_desired_xy_m: np.ndarray
+    cop_saturated: bool
+    icp_error_m: float
+    height: WalkingHeightCommand
+    ldot_desired_n: np.ndarray
+    in_contact: tuple[bool, bool]
+
+
+class WalkingController:
+    def __init__(
+        self,
+        robot: RobotModel,
+        controller: ControllerSpec,
+        walking: WalkingSpec,
+        dt_s: float,
+        *,
+        source: str = "walking",
+        wbc_params: WbcParams | None = None,
+    ):
+        self.robot = robot
+        self.spec = controller
+        self.walk = walking
+        self.dt = dt_s
+        self.mass = robot.total_mass_kg
+        self.z0 = robot.description.z0_m
+        self.z_walk = walking_height(robot, walking, source)
+        params = wbc_params or WbcParams(friction_mu=robot.description.friction_mu)
+        self.wbc = WholeBodyController(robot, params, dt_s)
+        self.timing = WalkingTiming(
+            steps=walking.steps,
+            single_support_s=walking.single_support_s,
+            double_support_s=walking.double_support_s,
+            hold_s=walking.HOLD_S,
+            initial_transfer_s=walking.INITIAL_TRANSFER_S,
+            final_transfer_s=walking.FINAL_TRANSFER_S,
+        )
+        self.sole_offset_xy = np.asarray(robot.description.contact_points_in_foot_m, float)[:, :2].mean(axis=0)
+        self.height_params = WalkingHeightParams.for_walking(
+            robot, controller, walking, self.z_walk, source
+        )
+        self.height_law = WalkingHeightLaw(
+            self.height_params, dt_s, vertical_motion=controller.type == "vertical_motion"
+        )
+        self.gains = HeightPdGains(kp=controller.height_kp, kd=controller.height_kd)
+        self.plan: FootstepPlan | None = None
+        self.icp_plan: IcpPlan | None = None
+
+    # ------------------------------------------------------------------ setup
+    def reset(self, q: np.ndarray, v: np.ndarray) -> None:
+        self.wbc.set_references_from_state(q)
+        kin = self.wbc.update_kinematics(q, v)
+        w = self.walk
+        self.plan = straight_line_plan(
+            kin.foot_pos_m[LEFT], kin.foot_pos_m[RIGHT], w.steps, w.step_length_m, w.step_width_m
+        )
+        self.floor_foot_z = kin.foot_pos_m[:, 2].copy()
+        self.icp_plan = IcpPlan(
+            self._cmp_segments(), self.z_walk, kin.com_m[:2].copy(), kin.com_m[:2].copy(), self.dt
+        )
+        self.in_contact = [True, True]
+        self.touchdown_s: dict[int, float] = {}
+        self.footstep_errors: list[float] = []
+        self._swing: SwingTrajectory | None = None
+        self._swing_step = -1
+        self.height_law.reset()
+        for i in (LEFT, RIGHT):
+            self.wbc.set_stance(i)
+
+    def _sole(self, foot_pos: np.ndarray) -> np.ndarray:
+        return foot_pos[:2] + self.sole_offset_xy
+
+    def _cmp_segments(self) -> list[CmpSegment]:
+        plan, tm = self.plan, self.timing
+        assert plan is not None
+        left0, right0 = plan.initial_in_world_m
+        mid0 = 0.5 * (self._sole(left0) + self._sole(right0))
+        segs = [CmpSegment(0.0, tm.hold_s, mid0, mid0)]
+        first = self._sole(plan.stance_position(0))
+        segs.append(CmpSegment(tm.hold_s, tm.initial_transfer_s, mid0, first))
+        for k in range(plan.n_steps):
+            stance = self._sole(plan.stance_position(k))
+            segs.append(CmpSegment(tm.single_start_s(k), tm.single_support_s, stance, stance))
+            if k < plan.n_steps - 1:
+                nxt = self._sole(plan.steps[k].position_in_world_m)
+                segs.append(CmpSegment(tm.single_end_s(k), tm.double_support_s, stance, nxt))
+        fl, fr = plan.final_positions()
+        mid = 0.5 * (self._sole(fl) + self._sole(fr))
+        last = self._sole(plan.stance_position(plan.n_steps - 1))
+        segs.append(CmpSegment(tm.single_end_s(plan.n_steps - 1), tm.final_transfer_s, last, mid))
+        return segs
+
+    # ------------------------------------------------------------------ feet
+    def _update_contacts(self, t: float, phase: WalkPhase, k: int, kin: Kinematics) -> None:
+        """Contact switching: which foot is stance, the swing target, touchdown."""
+        plan, tm, wbc = self.plan, self.timing, self.wbc
+        assert plan is not None
+        lowest = kin.contact_points_m[:, 2].reshape(2, 4).min(axis=1)
+        swinging = -1
+        if phase == WalkPhase.SINGLE:
+            swinging = plan.swing_side(k)
+        elif phase in (WalkPhase.DOUBLE, WalkPhase.FINAL, WalkPhase.STAND) and k not in self.touchdown_s:
+            swinging = plan.swing_side(k)  # late touchdown of step k
+        for i in (LEFT, RIGHT):
+            if i != swinging:
+                if not self.in_contact[i]:
+                    self.in_contact[i] = True
+                    wbc.set_stance(i)
+                continue
+            if k in self.touchdown_s:  # already landed (early touchdown)
+                continue
+            t_sw = t - tm.single_start_s(k)
+            if self._swing_step != k:
+                self._swing_step = k
+                start = kin.foot_pos_m[i].copy()
+                end = plan.steps[k].position_in_world_m.copy()
+                self._swing = SwingTrajectory(start, end, tm.single_support_s, self.walk.swing_height_m)
+                self.in_contact[i] = False
+            assert self._swing is not None
+            frac = t_sw / tm.single_support_s
+            flat_down = kin.foot_pos_m[i, 2] - self.floor_foot_z[i] < TOUCHDOWN_HEIGHT_M
+            if frac > 0.8 and flat_down and lowest[i] < TOUCHDOWN_HEIGHT_M:
+                self.touchdown_s[k] = t
+                self.in_contact[i] = True
+                wbc.set_stance(i)
+                continue
+            late = t_sw - tm.single_support_s
+            if late > LATE_MAX_S:
+                self.touchdown_s[k] = t
+                self.in_contact[i] = True
+                wbc.set_stance(i)
+                continue
+            pos, vel, acc = self._swing.evaluate(t_sw)
+            if late > 0.0:
+                pos = pos.copy()
+                pos[2] -= LATE_DESCENT_MPS * late
+                vel = np.array([0.0, 0.0, -LATE_DESCENT_MPS])
+                acc = np.zeros(3)
+            self.in_contact[i] = False
+            wbc.set_swing_target(i, pos, vel, acc)
+
+    def _record_footstep_error(self, t: float, kin: Kinematics) -> None:
+        """Footstep k's error once its foot has settled (start of single support k+1)."""
+        plan = self.plan
+        assert plan is not None
+        done = len(self.footstep_errors)
+        if done >= plan.n_steps:
+            return
+        due = (
+            self.timing.single_start_s(done + 1) if done + 1 < plan.n_steps else self.timing.walk_end_s
+        )
+        if t >= due and done in self.touchdown_s:
+            step = plan.steps[done]
+            err = kin.foot_pos_m[step.side, :2] - step.position_in_world_m[:2]
+            self.footstep_errors.append(float(np.hypot(*err)))
+
+    @property
+    def steps_completed(self) -> int:
+        """Steps that touched down and whose foot was then bearing weight as planned."""
+        return len(self.footstep_errors)
+
+    # ------------------------------------------------------------------ tick
+    def tick(self, t_s: float, q: np.ndarray, v: np.ndarray, *, measure: bool = False) -> WalkingTickOutput:
+        kin = self.wbc.update_kinematics(q, v)
+        phase, k = self.timing.phase_at(t_s)
+        self._update_contacts(t_s, phase, k, kin)
+        self._record_footstep_error(t_s, kin)
+        pts = kin.contact_points_m.reshape(2, 4, 3)
+        on = [i for i in (LEFT, RIGHT) if self.in_contact[i]]
+        polygon = SupportPolygon.from_points(pts[on, :, :2].reshape(-1, 2))
+        c, cd = kin.com_m, kin.com_vel_mps
+        xi = icp(c[:2], cd[:2], float(c[2]))
+        assert self.icp_plan is not None
+        ref = self.icp_plan.reference(t_s)
+        raw = ref.cmp_xy_m + self.spec.k_xi * (xi - ref.icp_xy_m)  # Eq. (2-12)
+        cop, saturated = polygon.clamp(raw)
+        cmp = raw
+        gap = float(np.hypot(*(raw - cop)))
+        allowed = self.walk.cmp_outside_polygon_m
+        if gap > allowed:
+            cmp = cop + (raw - cop) * (allowed / gap)
+        err = xi - ref.icp_xy_m
+        ss = None
+        if phase == WalkPhase.SINGLE and self.plan is not None:
+            t_end = self.timing.single_end_s(k)
+            ss = SingleSupportInfo(
+                remaining_s=t_end - t_s,
+                duration_s=self.timing.single_support_s,
+                planned_com_end_xy_m=self.icp_plan.com_at(t_end),
+                stance_ankle_in_world_m=kin.foot_pos_m[self.plan.stance_side(k)],
+            )
+        height = self.height_law.update(
+            t_s=t_s,
+            z_m=float(c[2]),
+            zd_mps=float(cd[2]),
+            z_ref_m=self._z_ref(t_s),
+            com_xy_m=c[:2],
+            com_vel_xy_mps=cd[:2],
+            icp_error_xy_m=err,
+            cop_desired_xy_m=cop,
+            cop_saturated=saturated,
+            polygon=polygon,
+            single_support=ss,
+        )
+        ldot = np.empty(3)
+        ldot[2] = self.mass * height.zdd_d
+        ldot[:2] = (c[:2] - cmp) / self.z_walk * self.mass * GRAVITY + (c[:2] - cop) / float(c[2]) * ldot[2]
+        sol = self.wbc.solve(ldot, measure=measure)
+        return WalkingTickOutput(
+            tau_nm=sol.tau_nm,
+            kin=kin,
+            solution=sol,
+            polygon=polygon,
+            phase=phase,
+            step_index=k,
+            icp_xy_m=xi,
+            icp_ref_xy_m=ref.icp_xy_m,
+            cmp_ref_xy_m=ref.cmp_xy_m,
+            cmp_desired_xy_m=cmp,
+            cmp_unclamped_xy_m=raw,
+            cop_desired_xy_m=cop,
+            cop_saturated=saturated,
+            icp_error_m=float(np.hypot(*err)),
+            height=height,
+            ldot_desired_n=ldot,
+            in_contact=(self.in_contact[LEFT], self.in_contact[RIGHT]),
+        )
+
+    def _z_ref(self, t_s: float) -> float:
+        """Standing height → walking height over the hold and initial transfer (min-jerk)."""
+        ramp = self.timing.hold_s + self.timing.initial_transfer_s
+        sig = _quintic(t_s / ramp)[0]
+        return self.z0 + (self.z_walk - self.z0) * sig
+
+
+__all__ = ["WalkingAction", "WalkingController", "WalkingTickOutput"]
