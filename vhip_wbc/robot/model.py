@@ -265,7 +265,9 @@ class RobotModel:
     def v_pin(self, qpos_mj: np.ndarray, qvel_mj: np.ndarray) -> np.ndarray:
         """Pinocchio velocity [Rᵀ v_lin_world, ω_body, q̇] of a MuJoCo (qpos, qvel)."""
         v = np.empty(self.nv)
-        v[:3] = quat_wxyz_to_matrix(qpos_mj[3:7]).T @ qvel_mj[:3]
+        qinv = np.empty(4)
+        mujoco.mju_negQuat(qinv, qpos_mj[3:7])  # R(q)ᵀ = R(q⁻¹) for a unit quaternion
+        mujoco.mju_rotVecQuat(v[:3], qvel_mj[:3], qinv)
         v[3:6] = qvel_mj[3:6]
         v[6:] = qvel_mj[self.mj_dof_index]
         return v
