@@ -78,6 +78,8 @@ class TrialResult:
     wall_s: float
     ticks: int
     mcap: str | None
+    energy_j: float = 0.0  # mechanical work of the actuators, ∫ Σ_i |τ_i q̇_i| dt (J)
+    peak_torque_nm: dict[str, float] | None = None  # per joint, max |τ applied| (N m)
     steps_completed: int | None = None  # walking only
     max_footstep_error_m: float | None = None  # walking only
 
@@ -264,6 +266,10 @@ def run_trial(
     bang_down = getattr(law, "bang_down_s", None)
     impulse = 0.0 if push is None else float(np.linalg.norm(push_vec)) * push.duration_s
     com = rec.trimmed("com")
+    tau_applied = rec.trimmed("tau_applied")
+    qd = rec.trimmed("qvel")[:, robot.mj_dof_index]
+    energy = float(np.abs(tau_applied * qd).sum() * scenario.control_dt_s)
+    peak = np.abs(tau_applied).max(axis=0) if n else np.zeros(robot.n_joints)
     result_kwargs: dict[str, Any] = dict(
         recovered=bool(recovered),
         reason=reason,
@@ -289,6 +295,8 @@ def run_trial(
         tau_clamped_ticks=int(np.count_nonzero(rec.trimmed("tau_clamped"))),
         qp_max_iterations=int(rec.trimmed("qp_iterations").max()) if n else 0,
         sim_s=sim_s,
+        energy_j=energy,
+        peak_torque_nm={name: float(x) for name, x in zip(robot.joint_names, peak)},
         ticks=n,
         mcap=None,
     )
