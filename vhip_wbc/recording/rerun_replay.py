@@ -57,7 +57,6 @@ TIMELINE = "sim_time"
 PUSH_ARROW_M_PER_N = 1.0 / 400.0  # a 200 N push is drawn 0.5 m long
 FLOOR_HALF_SIZE_M = (1.2, 0.8, 0.002)
 FLOOR_RGBA = (70, 72, 78, 255)
-ROBOT_ALPHA = 170  # of 255: the robot is drawn translucent so the CoM marker inside shows
 
 #: (entity name, view title): the time-series rows of thesis Fig. 5-3 that we record.
 PLOTS: tuple[tuple[str, str], ...] = (
@@ -76,11 +75,11 @@ PLOTS: tuple[tuple[str, str], ...] = (
 _CONTROLLER_RGB = {"default": (225, 225, 225), "vertical_motion": (60, 130, 255)}
 _OTHER_RGB = [(255, 160, 40), (80, 200, 120), (220, 80, 200)]
 _MARKERS = {  # name: (radius m, rgb)
-    "com": (0.03, (255, 210, 0)),
-    "icp": (0.02, (230, 40, 40)),
-    "icp_ref": (0.015, (255, 150, 150)),
-    "cop_desired": (0.018, (40, 200, 80)),
-    "cop_measured": (0.014, (0, 220, 220)),
+    "com": (0.04, (255, 210, 0)),
+    "icp": (0.025, (230, 40, 40)),
+    "icp_ref": (0.02, (255, 150, 150)),
+    "cop_desired": (0.022, (40, 200, 80)),
+    "cop_measured": (0.018, (0, 220, 220)),
 }
 
 
@@ -164,8 +163,6 @@ def _primitive(m: mujoco.MjModel, g: int) -> object | None:
     rgba = _geom_rgba(m, g)
     if kind == gt.mjGEOM_PLANE:
         rgba = np.array(FLOOR_RGBA, dtype=np.uint8)
-    elif int(m.geom_bodyid[g]) != 0:
-        rgba[3] = min(int(rgba[3]), ROBOT_ALPHA)
     color = [rgba]
     solid = rr.components.FillMode.Solid
     if kind == gt.mjGEOM_BOX:
@@ -362,7 +359,7 @@ def build_blueprint(trials: Sequence[ReplayTrial]) -> rrb.Blueprint:
     views3d = [
         rrb.Spatial3DView(
             origin=f"/{t.root}", name=f"{t.info.label(with_impulse=True)} ({t.root})",
-            eye_controls=rrb.EyeControls3D(position=[1.9, -2.4, 1.5], look_target=[0.1, 0.0, 0.6],
+            eye_controls=rrb.EyeControls3D(position=[1.6, -2.0, 1.4], look_target=[0.05, 0.0, 0.62],
                                            eye_up=[0.0, 0.0, 1.0]),
         )
         for t in trials
