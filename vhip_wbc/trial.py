@@ -296,7 +296,7 @@ def run_trial(
         qp_max_iterations=int(rec.trimmed("qp_iterations").max()) if n else 0,
         sim_s=sim_s,
         energy_j=energy,
-        peak_torque_nm={name: float(x) for name, x in zip(robot.joint_names, peak)},
+        peak_torque_nm={name: float(x) for name, x in zip(robot.joint_names, peak, strict=True)},
         ticks=n,
         mcap=None,
     )
