@@ -143,3 +143,15 @@ def test_foreign_log_is_refused(tmp_path):
         metadata={"who": "someone else"}))
     with pytest.raises(LogFileError, match="no channel '/state'"):
         read_trial_recording(path)
+
+
+def test_polygon_of_the_feet_in_contact_only():
+    from vhip_wbc.recording.trial_log import polygon_columns
+
+    left = np.array([[0.15, 0.2, 0.0], [0.15, 0.06, 0.0], [-0.09, 0.06, 0.0], [-0.09, 0.2, 0.0]])
+    right = left - [0.1, 0.26, 0.0]  # staggered: the two-foot hull has 6 vertices
+    pts = np.broadcast_to(np.vstack([left, right]), (3, 8, 3))
+    verts, counts = polygon_columns(pts, np.array([[1, 1], [0, 1], [0, 0]]))
+    assert counts.tolist() == [6, 4, 6]  # no foot in contact: every point counts
+    np.testing.assert_allclose(np.sort(verts[1, :4, 1]), [-0.2, -0.2, -0.06, -0.06])
+    np.testing.assert_allclose(verts[1, 4], verts[1, 0])

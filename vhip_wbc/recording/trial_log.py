@@ -13,8 +13,9 @@ robot's Pinocchio joint order):
 /com        position, velocity (N, 3) [m, m/s]
 /icp        position, reference (N, 2) [m], error (N,) [m] = |ξ − ξ_r|
 /cop        desired, unclamped, measured (N, 2) [m], saturated (N,) 1 on the edge
-/polygon    vertices (N, 9, 2) [m]: closed CCW support polygon, padded by repeating the
-            first vertex; n_vertices (N,); margin (N,) [m] ICP distance, + inside
+/polygon    vertices (N, 9, 2) [m]: closed CCW support polygon (hull of the contact
+            points of the feet in contact), padded by repeating the first vertex;
+            n_vertices (N,); margin (N,) [m] ICP distance, + inside
 /momentum   ldot_desired, ldot_achieved, kdot_achieved (N, 3) [N, N·m]: l̇_d and the
             QP's [l̇; k̇] (thesis Fig. 5-3)
 /height     phase (N,) :class:`~vhip_wbc.control.height.HeightPhase`, zdd_desired
@@ -120,13 +121,25 @@ def _plain(obj: Any) -> Any:
     return obj
 
 
-def polygon_columns(contact_points_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Closed, padded support polygons of (N, P, 3) contact points: (N, P+1, 2), (N,)."""
+def polygon_columns(contact_points_m: np.ndarray, in_contact: np.ndarray | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Closed, padded support polygons of (N, P, 3) contact points: (N, P+1, 2), (N,).
+
+    ``in_contact`` (N, n_feet), optional: which feet touch the floor (walking); the
+    points are split evenly over the feet in order (left foot's 4, then the right's).
+    Without it, or on a tick with no foot in contact, every point counts.
+    """
     n, p = contact_points_m.shape[:2]
     verts = np.zeros((n, p + 1, 2))
     counts = np.zeros(n, dtype=np.int64)
+    mask = None
+    if in_contact is not None:
+        feet = np.asarray(in_contact).reshape(n, -1) != 0
+        mask = np.repeat(feet, p // feet.shape[1], axis=1)
+        mask[~mask.any(axis=1)] = True
     for i in range(n):
-        hull = convex_hull(contact_points_m[i, :, :2])
+        pts = contact_points_m[i, :, :2] if mask is None else contact_points_m[i, mask[i], :2]
+        hull = convex_hull(pts)
         k = len(hull)
         counts[i] = k
         if k == 0:
@@ -162,7 +175,8 @@ def recording_to_log(scenario: Any, robot: Any, rec: Any, result: dict[str, Any]
     """Group the trial loop's ``_Recorder`` arrays into topics (see the module docstring)."""
     g = rec.trimmed
     hdot = g("hdot_achieved")
-    verts, counts = polygon_columns(g("contact_points"))
+    verts, counts = polygon_columns(
+        g("contact_points"), g("in_contact") if hasattr(rec, "in_contact") else None)
     channels = {
         "/state": {"qpos": g("qpos"), "qvel": g("qvel")},
         "/torque": {"desired": g("tau_desired"), "applied": g("tau_applied"),
