@@ -43,6 +43,9 @@ Decisions the thesis leaves open, made here:
 * α (α_z̈c) is the standing value of the robot description (0.4); section 6-3-1 gives
   no walking value. Outside single support the law does not fire.
 * The jerk limit applies to the vertical-motion law's output in every phase.
+* An action only fires with more single support left than the rise time of Eq. (6-10);
+  when single support ends, a LOWER phase returns to the walking height and a BANG_UP
+  goes to BANG_DOWN (the rise is stopped; the bangs are single-support actions).
 """
 
 from __future__ import annotations
@@ -284,7 +287,8 @@ class WalkingHeightLaw:
         # --- action selection (section 6-2-3)
         err = float(np.hypot(*icp_error_xy_m))
         action = WalkingAction.DEFAULT
-        if ss is not None and err > p.icp_error_min_m and cop_saturated:
+        t_up = prepare_time_up_s(p.z_min_m, self.z_max_end(ss) if ss else p.z_max_m, p.zdd_c, p.alpha)
+        if ss is not None and ss.remaining_s > t_up and err > p.icp_error_min_m and cop_saturated:
             aligned = (p.phi_min_rad < phi < p.phi_max_rad) if sagittal else abs(phi) < 0.5 * math.pi
             if aligned and delta > p.delta_min_m:
                 action = WalkingAction.POSITIVE_ALIGNMENT
@@ -298,7 +302,10 @@ class WalkingHeightLaw:
             self.actions_fired.append((t_s, int(action)))
         if phase == WalkingHeightPhase.IDLE:
             self.action = WalkingAction.DEFAULT
-        t_up = prepare_time_up_s(p.z_min_m, self.z_max_end(ss) if ss else p.z_max_m, p.zdd_c, p.alpha)
+        if ss is None and phase == WalkingHeightPhase.LOWER:
+            phase = WalkingHeightPhase.RETURN
+        elif ss is None and phase == WalkingHeightPhase.BANG_UP:
+            phase = WalkingHeightPhase.BANG_DOWN  # single support is over: stop the rise
         if phase == WalkingHeightPhase.LOWER:
             t_lower = (ss.remaining_s if ss else 0.0) - t_up  # Eq. (6-11)
             if t_lower < 0.0:

@@ -16,6 +16,13 @@ is the small PD part, and with r_cmp,d inside the polygon it equals Eq. (5-6) to
 order. No angular momentum rate is asked for; whatever the QP needs to realise a CMP
 outside the polygon comes out of its costs (Table A-1).
 
+**CMP knots.** In single support the reference CMP moves from ``CMP_HEEL_M`` behind to
+``CMP_TOE_M`` ahead of the stance sole's centre (two knots per foothold, the first step
+towards IHMC's heel-to-toe CMP [24]); in double support it moves straight from the toe
+knot to the next foothold's heel knot. Measured here (10 × 0.5 m): with a single knot
+at the sole centre the last step came down 4 cm short and footstep errors reached 2 cm;
+with these knots the worst footstep error was 1.1 cm.
+
 **Walking height.** The CoM walks lower than it stands (DESIGN.md §10): the default is
 the highest height (≤ z0) at which the double-support leg, hip to ankle with the feet
 half a step length before and behind the hip, is at most 92 % of its straight length
@@ -58,6 +65,8 @@ from vhip_wbc.walking.reach import walking_height
 from vhip_wbc.walking.state_machine import WalkingTiming, WalkPhase
 from vhip_wbc.walking.swing import SwingTrajectory, _quintic
 
+CMP_HEEL_M = -0.02  # single-support CMP knots, from the sole centre (sagittal, m)
+CMP_TOE_M = 0.04
 TOUCHDOWN_HEIGHT_M = 0.003
 LATE_DESCENT_MPS = 0.2
 LATE_MAX_S = 0.1
@@ -120,6 +129,7 @@ class WalkingController:
             self.height_params, dt_s, vertical_motion=controller.type == "vertical_motion"
         )
         self.gains = HeightPdGains(kp=controller.height_kp, kd=controller.height_kd)
+        self.cmp_heel_toe_xy = (np.array([CMP_HEEL_M, 0.0]), np.array([CMP_TOE_M, 0.0]))
         self.plan: FootstepPlan | None = None
         self.icp_plan: IcpPlan | None = None
 
@@ -145,6 +155,7 @@ class WalkingController:
             self.wbc.set_stance(i)
 
     def _sole(self, foot_pos: np.ndarray) -> np.ndarray:
+        """The sole centre of a foot frame at ``foot_pos`` (world xy, m)."""
         return foot_pos[:2] + self.sole_offset_xy
 
     def _cmp_segments(self) -> list[CmpSegment]:
@@ -153,17 +164,18 @@ class WalkingController:
         left0, right0 = plan.initial_in_world_m
         mid0 = 0.5 * (self._sole(left0) + self._sole(right0))
         segs = [CmpSegment(0.0, tm.hold_s, mid0, mid0)]
-        first = self._sole(plan.stance_position(0))
+        first = self._sole(plan.stance_position(0)) + self.cmp_heel_toe_xy[0]
         segs.append(CmpSegment(tm.hold_s, tm.initial_transfer_s, mid0, first))
         for k in range(plan.n_steps):
             stance = self._sole(plan.stance_position(k))
-            segs.append(CmpSegment(tm.single_start_s(k), tm.single_support_s, stance, stance))
+            heel, toe = stance + self.cmp_heel_toe_xy[0], stance + self.cmp_heel_toe_xy[1]
+            segs.append(CmpSegment(tm.single_start_s(k), tm.single_support_s, heel, toe))
             if k < plan.n_steps - 1:
-                nxt = self._sole(plan.steps[k].position_in_world_m)
-                segs.append(CmpSegment(tm.single_end_s(k), tm.double_support_s, stance, nxt))
+                nxt = self._sole(plan.steps[k].position_in_world_m) + self.cmp_heel_toe_xy[0]
+                segs.append(CmpSegment(tm.single_end_s(k), tm.double_support_s, toe, nxt))
         fl, fr = plan.final_positions()
         mid = 0.5 * (self._sole(fl) + self._sole(fr))
-        last = self._sole(plan.stance_position(plan.n_steps - 1))
+        last = self._sole(plan.stance_position(plan.n_steps - 1)) + self.cmp_heel_toe_xy[1]
         segs.append(CmpSegment(tm.single_end_s(plan.n_steps - 1), tm.final_transfer_s, last, mid))
         return segs
 

@@ -1,10 +1,10 @@
 """ICP reference trajectory from CMP knot points (thesis 2-2-2, Eq. 2-11).
 
-The reference CMP r_cmp,r(t) is piecewise linear in time: one knot per foothold (the
-stance sole's centre), held for the whole single support, and moved linearly from one
-foothold to the next during double support. This is the traditional one-knot-per-
-foothold plan [25] with straight double-support transfers; the thesis's own experiments
-used IHMC's continuous CMP trajectories [24] (documented simplification).
+The reference CMP r_cmp,r(t) is piecewise linear in time between knot points given by
+the caller (the walking controller uses a heel and a toe knot per foothold, linear in
+single support, and a straight transfer to the next foothold in double support). With
+one knot held per foothold this is the traditional plan [25]; the thesis's own
+experiments used IHMC's continuous CMP trajectories [24] (a documented simplification).
 
 On a segment of duration T with r(t) = r_0 + v t the bounded solution of the ICP
 dynamics ξ̇ = ω (ξ − r) (Eq. 2-10) is::
