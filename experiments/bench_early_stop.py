@@ -20,14 +20,16 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def search(out: Path, early: bool, directions: str, resolution: float, workers: int) -> tuple[dict, float]:
+def search(out: Path, early: bool, directions: str, resolution: float, workers: int) -> tuple[dict, float, float]:
     cmd = [sys.executable, "-m", "vhip_wbc", "search", str(ROOT / "scenarios/valkyrie_rear_default.yaml"),
            "--directions", directions, "--resolution", str(resolution), "--workers", str(workers),
            "--out", str(out), "--no-boundary-logs", "--quiet", "--json",
            "--set", f"sim.early_stop={'true' if early else 'false'}"]
     t0 = time.perf_counter()
     res = subprocess.run(cmd, check=True, capture_output=True, text=True)
-    return json.loads(res.stdout), time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    sim_s = sum(json.loads(line)["result"]["sim_s"] for line in (out / "trials.jsonl").open())
+    return json.loads(res.stdout), wall, sim_s
 
 
 def main() -> int:
@@ -37,15 +39,18 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        plain, t_plain = search(Path(tmp) / "plain", False, args.directions, args.resolution, args.workers)
-        early, t_early = search(Path(tmp) / "early", True, args.directions, args.resolution, args.workers)
+        plain, t_plain, s_plain = search(Path(tmp) / "plain", False, args.directions, args.resolution,
+                                         args.workers)
+        early, t_early, s_early = search(Path(tmp) / "early", True, args.directions, args.resolution,
+                                         args.workers)
     key = lambda r: (r["direction_deg"], r["controller"])  # noqa: E731
     a = {key(r): r for r in plain["results"]}
     b = {key(r): r for r in early["results"]}
     diffs = [k for k in a if (a[k]["max_normalized_impulse"], a[k]["trials"]) !=
              (b[k]["max_normalized_impulse"], b[k]["trials"])]
     print(f"pairs: {len(a)}; differing results: {len(diffs)} {diffs}")
-    print(f"wall: plain {t_plain:.1f} s, early stop {t_early:.1f} s, ratio {t_plain / t_early:.2f}x")
+    print(f"simulated: plain {s_plain:.1f} s, early stop {s_early:.1f} s, ratio {s_plain / s_early:.2f}x")
+    print(f"wall (machine load dependent): plain {t_plain:.1f} s, early stop {t_early:.1f} s")
     return 1 if diffs else 0
 
 
