@@ -33,7 +33,8 @@ initial hold and transfer with a minimum-jerk ramp.
 It becomes a stance foot (contact switch in the QP) as soon as, after 80 % of the swing,
 its sole is down: the foot frame and its lowest sole point both within
 ``TOUCHDOWN_HEIGHT_M`` of their standing heights (a toe or heel strike alone is no
-touchdown); if it has not
+touchdown) and the foot within ``TOUCHDOWN_RADIUS_M`` of its foothold (a foot dragged
+down short of it keeps swinging towards it); if it has not
 touched down at the planned time it keeps descending at ``LATE_DESCENT_MPS`` for at most
 ``LATE_MAX_S`` and is then switched to stance anyway. The footstep error of step k is
 the horizontal distance between the foot and its planned foothold at the start of the
@@ -68,6 +69,7 @@ from vhip_wbc.walking.swing import SwingTrajectory, _quintic
 CMP_HEEL_M = -0.02  # single-support CMP knots, from the sole centre (sagittal, m)
 CMP_TOE_M = 0.04
 TOUCHDOWN_HEIGHT_M = 0.003
+TOUCHDOWN_RADIUS_M = 0.02
 LATE_DESCENT_MPS = 0.2
 LATE_MAX_S = 0.1
 
@@ -175,8 +177,14 @@ class WalkingController:
                 segs.append(CmpSegment(tm.single_end_s(k), tm.double_support_s, toe, nxt))
         fl, fr = plan.final_positions()
         mid = 0.5 * (self._sole(fl) + self._sole(fr))
+        # after the last single support: a normal double support onto the last foothold's
+        # heel knot (so the last step is planned like the others), then back to the middle
         last = self._sole(plan.stance_position(plan.n_steps - 1)) + self.cmp_heel_toe_xy[1]
-        segs.append(CmpSegment(tm.single_end_s(plan.n_steps - 1), tm.final_transfer_s, last, mid))
+        front = self._sole(plan.steps[-1].position_in_world_m) + self.cmp_heel_toe_xy[0]
+        t_end = tm.single_end_s(plan.n_steps - 1)
+        t_ds = min(tm.double_support_s, 0.5 * tm.final_transfer_s)
+        segs.append(CmpSegment(t_end, t_ds, last, front))
+        segs.append(CmpSegment(t_end + t_ds, tm.final_transfer_s - t_ds, front, mid))
         return segs
 
     # ------------------------------------------------------------------ feet
@@ -208,7 +216,8 @@ class WalkingController:
             assert self._swing is not None
             frac = t_sw / tm.single_support_s
             flat_down = kin.foot_pos_m[i, 2] - self.floor_foot_z[i] < TOUCHDOWN_HEIGHT_M
-            if frac > 0.8 and flat_down and lowest[i] < TOUCHDOWN_HEIGHT_M:
+            near = float(np.hypot(*(kin.foot_pos_m[i, :2] - self._swing.end_in_world_m[:2])))
+            if frac > 0.8 and flat_down and lowest[i] < TOUCHDOWN_HEIGHT_M and near < TOUCHDOWN_RADIUS_M:
                 self.touchdown_s[k] = t
                 self.in_contact[i] = True
                 wbc.set_stance(i)

@@ -1,0 +1,11 @@
+# Walking, thesis chapter 6 (Table 6-1), with the section 6-2 vertical-motion law.
+robot: valkyrie_scale
+motion: walking
+controller:
+  type: vertical_motion
+walking:
+  steps: 10
+  step_length_m: 0.5
+  step_width_m: 0.25
+  single_support_s: 0.6
+  double_support_s: 0.25

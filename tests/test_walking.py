@@ -1,0 +1,209 @@
+"""Walking pieces (thesis chapter 6): footsteps, ICP plan, swing, height law, scenarios."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from vhip_wbc.control.support_polygon import SupportPolygon
+from vhip_wbc.control.walking_height import (
+    alignment,
+    circle_acceleration,
+    nearest_edge_is_sagittal,
+    prepare_acceleration,
+    prepare_time_up_s,
+)
+from vhip_wbc.exceptions import ScenarioError
+from vhip_wbc.scenario import WalkingSpec, parse_scenario
+from vhip_wbc.walking.footsteps import LEFT, RIGHT, straight_line_plan
+from vhip_wbc.walking.icp_plan import CmpSegment, IcpPlan
+from vhip_wbc.walking.state_machine import WalkingTiming, WalkPhase
+from vhip_wbc.walking.swing import SwingTrajectory
+
+G = 9.81
+
+
+def _walk(**kw):
+    m = {"robot": "valkyrie_scale", "motion": "walking", **kw}
+    return parse_scenario(m, source="t.yaml")
+
+
+# ----------------------------------------------------------------------- footsteps
+def test_straight_line_plan_alternates_and_advances():
+    plan = straight_line_plan(np.array([0.0, 0.125, 0.09]), np.array([0.0, -0.125, 0.09]), 4, 0.5, 0.3)
+    assert [s.side for s in plan.steps] == [LEFT, RIGHT, LEFT, RIGHT]
+    xs = [s.position_in_world_m[0] for s in plan.steps]
+    assert np.allclose(np.diff(xs), 0.5) and xs[0] == pytest.approx(0.5)
+    assert plan.steps[0].position_in_world_m[1] == pytest.approx(0.15)
+    assert plan.steps[1].position_in_world_m[1] == pytest.approx(-0.15)
+    assert plan.stance_side(2) == RIGHT  # the thesis pushes in a right-foot support
+    assert np.allclose(plan.stance_position(2), plan.steps[1].position_in_world_m)
+    assert np.allclose(plan.liftoff_position(2), plan.steps[0].position_in_world_m)
+
+
+# ----------------------------------------------------------------------- ICP plan
+def _plan():
+    z0 = 0.98
+    segs = [
+        CmpSegment(0.0, 0.5, np.zeros(2), np.zeros(2)),
+        CmpSegment(0.5, 1.0, np.zeros(2), np.array([0.03, -0.12])),
+        CmpSegment(1.5, 0.6, np.array([0.03, -0.12]), np.array([0.08, -0.12])),
+        CmpSegment(2.1, 0.25, np.array([0.08, -0.12]), np.array([0.5, 0.12])),
+        CmpSegment(2.35, 1.0, np.array([0.5, 0.12]), np.array([0.27, 0.0])),
+    ]
+    return IcpPlan(segs, z0, np.zeros(2), np.zeros(2)), math.sqrt(G / z0)
+
+
+def test_icp_plan_obeys_icp_dynamics_and_boundaries():
+    plan, w = _plan()
+    assert np.allclose(plan.reference(0.0).icp_xy_m, 0.0, atol=1e-12)  # starts at the measured ICP
+    assert np.allclose(plan.reference(plan.t_end_s - 1e-9).icp_xy_m, [0.27, 0.0], atol=1e-6)
+    h = 1e-6
+    for t in np.linspace(0.01, plan.t_end_s - 0.01, 57):
+        ref = plan.reference(t)
+        fd = (plan.reference(t + h).icp_xy_m - plan.reference(t - h).icp_xy_m) / (2 * h)
+        assert np.allclose(fd, w * (ref.icp_xy_m - ref.cmp_xy_m), atol=1e-4)  # Eq. (2-10)
+        assert np.allclose(ref.icp_vel_xy_mps, fd, atol=1e-4)
+    for t in (0.5, 1.5, 2.1, 2.35):  # continuous at the knots
+        assert np.allclose(plan.reference(t - 1e-9).icp_xy_m, plan.reference(t + 1e-9).icp_xy_m, atol=1e-6)
+
+
+def test_planned_com_follows_the_icp():
+    plan, w = _plan()
+    c_end = plan.com_at(plan.t_end_s)
+    assert np.linalg.norm(c_end - [0.27, 0.0]) < 0.05  # converging to the final CMP
+    t = 1.8
+    dc = (plan.com_at(t + 0.01) - plan.com_at(t - 0.01)) / 0.02
+    assert np.allclose(dc, w * (plan.reference(t).icp_xy_m - plan.com_at(t)), atol=0.02)
+
+
+def test_timing_phases():
+    tm = WalkingTiming(steps=3)
+    assert tm.phase_at(0.1) == (WalkPhase.HOLD, -1)
+    assert tm.phase_at(1.0) == (WalkPhase.TRANSFER, -1)
+    assert tm.phase_at(tm.single_start_s(1) + 0.1) == (WalkPhase.SINGLE, 1)
+    assert tm.phase_at(tm.single_end_s(1) + 0.1) == (WalkPhase.DOUBLE, 1)
+    assert tm.phase_at(tm.single_end_s(2) + 0.1) == (WalkPhase.FINAL, 2)
+    assert tm.phase_at(tm.walk_end_s + 0.1) == (WalkPhase.STAND, 2)
+
+
+# ----------------------------------------------------------------------- swing
+def test_swing_trajectory_ends_and_derivatives():
+    sw = SwingTrajectory(np.array([0.0, 0.1, 0.09]), np.array([1.0, 0.12, 0.09]), 0.6, 0.1)
+    p0, v0, _ = sw.evaluate(0.0)
+    p1, v1, _ = sw.evaluate(0.6)
+    assert np.allclose(p0, sw.start_in_world_m) and np.allclose(p1, sw.end_in_world_m)
+    assert np.allclose(v0, 0.0) and np.allclose(v1, 0.0)
+    assert sw.evaluate(0.3)[0][2] == pytest.approx(0.19)  # apex
+    assert np.allclose(sw.evaluate(0.55)[0][:2], sw.end_in_world_m[:2])  # over the foothold early
+    h = 1e-6
+    for t in np.linspace(0.02, 0.58, 15):
+        p, v, a = sw.evaluate(t)
+        assert np.allclose((sw.evaluate(t + h)[0] - sw.evaluate(t - h)[0]) / (2 * h), v, atol=1e-4)
+        assert np.allclose((sw.evaluate(t + h)[1] - sw.evaluate(t - h)[1]) / (2 * h), a, atol=1e-2)
+
+
+# ----------------------------------------------------------------------- height law
+def test_alignment_angle_and_effective_distance():
+    phi, d = alignment(np.array([0.2, 0.0]), np.array([0.05, 0.0]))
+    assert phi == pytest.approx(0.0) and d == pytest.approx(0.2)
+    phi, d = alignment(np.array([0.0, 0.1]), np.array([0.05, 0.0]))
+    assert phi == pytest.approx(math.pi / 2) and d == pytest.approx(0.0, abs=1e-12)
+    phi, d = alignment(np.array([-0.1, 0.0]), np.array([0.05, 0.0]))
+    assert abs(phi) == pytest.approx(math.pi) and d == pytest.approx(-0.1)
+
+
+def test_nearest_edge_classification():
+    foot = SupportPolygon.from_points(np.array([[0.15, 0.07], [0.15, -0.07], [-0.09, -0.07], [-0.09, 0.07]]))
+    assert nearest_edge_is_sagittal(foot, np.array([0.15, 0.0]))  # front edge
+    assert nearest_edge_is_sagittal(foot, np.array([-0.09, 0.01]))  # back edge
+    assert not nearest_edge_is_sagittal(foot, np.array([0.03, 0.07]))  # side edge
+
+
+def test_circle_acceleration_is_the_circle_eq_6_8():
+    l_max, x, xd = 0.95, 0.2, 0.6
+    h = 1e-4
+
+    def z(t):
+        xx = x + xd * t
+        return math.sqrt(l_max**2 - xx**2)
+
+    zdd_fd = (z(h) - 2 * z(0) + z(-h)) / h**2
+    assert circle_acceleration(x, xd, l_max) == pytest.approx(zdd_fd, rel=1e-4)
+
+
+def test_prepare_acceleration_solves_eq_6_12():
+    z, zd, t, zmin, zddc, alpha = 0.98, 0.05, 0.3, 0.87, 5.0, 0.4
+    a = prepare_acceleration(z, zd, t, zmin, zddc, alpha)
+    assert -zddc <= a < 0.0
+    lhs = z + zd * t + 0.5 * a * t * t - 0.5 * (a * t + zd) ** 2 / (alpha * zddc)
+    assert lhs == pytest.approx(zmin, abs=1e-9)
+    tup = prepare_time_up_s(zmin, 1.0, zddc, alpha)
+    v = zddc * tup  # Eq. (6-9): bang up then stop with α z̈_c reaches z_max
+    assert zmin + 0.5 * zddc * tup**2 + 0.5 * v * v / (alpha * zddc) == pytest.approx(1.0)
+
+
+# ----------------------------------------------------------------------- scenarios
+def test_walking_scenario_defaults_and_push_time():
+    s = _walk(push={"direction_deg": 0, "normalized_impulse": 0.1, "step": 2, "support_fraction": 0.5})
+    w = s.walking
+    assert isinstance(w, WalkingSpec) and w.steps == 10 and w.step_length_m == 0.5
+    assert s.push.duration_s == 0.03
+    assert s.push.start_s == pytest.approx(w.single_start_s(2) + 0.5 * w.single_support_s)
+    assert s.duration_s == pytest.approx(w.plan_end_s() + w.SETTLE_S)
+
+
+@pytest.mark.parametrize(
+    ("extra", "field"),
+    [
+        ({"walking": {"single_support_s": 0.0}}, "walking.single_support_s"),
+        ({"walking": {"double_support_s": -0.1}}, "walking.double_support_s"),
+        ({"walking": {"steps": 0}}, "walking.steps"),
+        ({"push": {"direction_deg": 0, "normalized_impulse": 0.1, "step": 6}}, "push.step"),
+        ({"push": {"direction_deg": 0, "normalized_impulse": 0.1, "step": 1.5}}, "push.step"),
+        ({"push": {"direction_deg": 0, "normalized_impulse": 0.1, "support_fraction": -0.1}},
+         "push.support_fraction"),
+        ({"push": {"direction_deg": 0, "normalized_impulse": 0.1, "start_s": 1.0}}, "push.start_s"),
+        ({"duration_s": 3.0}, "duration_s"),
+    ],
+)
+def test_bad_walking_input_names_the_field(extra, field):
+    with pytest.raises(ScenarioError) as e:
+        _walk(**extra)
+    assert e.value.field == field
+
+
+def test_walking_keys_rejected_for_standing():
+    with pytest.raises(ScenarioError) as e:
+        parse_scenario({"robot": "valkyrie_scale", "walking": {"steps": 3}})
+    assert e.value.field == "walking"
+
+
+def test_step_beyond_reach_is_a_scenario_error():
+    from vhip_wbc.robot.model import load_robot
+    from vhip_wbc.walking.reach import walking_height
+
+    robot = load_robot("valkyrie_scale")
+    z = walking_height(robot, WalkingSpec(), "t.yaml")
+    assert robot.description.z0_m - 0.05 < z < robot.description.z0_m  # DESIGN §10: walk lower
+    with pytest.raises(ScenarioError) as e:
+        walking_height(robot, WalkingSpec(step_length_m=1.0), "t.yaml")
+    assert e.value.field == "walking.step_length_m"
+    with pytest.raises(ScenarioError) as e:
+        walking_height(robot, WalkingSpec(com_height_m=1.05), "t.yaml")
+    assert e.value.field == "walking.com_height_m"
+
+
+def test_cli_bad_walking_input_is_one_line_exit_2(tmp_path):
+    path = tmp_path / "w.yaml"
+    path.write_text("robot: valkyrie_scale\nmotion: walking\nwalking: {step_length_m: 1.2}\n")
+    r = subprocess.run(
+        [sys.executable, "-m", "vhip_wbc", "trial", str(path), "--no-log"],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert r.returncode == 2
+    assert r.stderr.count("\n") == 1 and "walking.step_length_m" in r.stderr
