@@ -1,8 +1,10 @@
 """Robot description: the YAML file beside a robot's MJCF, loaded into frozen dataclasses.
 
 A robot lives in ``<ROBOTS_DIR>/<name>/`` with ``<name>.yaml`` (this description) and the
-MJCF it names. The description says which bodies are the feet, where the floor-contact
-points are, the nominal standing posture and the CoM heights of the height laws.
+MJCF it names, or (``urdf:`` instead of ``mjcf:``) an installed URDF that
+:mod:`vhip_wbc.robot.urdf_import` converts to a cached MJCF when the description loads.
+The description says which bodies are the feet, where the floor-contact points are, the
+nominal standing posture and the CoM heights of the height laws.
 Everything is validated here; errors name the YAML file, the field and what is allowed.
 """
 
@@ -19,6 +21,7 @@ import yaml
 
 from vhip_wbc import paths
 from vhip_wbc.exceptions import RobotError
+from vhip_wbc.robot.urdf_import import UrdfConversion, UrdfSource, converted_mjcf
 
 
 @dataclass(frozen=True)
@@ -53,6 +56,7 @@ class RobotDescription:
     z_max_m: float
     vertical_motion: Mapping[str, float]  # zdd_c, jerk_max, alpha, icp_error_min_m
     pelvis_min_height_m: float
+    urdf: UrdfSource | None = None  # set when the MJCF was converted from a URDF
 
 
 VERTICAL_MOTION_KEYS = ("zdd_c", "jerk_max", "alpha", "icp_error_min_m")
@@ -145,9 +149,15 @@ def load_description(robot: str | Path) -> RobotDescription:
         raise RobotError("expected a mapping of fields at the top level", source=str(yaml_path))
 
     name = r.string(raw, "name")
-    mjcf_path = (yaml_path.parent / r.string(raw, "mjcf")).resolve()
-    if not mjcf_path.is_file():
-        raise r.error("mjcf", f"MJCF file not found: {mjcf_path}")
+    urdf = None
+    if "urdf" in raw:
+        if "mjcf" in raw:
+            raise r.error("mjcf", "give either mjcf or urdf, not both")
+        urdf = _urdf_source(r, raw)
+    else:
+        mjcf_path = (yaml_path.parent / r.string(raw, "mjcf")).resolve()
+        if not mjcf_path.is_file():
+            raise r.error("mjcf", f"MJCF file not found: {mjcf_path}")
 
     feet_table = r.table(raw, "feet")
     feet = {}
@@ -210,6 +220,18 @@ def load_description(robot: str | Path) -> RobotDescription:
             f"expected a height below height_m.z0 = {z0} m, got {pelvis_min}",
         )
 
+    if urdf is not None:
+        mjcf_path = converted_mjcf(UrdfConversion(
+            name=name,
+            yaml_path=yaml_path,
+            source=urdf,
+            foot_bodies=(feet["left"].body, feet["right"].body),
+            sole_sites=(feet["left"].sole_site, feet["right"].sole_site),
+            contact_points_in_foot_m=tuple(tuple(float(x) for x in p) for p in points),
+            push_body=r.string(push, "body", "push."),
+            push_site=r.string(push, "site", "push."),
+        ))
+
     return RobotDescription(
         name=name,
         folder=yaml_path.parent,
@@ -231,4 +253,36 @@ def load_description(robot: str | Path) -> RobotDescription:
         z_max_m=z_max,
         vertical_motion=MappingProxyType(vertical_motion),
         pelvis_min_height_m=pelvis_min,
+        urdf=urdf,
+    )
+
+
+def _urdf_source(r: _Reader, raw: Mapping[str, Any]) -> UrdfSource:
+    """The ``urdf:`` table: file, distribution, locked_joints, push_site_in_body_m."""
+    table = r.table(raw, "urdf")
+    distribution = None
+    if "distribution" in table:
+        distribution = r.string(table, "distribution", "urdf.")
+    locked = table.get("locked_joints", [])
+    if not isinstance(locked, list) or not all(isinstance(j, str) for j in locked):
+        raise r.error("urdf.locked_joints", f"expected a list of joint names, got {locked!r}")
+    push_raw = r.get(table, "push_site_in_body_m", "urdf.")
+    try:
+        push = np.array(push_raw, dtype=float)
+    except (TypeError, ValueError):
+        push = np.zeros(0)
+    if push.shape != (3,) or not np.all(np.isfinite(push)):
+        raise r.error("urdf.push_site_in_body_m",
+                      f"expected 3 finite numbers [x, y, z] (m), got {push_raw!r}")
+    armature = 0.0
+    if "joint_armature_kg_m2" in table:
+        armature = r.number(table, "joint_armature_kg_m2", "urdf.", positive=False)
+        if armature < 0.0:
+            raise r.error("urdf.joint_armature_kg_m2", f"expected a number >= 0, got {armature}")
+    return UrdfSource(
+        file=r.string(table, "file", "urdf."),
+        distribution=distribution,
+        locked_joints=tuple(locked),
+        push_site_in_body_m=(float(push[0]), float(push[1]), float(push[2])),
+        joint_armature_kg_m2=armature,
     )

@@ -1,0 +1,44 @@
+# Robot description of g1 (Unitree G1, 29 DoF rev 1.0), converted at first load from the URDF of
+# the installed example-robot-data package (see README.md). Cached MJCF: ~/.cache/vhip_wbc/robots/.
+name: g1
+urdf:
+  file: package://example-robot-data/robots/g1_description/urdf/g1_29dof_rev_1_0.urdf
+  distribution: example-robot-data   # the PyPI distribution whose share/ resolves package://
+  # made fixed at 0 rad (merged into the elbow links): the wrists (5-25 N·m motors)
+  locked_joints: [left_wrist_roll_joint, left_wrist_pitch_joint, left_wrist_yaw_joint,
+                  right_wrist_roll_joint, right_wrist_pitch_joint, right_wrist_yaw_joint]
+  push_site_in_body_m: [-0.07, 0.0, 0.2]   # back of the chest, 5 cm below the shoulders
+mass_kg: 33.341                  # the URDF's total mass; checked at load (tolerance 0.5 %)
+feet:
+  left:  {body: left_ankle_roll_link,  sole_site: left_sole}
+  right: {body: right_ankle_roll_link, sole_site: right_sole}
+# The bottoms of the URDF's own four 5 mm foot spheres (ankle-roll link frame): a trapezoid,
+# 6 cm wide at the toes, 5 cm at the heel. Order: front-left, front-right, back-right, back-left.
+contact_points_in_foot_m:
+  - [0.12, 0.03, -0.035]
+  - [0.12, -0.03, -0.035]
+  - [-0.05, -0.025, -0.035]
+  - [-0.05, 0.025, -0.035]
+friction_mu: 0.8
+pelvis_body: pelvis
+chest_body: torso_link
+spine_joints: [waist_yaw_joint, waist_roll_joint, waist_pitch_joint]
+push: {body: torso_link, site: push_point}
+# CoM 0.65 m above the soles, over the sole-centre midpoint; pelvis and feet level
+# (experiments/real_robots/nominal_posture.py g1 --height 0.65). Missing joints = 0.
+nominal_posture_rad:
+  left_shoulder_roll_joint: 0.2
+  right_shoulder_roll_joint: -0.2
+  left_elbow_joint: 0.3
+  right_elbow_joint: 0.3
+  left_hip_pitch_joint: -0.455144442
+  left_knee_joint: 0.915760921
+  left_ankle_pitch_joint: -0.460616479
+  right_hip_pitch_joint: -0.455144442
+  right_knee_joint: 0.915760921
+  right_ankle_pitch_joint: -0.460616479
+# z0 at a 52° knee bend; z_max 4.5 cm higher (Valkyrie's 6.5 cm scaled by leg length
+# 0.58 / 0.837 m) at a 21° bend; z_min at an 82° bend.
+height_m: {z0: 0.65, z_min: 0.58, z_max: 0.695}
+vertical_motion: {zdd_c: 2.4, jerk_max: 80.0, alpha: 0.4, icp_error_min_m: 0.03}
+fall: {pelvis_min_height_m: 0.35}

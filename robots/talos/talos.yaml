@@ -1,0 +1,46 @@
+# Robot description of talos (PAL Robotics TALOS), converted at first load from the URDF of the
+# installed example-robot-data package (see README.md). Cached MJCF: ~/.cache/vhip_wbc/robots/.
+name: talos
+urdf:
+  file: package://example-robot-data/robots/talos_data/robots/talos_reduced.urdf
+  distribution: example-robot-data   # the PyPI distribution whose share/ resolves package://
+  # made fixed at 0 rad (merged into their parents): head, grippers, wrists
+  locked_joints: [head_1_joint, head_2_joint, gripper_left_joint, gripper_right_joint,
+                  arm_left_5_joint, arm_left_6_joint, arm_left_7_joint,
+                  arm_right_5_joint, arm_right_6_joint, arm_right_7_joint]
+  push_site_in_body_m: [-0.2, 0.0, 0.18]   # back of the chest, 5 cm below the shoulders
+mass_kg: 90.272                  # the URDF's total mass; checked at load (tolerance 0.5 %)
+feet:
+  left:  {body: leg_left_6_link,  sole_site: left_sole}
+  right: {body: leg_right_6_link, sole_site: right_sole}
+# Sole corners in the ankle-roll link frame: the sole plane is the URDF's left_sole_link
+# (0.107 m below the ankle), the rectangle lies 5 mm inside the foot mesh's outline
+# (x -0.116..0.105, y ±0.067). Order: front-left, front-right, back-right, back-left.
+contact_points_in_foot_m:
+  - [0.10, 0.065, -0.107]
+  - [0.10, -0.065, -0.107]
+  - [-0.11, -0.065, -0.107]
+  - [-0.11, 0.065, -0.107]
+friction_mu: 0.8
+pelvis_body: base_link
+chest_body: torso_2_link
+spine_joints: [torso_1_joint, torso_2_joint]
+push: {body: torso_2_link, site: push_point}
+# CoM 0.86 m above the soles, over the sole-centre midpoint; pelvis and feet level
+# (experiments/real_robots/nominal_posture.py talos --height 0.86). Missing joints = 0.
+nominal_posture_rad:
+  arm_left_2_joint: 0.2
+  arm_right_2_joint: -0.2
+  arm_left_4_joint: -0.4
+  arm_right_4_joint: -0.4
+  leg_left_3_joint: -0.505663520
+  leg_left_4_joint: 0.981166239
+  leg_left_5_joint: -0.475502719
+  leg_right_3_joint: -0.505663520
+  leg_right_4_joint: 0.981166239
+  leg_right_5_joint: -0.475502719
+# z0 at a 56° knee bend; z_max 5.5 cm higher (Valkyrie's 6.5 cm scaled by leg length
+# 0.705 / 0.837 m) at a 24° bend; z_min at an 85° bend.
+height_m: {z0: 0.86, z_min: 0.77, z_max: 0.915}
+vertical_motion: {zdd_c: 2.4, jerk_max: 80.0, alpha: 0.4, icp_error_min_m: 0.03}
+fall: {pelvis_min_height_m: 0.5}
