@@ -62,6 +62,11 @@ class PushSpec:
     force_n: float | None = None
     step: int | None = None
     support_fraction: float | None = None
+    #: ``"force"`` (the constant force above) or ``"ball"`` (a pendulum, :class:`BallPushSpec`;
+    #: then ``impulse_ns`` is the nominal Eq. (5-12) momentum, ``start_s`` the release and
+    #: ``duration_s`` the window from the release to the end of the expected contact)
+    kind: str = "force"
+    ball: BallPushSpec | None = None
 
     def force_magnitude_n(self, mass_kg: float) -> float:
         if self.force_n is not None:
@@ -80,6 +85,43 @@ class PushSpec:
 
 
 @dataclass(frozen=True)
+class BallPushSpec:
+    """``push.kind: ball``: a medicine ball on a rope hitting a plate on the chest (5-2-3).
+
+    The rope (pivot to ball centre, ``rope_m``) hangs so that at its dead point the ball's
+    surface is ``gap_m`` short of the plate; the ball is held at the horizontal distance
+    ``release_offset_m`` from the dead point (l_ball, Eq. 5-11) until ``release_s``, then
+    swings in the vertical plane of ``direction_deg``. ``contact_timeconst_s`` and
+    ``contact_dampratio`` are the ball geom's MuJoCo ``solref`` (a padded ball); see
+    :mod:`vhip_wbc.sim.ball`.
+    """
+
+    mass_kg: float
+    rope_m: float
+    release_offset_m: float
+    direction_deg: float
+    radius_m: float = 0.17
+    gap_m: float = 0.0
+    release_s: float = 0.0
+    contact_timeconst_s: float = 0.02
+    contact_dampratio: float = 1.0
+
+
+@dataclass(frozen=True)
+class InitialStateSpec:
+    """``initial:``: a whole-body initial state solved by :mod:`vhip_wbc.sim.initial_state`.
+
+    ``com_velocity_mps`` (x, y[, z]) world CoM velocity with both feet at rest;
+    ``com_offset_m`` (x, y) CoM shift from the nominal posture with the feet in place;
+    ``com_height_m`` the initial CoM height, which also becomes the controller's z0.
+    """
+
+    com_velocity_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    com_offset_m: tuple[float, float] = (0.0, 0.0)
+    com_height_m: float | None = None
+
+
+@dataclass(frozen=True)
 class ControllerSpec:
     """Controller selection and its parameters; ``None`` means "the robot's default"."""
 
@@ -93,6 +135,9 @@ class ControllerSpec:
     alpha: float | None = None
     icp_error_min_m: float | None = None
     icp_error_off_m: float | None = None
+    #: vertical motion, standing: lower first when the CoM is beyond the base (None: robot's z_min)
+    z_min_m: float | None = None
+    lower_first: bool = True
 
 
 @dataclass(frozen=True)
@@ -142,6 +187,7 @@ class Scenario:
     source: str
     mapping: Mapping[str, Any]
     walking: WalkingSpec | None = None
+    initial: InitialStateSpec | None = None
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(_plain(self.mapping), sort_keys=False)
@@ -247,7 +293,69 @@ class _Reader:
             )
 
 
+def _parse_ball_push(r: _Reader, walking: WalkingSpec | None) -> PushSpec:
+    """``push.kind: ball`` (see :class:`BallPushSpec`); pendulum facts from sim.ball."""
+    from vhip_wbc.sim.ball import dead_point_speed_mps, time_to_reach_s
+
+    r.used.add("kind")
+    if walking is not None:
+        raise r.error("kind", "a ball push is for standing trials (motion: standing)")
+    direction = r.number("direction_deg", required=True, lo=0.0, hi=360.0, hi_open=True)
+    mass = r.number("mass_kg", required=True, lo=0.0, hi=1000.0, lo_open=True)
+    rope = r.number("rope_m", required=True, lo=0.0, hi=100.0, lo_open=True)
+    offset = r.number("release_offset_m", required=True, lo=0.0)
+    radius = r.number("radius_m", 0.17, lo=0.0, lo_open=True)
+    gap = r.number("gap_m", 0.0, lo=0.0)
+    release = r.number("release_s", 0.0, lo=0.0)
+    timeconst = r.number("contact_timeconst_s", 0.02, lo=0.0, hi=1.0, lo_open=True)
+    dampratio = r.number("contact_dampratio", 1.0, lo=0.0, hi=10.0, lo_open=True)
+    r.finish()
+    if offset >= rope:
+        raise r.error("release_offset_m",
+                      f"{offset:g} m is not shorter than the rope (rope_m = {rope:g} m)")
+    if radius >= rope:
+        raise r.error("radius_m", f"{radius:g} m is not smaller than the rope ({rope:g} m)")
+    if offset <= gap:
+        raise r.error("release_offset_m",
+                      f"the ball cannot reach the robot: released {offset:g} m from its dead "
+                      f"point, which is gap_m = {gap:g} m short of the plate")
+    ball = BallPushSpec(mass_kg=mass, rope_m=rope, release_offset_m=offset,
+                        direction_deg=direction, radius_m=radius, gap_m=gap,
+                        release_s=release, contact_timeconst_s=timeconst,
+                        contact_dampratio=dampratio)
+    window = time_to_reach_s(rope, offset, gap) + 0.1  # contact lasts < 0.1 s
+    return PushSpec(direction_deg=direction, duration_s=window, start_s=release,
+                    impulse_ns=mass * dead_point_speed_mps(rope, offset), kind="ball",
+                    ball=ball)
+
+
+def _vector(r: _Reader, key: str, sizes: tuple[int, ...], default: tuple[float, ...],
+            bound: float) -> tuple[float, ...]:
+    r.used.add(key)
+    v = r.mapping.get(key)
+    if v is None:
+        return default
+    ok = isinstance(v, list | tuple) and len(v) in sizes and all(
+        isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+        and abs(x) <= bound for x in v)
+    if not ok:
+        raise r.error(key, f"expected a list of {' or '.join(map(str, sizes))} finite numbers "
+                           f"within ±{bound:g}, got {v!r}")
+    return tuple(float(x) for x in v)
+
+
+def _parse_initial(r: _Reader) -> InitialStateSpec:
+    vel = _vector(r, "com_velocity_mps", (2, 3), (0.0, 0.0, 0.0), 5.0)
+    offset = _vector(r, "com_offset_m", (2,), (0.0, 0.0), 0.5)
+    height = r.number("com_height_m", lo=0.2, hi=3.0)
+    r.finish()
+    return InitialStateSpec(com_velocity_mps=(*vel, 0.0)[:3] if len(vel) == 2 else vel,
+                            com_offset_m=offset, com_height_m=height)
+
+
 def _parse_push(r: _Reader, walking: WalkingSpec | None = None) -> PushSpec:
+    if r.mapping.get("kind") == "ball":
+        return _parse_ball_push(r, walking)
     direction = r.number("direction_deg", required=True, lo=0.0, hi=360.0, hi_open=True)
     duration = r.number("duration_s", 0.15 if walking is None else 0.03, lo=0.0, hi=2.0,
                         lo_open=True)
@@ -275,7 +383,7 @@ def _parse_push(r: _Reader, walking: WalkingSpec | None = None) -> PushSpec:
         step = step_v
         fraction = r.number("support_fraction", 0.0, lo=0.0, hi=1.0)
         start = walking.single_start_s(step) + fraction * walking.single_support_s
-    kind = r.choice("kind", ("force",), default="force")
+    kind = r.choice("kind", ("force", "ball"), default="force")
     del kind
     given = {
         k: r.number(k, lo=0.0)
@@ -308,6 +416,8 @@ def _parse_controller(r: _Reader | None, source: str) -> ControllerSpec:
         alpha=r.number("alpha", lo=0.0, hi=1.0, lo_open=True),
         icp_error_min_m=r.number("icp_error_min_m", lo=0.0, lo_open=True),
         icp_error_off_m=r.number("icp_error_off_m", lo=0.0, lo_open=True),
+        z_min_m=r.number("z_min_m", lo=0.0, lo_open=True),
+        lower_first=r.boolean("lower_first", True),
     )
     r.finish()
     return spec
@@ -356,6 +466,11 @@ def parse_scenario(mapping: Mapping[str, Any], source: str = "<scenario>") -> Sc
             )
     push_r = r.sub("push")
     push = _parse_push(push_r, walking) if push_r is not None else None
+    initial_r = r.sub("initial")
+    initial = _parse_initial(initial_r) if initial_r is not None else None
+    if initial is not None and walking is not None:
+        raise ScenarioError("an initial state is for standing trials (motion: standing)",
+                            source=source, field="initial")
     sim_r = r.sub("sim")
     physics_dt, control_dt, early_stop = 0.001, 0.002, True
     if sim_r is not None:
@@ -371,6 +486,12 @@ def parse_scenario(mapping: Mapping[str, Any], source: str = "<scenario>") -> Sc
             field="sim.control_dt_s",
         )
     r.finish()
+    if push is not None and push.kind == "ball" and push.start_s + push.duration_s > duration:
+        raise ScenarioError(
+            f"the ball reaches the robot about {push.duration_s - 0.1:.2f} s after its release "
+            f"at {push.start_s:g} s; the trial ends at duration_s = {duration:g} s",
+            source=source, field="push.release_s",
+        )
     if push is not None and push.start_s + push.duration_s > duration:
         raise ScenarioError(
             f"push ends at {push.start_s + push.duration_s:g} s, after the trial "
@@ -390,6 +511,7 @@ def parse_scenario(mapping: Mapping[str, Any], source: str = "<scenario>") -> Sc
         source=source,
         mapping=copy.deepcopy(dict(mapping)),
         walking=walking,
+        initial=initial,
     )
 
 

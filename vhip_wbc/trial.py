@@ -82,6 +82,10 @@ class TrialResult:
     peak_torque_nm: dict[str, float] | None = None  # per joint, max |τ applied| (N m)
     steps_completed: int | None = None  # walking only
     max_footstep_error_m: float | None = None  # walking only
+    contact_duration_s: float | None = None  # ball push: time with a ball-plate force (s)
+    nominal_impulse_ns: float | None = None  # ball push: m_ball √(2 g δz_ball), Eq. (5-12)
+    initial_com_velocity_mps: list[float] | None = None  # initial: the solved CoM velocity
+    z0_m: float | None = None  # the controller's nominal CoM height (m)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -144,18 +148,38 @@ def run_trial(
         return run_walking_trial(scenario, out_dir=out_dir, log=log, log_name=log_name)
     wall0 = time.perf_counter()
     robot = load_robot(scenario.robot)
-    ctrl = StandingController(robot, scenario.controller, scenario.control_dt_s, source=scenario.source)
-    sim = Simulator(robot, scenario.physics_dt_s, scenario.control_dt_s)
     qpos0, qvel0 = robot.standing_state()
-    sim.reset(qpos0, qvel0)
+    initial = None
+    if scenario.initial is not None:  # issue 9: a solved whole-body initial state
+        from vhip_wbc.sim.initial_state import solve_initial_state
+
+        initial = solve_initial_state(robot, scenario.initial, scenario.source)
+        qpos0, qvel0 = initial.qpos_mj, initial.qvel_mj
+    z0 = robot.description.z0_m if initial is None else initial.com_height_m
+    ctrl = StandingController(robot, scenario.controller, scenario.control_dt_s,
+                              source=scenario.source, z0_m=z0)
+    ball = None
+    if scenario.push is not None and scenario.push.kind == "ball":
+        from vhip_wbc.sim.ball import BallPush
+
+        ball = BallPush(robot, scenario.push.ball, qpos0)
+        sim = Simulator(robot, scenario.physics_dt_s, scenario.control_dt_s, model=ball.model,
+                        geom_id=ball.geom_id, hooks=(ball,))
+        sim.reset(*ball.full_state(qpos0, qvel0))
+    else:
+        sim = Simulator(robot, scenario.physics_dt_s, scenario.control_dt_s)
+        sim.reset(qpos0, qvel0)
     q0 = robot.q_pin(sim.data.qpos)
     v0 = robot.v_pin(sim.data.qpos, sim.data.qvel)
-    ctrl.reset(q0, v0)
+    if initial is None:
+        ctrl.reset(q0, v0)
+    else:  # references from the nominal posture at z0, not from the disturbed state
+        ctrl.reset(initial.q_nominal, np.zeros(robot.nv))
     crit = FallCriteria(pelvis_min_height_m=robot.description.pelvis_min_height_m)
     mass = robot.total_mass_kg
     push = scenario.push
     push_vec = np.zeros(3)
-    if push is not None:
+    if push is not None and ball is None:
         push_vec = np.asarray(push.force_in_heading_frame(mass))
     n_ticks = int(round(scenario.duration_s / scenario.control_dt_s))
     rec = _Recorder(n_ticks, robot)
@@ -168,7 +192,7 @@ def run_trial(
     momentum_err = 0.0
     settled_since: float | None = None
     push_end = 0.0 if push is None else push.start_s + push.duration_s
-    z0 = robot.description.z0_m
+    nq_r, nv_r, nb_r = robot.mj_model.nq, robot.mj_model.nv, robot.mj_model.nbody
     max_foot_rot = 0.0
     max_slip = 0.0
     for _ in range(n_ticks):
@@ -193,13 +217,17 @@ def run_trial(
         slip = float(np.max(np.hypot(*(kin.foot_pos_m[:, :2] - feet0).T)))
         max_slip = max(max_slip, slip)
         max_foot_rot = max(max_foot_rot, foot_tilt_rad(kin.foot_rot[0]), foot_tilt_rad(kin.foot_rot[1]))
-        pushing = push is not None and push.start_s <= t < push.start_s + push.duration_s - 1e-9
-        sim.push_force_world = push_vec if pushing else np.zeros(3)
+        if ball is not None:
+            pushing = bool(ball.force_world_n.any())
+            push_end = math.inf if ball.contact_end_s is None else ball.contact_end_s
+        else:
+            pushing = push is not None and push.start_s <= t < push.start_s + push.duration_s - 1e-9
+            sim.push_force_world = push_vec if pushing else np.zeros(3)
         # record this tick
         i = rec.n
         rec.t[i] = t
-        rec.qpos[i] = d.qpos
-        rec.qvel[i] = d.qvel
+        rec.qpos[i] = d.qpos[:nq_r]
+        rec.qvel[i] = d.qvel[:nv_r]
         rec.tau_desired[i] = sol.tau_desired_nm
         rec.tau_applied[i] = sol.tau_nm
         rec.com[i] = kin.com_m
@@ -227,10 +255,10 @@ def run_trial(
         rec.qp_forces[i] = sol.contact_forces_n
         rec.mj_forces[i] = forces
         rec.contact_points[i] = kin.contact_points_m
-        rec.push_force[i] = sim.push_force_world
+        rec.push_force[i] = sim.push_force_world if ball is None else ball.force_world_n
         rec.push_point[i] = sim.push_point_world()
-        rec.xpos[i] = d.xpos
-        rec.xquat[i] = d.xquat
+        rec.xpos[i] = d.xpos[:nb_r]
+        rec.xquat[i] = d.xquat[:nb_r]
         rec.n += 1
         ld = out.ldot_desired_n
         la = sol.momentum_rate_achieved[:3]
@@ -265,6 +293,8 @@ def run_trial(
     bang_up = getattr(law, "bang_up_s", None)
     bang_down = getattr(law, "bang_down_s", None)
     impulse = 0.0 if push is None else float(np.linalg.norm(push_vec)) * push.duration_s
+    if ball is not None:
+        impulse = ball.impulse_ns
     com = rec.trimmed("com")
     tau_applied = rec.trimmed("tau_applied")
     qd = rec.trimmed("qvel")[:, robot.mj_dof_index]
@@ -278,7 +308,7 @@ def run_trial(
         direction_deg=None if push is None else push.direction_deg,
         normalized_impulse=impulse / mass,
         impulse_ns=impulse,
-        push_force_n=float(np.linalg.norm(push_vec)),
+        push_force_n=float(np.linalg.norm(push_vec)) if ball is None else ball.peak_force_n,
         max_com_drift_m=float(np.max(np.hypot(*(com[:, :2] - com0).T))) if n else 0.0,
         max_foot_slip_m=max_slip,
         max_foot_rotation_deg=math.degrees(max_foot_rot),
@@ -299,6 +329,10 @@ def run_trial(
         peak_torque_nm={name: float(x) for name, x in zip(robot.joint_names, peak, strict=True)},
         ticks=n,
         mcap=None,
+        contact_duration_s=None if ball is None else ball.contact_duration_s,
+        nominal_impulse_ns=None if ball is None else ball.nominal_impulse_ns,
+        initial_com_velocity_mps=None if initial is None else initial.com_velocity_mps.tolist(),
+        z0_m=z0,
     )
     if log:
         from vhip_wbc.recording.trial_log import trial_log_path, write_trial_recording

@@ -22,6 +22,19 @@ State machine of :class:`BangBangHeightLaw` (phases are :class:`HeightPhase`)::
       ──(|z − z0| ≤ rearm_height_tol_m and |ż| ≤ rearm_speed_tol_mps)──► IDLE
     IDLE      PD to z0, Eq. (5-1); armed again
 
+Lowering first (issue 9; thesis 7-1-1 and the walking PREPARE action, 6-2-3), only with
+``z_min_m`` set and ``beyond_base`` given by the caller (the CoM is beyond r_cop,d along
+the ICP error: δ = (r_cop,d − c)·ξ_e/|ξ_e| < 0, where the capture regions of chapter 3
+say lowering helps, x_cp,zmin > x_cp,lip)::
+
+    IDLE ──(activation as above, beyond_base)──► LOWER
+    LOWER      target −z̈_c
+      ──(z + sgn(ż) ż² / (2 α z̈_c) < z_min, Eq. (27) mirrored)──► STOP_LOWER
+    STOP_LOWER target +z̈_c ──(ż > 0, or the stopping-time safeguard)──► HOLD_ZMIN
+    HOLD_ZMIN  PD to z_min
+      ──(|ξ_e| > ξ_e,min, saturated, and the CoM no longer beyond the base)──► BANG_UP
+      ──(|ξ_e| < icp_error_off_m)──► RETURN
+
 Decisions that the thesis leaves open, made here:
 
 * **Switching condition.** Eq. (5-4) as printed in chapter 5 has α squared; the
@@ -81,6 +94,9 @@ class HeightPhase(enum.IntEnum):
     BANG_DOWN = 2
     HOLD_ZMAX = 3
     RETURN = 4
+    LOWER = 5
+    STOP_LOWER = 6
+    HOLD_ZMIN = 7
 
 
 @dataclass(frozen=True)
@@ -116,6 +132,8 @@ class VerticalMotionParams:
     rearm_height_tol_m: float = 0.005
     rearm_speed_tol_mps: float = 0.02
     gains: HeightPdGains = field(default_factory=HeightPdGains)
+    #: lowest CoM height of the lowering-first branch [m]; None: never lower first
+    z_min_m: float | None = None
 
     #: Scenario keys under ``controller:`` read by :meth:`from_mapping` (gains: kp, kd).
     SCENARIO_KEYS = (
@@ -175,7 +193,7 @@ class VerticalMotionParams:
             raise ScenarioError(message, source=file, field=f"{source}.{name}")
 
         for f in fields(self):
-            if f.name == "gains":
+            if f.name == "gains" or (f.name == "z_min_m" and self.z_min_m is None):
                 continue
             value = getattr(self, f.name)
             if not math.isfinite(value):
@@ -184,6 +202,8 @@ class VerticalMotionParams:
             fail("z0_m", f"the nominal CoM height must be > 0 m, got {self.z0_m}")
         if self.z_max_m <= self.z0_m:
             fail("z_max_m", f"must be > z0 = {self.z0_m} m, got {self.z_max_m}")
+        if self.z_min_m is not None and not 0.0 < self.z_min_m < self.z0_m:
+            fail("z_min_m", f"expected a number in (0, z0 = {self.z0_m}) m, got {self.z_min_m}")
         if self.zdd_c <= 0.0:
             fail("zdd_c", f"the bang acceleration must be > 0 m/s², got {self.zdd_c}")
         if self.jerk_max <= 0.0:
@@ -234,7 +254,8 @@ class DefaultHeightLaw:
         """Stateless; present for symmetry with :class:`BangBangHeightLaw`."""
 
     def update(
-        self, t_s: float, z_m: float, zd_mps: float, icp_error_m: float, cop_saturated: bool
+        self, t_s: float, z_m: float, zd_mps: float, icp_error_m: float, cop_saturated: bool,
+        beyond_base: bool = False,
     ) -> HeightCommand:
         """Desired vertical acceleration for CoM height ``z_m`` [m], velocity ``zd_mps``."""
         zdd = self._kp * (self.z0_m - z_m) - self._kd * zd_mps
@@ -272,6 +293,7 @@ class BangBangHeightLaw:
         self._settle_zd = float(p.rearm_speed_tol_mps)
         self._kp = float(p.gains.kp)
         self._kd = float(p.gains.kd)
+        self._zmin = None if p.z_min_m is None else float(p.z_min_m)
         self.reset()
 
     def reset(self) -> None:
@@ -281,6 +303,7 @@ class BangBangHeightLaw:
         self._down_deadline_s = math.inf
         self.bang_up_s: float | None = None
         self.bang_down_s: float | None = None
+        self.lower_s: float | None = None
         self.activations = 0
 
     @staticmethod
@@ -293,21 +316,31 @@ class BangBangHeightLaw:
         return z_m + zd_mps * abs(zd_mps) / (2.0 * alpha * zdd_c)
 
     def update(
-        self, t_s: float, z_m: float, zd_mps: float, icp_error_m: float, cop_saturated: bool
+        self, t_s: float, z_m: float, zd_mps: float, icp_error_m: float, cop_saturated: bool,
+        beyond_base: bool = False,
     ) -> HeightCommand:
         """Advance the state machine with the measured state and return ``zdd_d``.
 
         t_s: sim time [s]; z_m, zd_mps: CoM height [m] and vertical velocity [m/s];
         icp_error_m: |ξ_e| = |ξ_r − ξ| [m]; cop_saturated: r_cop,d clamped on the
-        support polygon's edge this tick.
+        support polygon's edge this tick; beyond_base: the CoM is beyond r_cop,d along
+        ξ_e (lower first, if ``z_min_m`` is set).
         """
         phase = self.phase
         # Transitions, in sequence order (one tick may cross several phases).
         if phase == HeightPhase.IDLE and cop_saturated and icp_error_m > self._on:
-            phase = HeightPhase.BANG_UP
             self.activations += 1
-            if self.bang_up_s is None:
-                self.bang_up_s = t_s
+            if beyond_base and self._zmin is not None:
+                phase = HeightPhase.LOWER
+                if self.lower_s is None:
+                    self.lower_s = t_s
+            else:
+                phase = HeightPhase.BANG_UP
+                if self.bang_up_s is None:
+                    self.bang_up_s = t_s
+        if self._zmin is not None and phase >= HeightPhase.LOWER:
+            phase = self._lowering_transition(phase, t_s, z_m, zd_mps, icp_error_m,
+                                              cop_saturated, beyond_base)
         if (
             phase == HeightPhase.BANG_UP
             and z_m + zd_mps * abs(zd_mps) * self._inv_2_alpha_zddc > self._zmax
@@ -336,6 +369,13 @@ class BangBangHeightLaw:
         elif phase == HeightPhase.HOLD_ZMAX:  # Eq. (5-5)
             target = self._kp * (self._zmax - z_m) - self._kd * zd_mps
             z_ref = self._zmax
+        elif phase == HeightPhase.LOWER:
+            target, z_ref = -self._zddc, self._zmin
+        elif phase == HeightPhase.STOP_LOWER:
+            target, z_ref = self._zddc, self._zmin
+        elif phase == HeightPhase.HOLD_ZMIN:  # Eq. (5-5) about z_min
+            target = self._kp * (self._zmin - z_m) - self._kd * zd_mps
+            z_ref = self._zmin
         else:  # IDLE, RETURN: Eq. (5-1)
             target = self._kp * (self._z0 - z_m) - self._kd * zd_mps
             z_ref = self._z0
@@ -349,6 +389,25 @@ class BangBangHeightLaw:
             target = prev - step
         self._zdd_prev = target
         return HeightCommand(target, z_ref, phase)
+
+    def _lowering_transition(self, phase: HeightPhase, t_s: float, z_m: float, zd_mps: float,
+                             icp_error_m: float, cop_saturated: bool,
+                             beyond_base: bool) -> HeightPhase:
+        """LOWER → STOP_LOWER → HOLD_ZMIN → (BANG_UP | RETURN): the mirror of the bangs."""
+        if (phase == HeightPhase.LOWER
+                and z_m + zd_mps * abs(zd_mps) * self._inv_2_alpha_zddc < self._zmin):
+            self._down_deadline_s = t_s + max(-zd_mps, 0.0) * self._inv_alpha_zddc + self._ramp_s
+            return HeightPhase.STOP_LOWER
+        if phase == HeightPhase.STOP_LOWER and (zd_mps > 0.0 or t_s >= self._down_deadline_s):
+            return HeightPhase.HOLD_ZMIN
+        if phase == HeightPhase.HOLD_ZMIN:
+            if cop_saturated and icp_error_m > self._on and not beyond_base:
+                if self.bang_up_s is None:
+                    self.bang_up_s = t_s
+                return HeightPhase.BANG_UP
+            if icp_error_m < self._off:
+                return HeightPhase.RETURN
+        return phase
 
 
 def horizontal_momentum_rate(

@@ -35,11 +35,19 @@ from vhip_wbc.robot.model import RobotModel
 from vhip_wbc.scenario import ControllerSpec
 
 
-def vertical_motion_params(robot: RobotModel, spec: ControllerSpec, source: str) -> VerticalMotionParams:
-    """Scenario values over the robot's description defaults over the thesis's Valkyrie values."""
+def vertical_motion_params(robot: RobotModel, spec: ControllerSpec, source: str,
+                           z0_m: float | None = None) -> VerticalMotionParams:
+    """Scenario values over the robot's description defaults over the thesis's Valkyrie values.
+
+    ``z0_m`` overrides the description's z0 (a trial started at another height,
+    ``initial.com_height_m``). ``z_min_m`` (lowering first) is the scenario's, else the
+    description's ``height_m.z_min``, unless ``controller.lower_first`` is false.
+    """
     desc = robot.description
     robot_defaults = dict(desc.vertical_motion)
-    values = {"z0_m": desc.z0_m, "z_max_m": desc.z_max_m}
+    values = {"z0_m": desc.z0_m if z0_m is None else z0_m, "z_max_m": desc.z_max_m}
+    if spec.lower_first:
+        values["z_min_m"] = spec.z_min_m if spec.z_min_m is not None else desc.z_min_m
     for key in ("zdd_c", "jerk_max", "alpha", "icp_error_min_m", "icp_error_off_m"):
         if key in robot_defaults:
             values[key] = float(robot_defaults[key])
@@ -74,6 +82,7 @@ class StandingController:
         *,
         wbc_params: WbcParams | None = None,
         source: str = "controller",
+        z0_m: float | None = None,
     ):
         self.robot = robot
         self.spec = spec
@@ -81,10 +90,12 @@ class StandingController:
         params = wbc_params or WbcParams(friction_mu=robot.description.friction_mu)
         self.wbc = WholeBodyController(robot, params, dt_s)
         gains = HeightPdGains(kp=spec.height_kp, kd=spec.height_kd)
+        self.z0_m = robot.description.z0_m if z0_m is None else float(z0_m)
         if spec.type == "vertical_motion":
-            self.height_law = BangBangHeightLaw(vertical_motion_params(robot, spec, source), dt_s)
+            self.height_law = BangBangHeightLaw(
+                vertical_motion_params(robot, spec, source, z0_m=self.z0_m), dt_s)
         else:
-            self.height_law = DefaultHeightLaw(robot.description.z0_m, gains)
+            self.height_law = DefaultHeightLaw(self.z0_m, gains)
         self.ref_xy = np.zeros(2)
 
     def reset(self, q: np.ndarray, v: np.ndarray) -> None:
@@ -101,8 +112,12 @@ class StandingController:
         c, cd = kin.com_m, kin.com_vel_mps
         xi = icp(c[:2], cd[:2], c[2])
         icp_cmd = icp_control(xi, self.ref_xy, self.ref_xy, polygon, self.spec.k_xi)
+        err = xi - self.ref_xy
+        n = float(np.hypot(err[0], err[1]))
+        # δ = (r_cop,d − c)·ξ_e/|ξ_e| < 0: the CoM is beyond the base (lower first)
+        beyond = n > 0.0 and float((icp_cmd.cop_desired_xy_m - c[:2]) @ err) < 0.0
         height = self.height_law.update(
-            t_s, float(c[2]), float(cd[2]), icp_cmd.icp_error_m, icp_cmd.cop_saturated
+            t_s, float(c[2]), float(cd[2]), icp_cmd.icp_error_m, icp_cmd.cop_saturated, beyond
         )
         ldot_z = self.mass * height.zdd_d
         ldot = np.empty(3)

@@ -17,10 +17,17 @@ from vhip_wbc.robot.model import RobotModel
 
 
 class Simulator:
-    def __init__(self, robot: RobotModel, physics_dt_s: float, control_dt_s: float):
+    """``model``: an augmented MjModel (e.g. :class:`vhip_wbc.sim.ball.BallPush`'s) that
+    extends the robot's: same bodies, joints and actuators first; ``geom_id`` maps the
+    robot's geom ids into it. ``hooks``: objects with ``before_step(data)`` and
+    ``after_step(model, data)``, called around every physics step."""
+
+    def __init__(self, robot: RobotModel, physics_dt_s: float, control_dt_s: float, *,
+                 model: mujoco.MjModel | None = None, geom_id=None, hooks: tuple = ()):
         self.robot = robot
-        self.model = robot.mj_model
+        self.model = robot.mj_model if model is None else model
         self.model.opt.timestep = physics_dt_s
+        self.hooks = tuple(hooks)
         self.data = mujoco.MjData(self.model)
         self.substeps = int(round(control_dt_s / physics_dt_s))
         self.ctrl_index = np.asarray(robot.ctrl_index, dtype=int)
@@ -28,16 +35,20 @@ class Simulator:
         self.push_body = int(self.model.site_bodyid[self.push_site])
         self.push_force_world = np.zeros(3)
         foot_geoms = np.concatenate(robot.mj_foot_geom_ids)
+        floor = robot.mj_floor_geom_id
+        if geom_id is not None:
+            foot_geoms = np.array([geom_id(g) for g in foot_geoms], dtype=int)
+            floor = geom_id(floor)
         self._slot_of_geom = np.full(self.model.ngeom, -1, dtype=int)  # geom -> sphere 0..7
         self._slot_of_geom[foot_geoms] = np.arange(len(foot_geoms))
-        self.floor = robot.mj_floor_geom_id
+        self.floor = floor
         self._ft = np.zeros(6)
         self._torque = np.zeros(3)
 
     def reset(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
         mujoco.mj_resetData(self.model, self.data)
-        self.data.qpos[:] = qpos
-        self.data.qvel[:] = qvel
+        self.data.qpos[: len(qpos)] = qpos
+        self.data.qvel[: len(qvel)] = qvel
         mujoco.mj_forward(self.model, self.data)
 
     @property
@@ -62,7 +73,11 @@ class Simulator:
         self.data.ctrl[self.ctrl_index] = tau_nm
         for _ in range(self.substeps):
             self._apply_push()
+            for h in self.hooks:
+                h.before_step(self.data)
             mujoco.mj_step(self.model, self.data)
+            for h in self.hooks:
+                h.after_step(self.model, self.data)
 
     def contacts(self) -> tuple[np.ndarray, np.ndarray, bool, float]:
         """Floor contact forces on the 8 foot spheres (world, N), their positions, whether
