@@ -23,7 +23,7 @@ SUMMARY_DIRECTIONS = {"rear": (0.0,), "side": (90.0, 270.0), "front": (180.0,)}
 CSV_FIELDS = ("direction_deg", "controller", "status", "max_normalized_impulse",
               "max_impulse_ns", "min_failed_normalized_impulse", "resolution", "trials",
               "non_monotone", "inversions", "max_com_height_m", "boundary_recovered_mcap",
-              "boundary_failed_mcap")
+              "boundary_failed_mcap", "boundary_energy_j", "boundary_failed_energy_j")
 
 
 def result_records(report: SearchReport) -> list[dict]:
@@ -91,6 +91,7 @@ def results_csv(records: list[dict]) -> str:
             ";".join(f"{f:g}<{ok:g}" for f, ok in r["inversions"]),
             _fmt(r["max_com_height_m"], ".4f"),
             r["boundary_mcap"].get("recovered") or "", r["boundary_mcap"].get("failed") or "",
+            _fmt(r.get("boundary_energy_j"), ".2f"), _fmt(r.get("boundary_failed_energy_j"), ".2f"),
         ])
     return buf.getvalue()
 
@@ -124,7 +125,7 @@ def gains_markdown(gain_rows: list[dict], summ: dict) -> str:
 def results_table(records: list[dict]) -> str:
     """Plain-text table for the terminal."""
     head = (f"{'dir(deg)':>8}  {'controller':<16} {'max i (m/s)':>11}  {'max (N s)':>9}  "
-            f"{'trials':>6}  status")
+            f"{'E (J)':>7}  {'trials':>6}  status")
     lines = [head, "-" * len(head)]
     for r in records:
         flag = r["status"] + (" NON-MONOTONE " + ", ".join(
@@ -132,7 +133,8 @@ def results_table(records: list[dict]) -> str:
             if r["non_monotone"] else "")
         lines.append(f"{r['direction_deg']:>8g}  {r['controller']:<16} "
                      f"{_fmt(r['max_normalized_impulse']):>11}  "
-                     f"{_fmt(r['max_impulse_ns'], '.2f'):>9}  {r['trials']:>6}  {flag}")
+                     f"{_fmt(r['max_impulse_ns'], '.2f'):>9}  "
+                     f"{_fmt(r.get('boundary_energy_j'), '.1f'):>7}  {r['trials']:>6}  {flag}")
     return "\n".join(lines) + "\n"
 
 

@@ -58,6 +58,8 @@ class PairResult:
     robot_mass_kg: float | None
     max_com_height_m: float | None
     boundary: dict
+    boundary_energy_j: float | None = None  # energy_j of the largest recovered trial (J)
+    boundary_failed_energy_j: float | None = None  # energy_j of the smallest failed trial
 
     def to_dict(self, resolution: float) -> dict:
         o = self.outcome
@@ -77,6 +79,8 @@ class PairResult:
             "max_com_height_m": self.max_com_height_m,
             "sequence": [[i, ok] for i, ok in o.sequence],
             "boundary_mcap": self.boundary,
+            "boundary_energy_j": self.boundary_energy_j,
+            "boundary_failed_energy_j": self.boundary_failed_energy_j,
         }
 
 
@@ -300,6 +304,10 @@ def _pair_result(state: _PairState, boundary: dict) -> PairResult:
     for rec in state.records.values():
         robot = robot or str(rec.result.get("robot", ""))
         ns = rec.result.get("impulse_ns")
+        i_res = rec.result.get("normalized_impulse")  # the result's own (a ball's: measured)
+        if ns is not None and i_res and float(i_res) > 0:
+            mass = float(ns) / float(i_res)
+            break
         if ns is not None and rec.normalized_impulse > 0:
             mass = float(ns) / rec.normalized_impulse
             break
@@ -316,11 +324,18 @@ def _pair_result(state: _PairState, boundary: dict) -> PairResult:
             max_ns = 0.0
         if rec is not None and rec.result.get("max_com_height_m") is not None:
             com = float(rec.result["max_com_height_m"])
+    def energy(key: float | None) -> float | None:
+        rec = None if key is None else state.records.get(key)
+        e = None if rec is None else rec.result.get("energy_j")
+        return None if e is None else float(e)
+
     return PairResult(
         direction_deg=state.pair[0], controller=state.pair[1], outcome=o,
         max_impulse_ns=max_ns, robot=robot,
         robot_mass_kg=None if mass is None else round(mass, 6),
         max_com_height_m=com, boundary=boundary,
+        boundary_energy_j=energy(best),
+        boundary_failed_energy_j=energy(o.min_failed_normalized_impulse),
     )
 
 

@@ -94,7 +94,11 @@ def trial_overrides(direction_deg: float, controller: str,
 
 def trial_mapping(base: dict, direction_deg: float, controller: str,
                   normalized_impulse: float) -> dict:
-    """The scenario mapping of one trial: the search's three keys set, other impulses removed."""
+    """The scenario mapping of one trial: the search's three keys set, other impulses removed.
+
+    With ``push.kind: ball`` the searched value is ``push.release_offset_m`` (m; the
+    bracket's "impulses" are then release offsets) and the reported impulses are the
+    measured ones (``impulse_ns`` of the boundary trial)."""
     mapping = copy.deepcopy(base)
     push = mapping.get("push")
     if push is None:  # an unpushed scenario: the trial's push defaults apply
@@ -102,9 +106,12 @@ def trial_mapping(base: dict, direction_deg: float, controller: str,
     if not isinstance(push, dict):
         raise SearchInputError("expected a mapping to vary", field="push")
     push["direction_deg"] = float(direction_deg)
-    push["normalized_impulse"] = float(normalized_impulse)
-    push.pop("impulse_ns", None)
-    push.pop("force_n", None)
+    if push.get("kind") == "ball":  # a ball push: the bisection's variable is l_ball (m)
+        push["release_offset_m"] = float(normalized_impulse)
+    else:
+        push["normalized_impulse"] = float(normalized_impulse)
+        push.pop("impulse_ns", None)
+        push.pop("force_n", None)
     ctrl = mapping.get("controller")
     if isinstance(ctrl, dict):
         ctrl["type"] = controller
