@@ -86,7 +86,9 @@ def prepare(req: SearchRequest) -> PreparedSearch:
     for c in req.controllers:  # every variant the search makes must be a valid scenario
         probe = (req.directions_deg[0], c, req.bracket.max_normalized_impulse)
         trial_mapping(mapping, *probe)
-        loader(path, [*req.overrides, *trial_overrides(*probe)])
+        push = mapping.get("push")
+        ball = isinstance(push, dict) and push.get("kind") == "ball"
+        loader(path, [*req.overrides, *trial_overrides(*probe, ball=ball)])
     spec = SearchSpec(
         scenario=req.scenario_label or str(path),
         scenario_digest=digest,

@@ -85,8 +85,13 @@ class SearchSpec:
 
 
 def trial_overrides(direction_deg: float, controller: str,
-                    normalized_impulse: float) -> list[str]:
-    """:func:`trial_mapping` as ``--set`` overrides (to validate through the loader)."""
+                    normalized_impulse: float, *, ball: bool = False) -> list[str]:
+    """:func:`trial_mapping` as ``--set`` overrides (to validate through the loader);
+    ``ball``: the scenario's push is ``kind: ball`` (the value is the release offset, m)."""
+    if ball:
+        return [f"push.direction_deg={float(direction_deg)!r}",
+                f"push.release_offset_m={float(normalized_impulse)!r}",
+                f"controller.type={controller}"]
     return [f"push.direction_deg={float(direction_deg)!r}",
             f"push.normalized_impulse={float(normalized_impulse)!r}",
             "push.impulse_ns=null", "push.force_n=null", f"controller.type={controller}"]
