@@ -49,6 +49,8 @@ PLATE_HALF_THICKNESS_M = 0.01
 PLATE_HALF_SIZE_M = 0.15
 BALL_GEOM = "push_ball"
 PLATE_GEOM = "push_plate"
+#: a ball-plate force this long after the first contact ended starts a later contact (s)
+EPISODE_GAP_S = 0.01
 BALL_JOINT = "push_ball_swing"
 #: ball geom solimp (d_min, d_max, width m, midpoint, power): the impedance ramps over
 #: the first 2 cm of penetration (a padding that stiffens as it is compressed)
@@ -211,6 +213,9 @@ class BallPush:
         self.contact_start_s: float | None = None
         self.contact_end_s: float | None = None
         self.contact_steps = 0
+        #: later contacts (the robot swaying back into the hanging ball), not in impulse_ns
+        self.later_impulse_world_ns = np.zeros(3)
+        self.later_contact_steps = 0
 
     def before_step(self, data: mujoco.MjData) -> None:
         """Hold the ball at its release position until ``release_s``."""
@@ -240,9 +245,13 @@ class BallPush:
         if mag <= 0.0:
             return
         dt = model.opt.timestep
+        t = float(data.time)
+        if self.contact_end_s is not None and t - self.contact_end_s > EPISODE_GAP_S:
+            self.later_impulse_world_ns += f * dt
+            self.later_contact_steps += 1
+            return
         self.impulse_world_ns += f * dt
         self.peak_force_n = max(self.peak_force_n, mag)
-        t = float(data.time)
         if self.contact_start_s is None:
             self.contact_start_s = t - dt
         self.contact_end_s = t
@@ -250,12 +259,12 @@ class BallPush:
 
     @property
     def impulse_ns(self) -> float:
-        """|∫ F dt| of the ball on the plate so far (N s)."""
+        """|∫ F dt| of the ball on the plate over the first contact (N s): the push."""
         return float(np.linalg.norm(self.impulse_world_ns))
 
     @property
     def contact_duration_s(self) -> float:
-        """Time with a non-zero ball-plate force (s): steps in contact × the physics step."""
+        """Duration of the first contact (s): its steps with a non-zero force × the step."""
         return self.contact_steps * float(self.model.opt.timestep)
 
     @property
