@@ -20,8 +20,9 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from vhip_wbc.control.height import HeightPhase
+from vhip_wbc.control.height import HeightCommand, HeightPhase
 from vhip_wbc.control.standing import StandingController
+from vhip_wbc.control.wbc import Kinematics, WbcSolution
 from vhip_wbc.exceptions import ControllerFailure, ScenarioError
 from vhip_wbc.robot.model import RobotModel, load_robot
 from vhip_wbc.scenario import Scenario, apply_overrides, parse_scenario, read_scenario_mapping
@@ -134,6 +135,52 @@ class _Recorder:
         self.xpos = z((n, m.nbody, 3))
         self.xquat = z((n, m.nbody, 4))
 
+    def record(
+        self, t: float, data: mujoco.MjData, sol: WbcSolution, kin: Kinematics, *,
+        icp_xy: np.ndarray, icp_ref_xy: np.ndarray, icp_error: float, cop_desired_xy: np.ndarray,
+        cop_unclamped_xy: np.ndarray, cop_saturated: bool, polygon_margin: float,
+        ldot_desired: np.ndarray, height: HeightCommand, forces: np.ndarray, points: np.ndarray,
+        friction_ratio: float, push_force: np.ndarray, push_point: np.ndarray,
+    ) -> int:
+        """Write one control tick into row ``n`` and return that row's index."""
+        i = self.n
+        self.t[i] = t
+        self.qpos[i] = data.qpos[: self.qpos.shape[1]]  # a ball model has more joints
+        self.qvel[i] = data.qvel[: self.qvel.shape[1]]
+        self.tau_desired[i] = sol.tau_desired_nm
+        self.tau_applied[i] = sol.tau_nm
+        self.com[i] = kin.com_m
+        self.com_vel[i] = kin.com_vel_mps
+        self.icp[i] = icp_xy
+        self.icp_ref[i] = icp_ref_xy
+        self.icp_error[i] = icp_error
+        self.cop_desired[i] = cop_desired_xy
+        self.cop_unclamped[i] = cop_unclamped_xy
+        self.cop_measured[i] = measured_cop(forces, points)
+        self.cop_saturated[i] = cop_saturated
+        self.polygon_margin[i] = polygon_margin
+        self.ldot_desired[i] = ldot_desired
+        self.hdot_achieved[i] = sol.momentum_rate_achieved
+        self.phase[i] = int(height.phase)
+        self.zdd_desired[i] = height.zdd_d
+        self.z_ref[i] = height.z_ref_m
+        self.qp_status[i] = sol.status
+        self.qp_iterations[i] = sol.iterations
+        self.qp_solve_time[i] = sol.solve_time_s
+        self.base_residual[i] = sol.base_residual
+        self.tau_clamped[i] = sol.tau_clamped
+        self.rho_min[i] = sol.rho.min()
+        self.friction_ratio[i] = friction_ratio
+        self.qp_forces[i] = sol.contact_forces_n
+        self.mj_forces[i] = forces
+        self.contact_points[i] = kin.contact_points_m
+        self.push_force[i] = push_force
+        self.push_point[i] = push_point
+        self.xpos[i] = data.xpos[: self.xpos.shape[1]]  # and more bodies
+        self.xquat[i] = data.xquat[: self.xquat.shape[1]]
+        self.n = i + 1
+        return i
+
     def trimmed(self, name: str) -> np.ndarray:
         return getattr(self, name)[: self.n]
 
@@ -192,7 +239,6 @@ def run_trial(
     momentum_err = 0.0
     settled_since: float | None = None
     push_end = 0.0 if push is None else push.start_s + push.duration_s
-    nq_r, nv_r, nb_r = robot.mj_model.nq, robot.mj_model.nv, robot.mj_model.nbody
     max_foot_rot = 0.0
     max_slip = 0.0
     for _ in range(n_ticks):
@@ -223,46 +269,20 @@ def run_trial(
         else:
             pushing = push is not None and push.start_s <= t < push.start_s + push.duration_s - 1e-9
             sim.push_force_world = push_vec if pushing else np.zeros(3)
-        # record this tick
-        i = rec.n
-        rec.t[i] = t
-        rec.qpos[i] = d.qpos[:nq_r]
-        rec.qvel[i] = d.qvel[:nv_r]
-        rec.tau_desired[i] = sol.tau_desired_nm
-        rec.tau_applied[i] = sol.tau_nm
-        rec.com[i] = kin.com_m
-        rec.com_vel[i] = kin.com_vel_mps
-        rec.icp[i] = out.icp.icp_xy_m
-        rec.icp_ref[i] = out.icp.icp_ref_xy_m
-        rec.icp_error[i] = out.icp.icp_error_m
-        rec.cop_desired[i] = out.icp.cop_desired_xy_m
-        rec.cop_unclamped[i] = out.icp.cop_unclamped_xy_m
-        rec.cop_measured[i] = measured_cop(forces, points)
-        rec.cop_saturated[i] = out.icp.cop_saturated
-        rec.polygon_margin[i] = out.polygon.signed_distance(out.icp.icp_xy_m)
-        rec.ldot_desired[i] = out.ldot_desired_n
-        rec.hdot_achieved[i] = sol.momentum_rate_achieved
-        rec.phase[i] = int(out.height.phase)
-        rec.zdd_desired[i] = out.height.zdd_d
-        rec.z_ref[i] = out.height.z_ref_m
-        rec.qp_status[i] = sol.status
-        rec.qp_iterations[i] = sol.iterations
-        rec.qp_solve_time[i] = sol.solve_time_s
-        rec.base_residual[i] = sol.base_residual
-        rec.tau_clamped[i] = sol.tau_clamped
-        rec.rho_min[i] = sol.rho.min()
-        rec.friction_ratio[i] = friction_ratio
-        rec.qp_forces[i] = sol.contact_forces_n
-        rec.mj_forces[i] = forces
-        rec.contact_points[i] = kin.contact_points_m
-        rec.push_force[i] = sim.push_force_world if ball is None else ball.force_world_n
-        rec.push_point[i] = sim.push_point_world()
-        rec.xpos[i] = d.xpos[:nb_r]
-        rec.xquat[i] = d.xquat[:nb_r]
-        rec.n += 1
+        i = rec.record(
+            t, d, sol, kin,
+            icp_xy=out.icp.icp_xy_m, icp_ref_xy=out.icp.icp_ref_xy_m, icp_error=out.icp.icp_error_m,
+            cop_desired_xy=out.icp.cop_desired_xy_m, cop_unclamped_xy=out.icp.cop_unclamped_xy_m,
+            cop_saturated=out.icp.cop_saturated,
+            polygon_margin=out.polygon.signed_distance(out.icp.icp_xy_m),
+            ldot_desired=out.ldot_desired_n, height=out.height, forces=forces, points=points,
+            friction_ratio=friction_ratio,
+            push_force=sim.push_force_world if ball is None else ball.force_world_n,
+            push_point=sim.push_point_world(),
+        )
         ld = out.ldot_desired_n
         la = sol.momentum_rate_achieved[:3]
-        if not pushing and rec.cop_saturated[i] == 0:
+        if not pushing and not out.icp.cop_saturated:
             momentum_err = max(momentum_err, float(np.linalg.norm(la - ld) / (mass * 9.81)))
         reason = check_fall(crit, float(d.xpos[pelvis_body, 2]), body_contact, kin.foot_rot, slip)
         if reason is not None:
