@@ -182,8 +182,10 @@ class WholeBodyController:
         w[self.r_spine] = p.spine_weight
         w[self.r_post] = p.posture_weight
         self.w = w
-        self.J[self.r_spine, self.spine_v] = 1.0
-        self.J[self.r_post, self.posture_v] = 1.0
+        # one row per joint: J[row_k, v_k] = 1 (a slice with an index array would fill
+        # the whole block, i.e. every row would ask for the sum of the accelerations)
+        self.J[np.arange(21, 21 + ns), self.spine_v] = 1.0
+        self.J[np.arange(21 + ns, n_rows), self.posture_v] = 1.0
         # regularization: diagonal Hessian terms and the jerk / ρ-rate linear terms
         reg = np.empty(n)
         self.jerk_w = p.jerk_weight / dt_s**2
