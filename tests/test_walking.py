@@ -207,3 +207,51 @@ def test_cli_bad_walking_input_is_one_line_exit_2(tmp_path):
     )
     assert r.returncode == 2
     assert r.stderr.count("\n") == 1 and "walking.step_length_m" in r.stderr
+
+
+# ----------------------------------------------------------------------- QP joint rows, reach
+def test_wbc_joint_task_rows_are_one_per_joint():
+    """Each spine / posture row of the QP acts on its own joint (not on the sum of them).
+
+    With the rows filled block-wise the arms were free in the QP and flailed while walking
+    (shoulders at their limits, CoM 5 cm up over the pelvis, stance knee bent to 1.4 rad).
+    """
+    from vhip_wbc.control.wbc import WbcParams, WholeBodyController
+    from vhip_wbc.robot.model import load_robot
+
+    robot = load_robot("valkyrie_scale")
+    wbc = WholeBodyController(robot, WbcParams(), 0.002)
+    joints = np.concatenate([wbc.spine_v, wbc.posture_v])
+    rows = np.arange(wbc.r_spine.start, wbc.r_post.stop)
+    block = wbc.J[np.ix_(rows, joints)]
+    assert np.array_equal(block, np.eye(len(joints)))
+    assert np.count_nonzero(wbc.J[rows]) == len(joints)
+
+
+def test_walking_height_keeps_the_swing_leg_within_reach_at_liftoff_and_touchdown():
+    from vhip_wbc.robot.model import load_robot
+    from vhip_wbc.walking.controller import WalkingController
+    from vhip_wbc.walking.reach import REACH_SWING, leg_geometry, walking_height
+
+    robot = load_robot("valkyrie_scale")
+    s = _walk()
+    ctrl = WalkingController(robot, s.controller, s.walking, s.control_dt_s)
+    qpos, qvel = robot.standing_state()
+    ctrl.reset(robot.q_pin(qpos), robot.v_pin(qpos, qvel))
+    first = walking_height(robot, s.walking, "t.yaml")
+    assert ctrl.z_walk < first - 0.01  # the double-support midpoint estimate overreaches
+    assert ctrl.height_params.z_walk_m == ctrl.z_walk
+    geo, plan, tm = leg_geometry(robot), ctrl.plan, ctrl.timing
+    worst = 0.0
+    for k in range(plan.n_steps):
+        lateral = np.array([0.0, geo.hip_lateral_m if plan.swing_side(k) == LEFT else -geo.hip_lateral_m])
+        for t, foot in ((tm.single_start_s(k), plan.liftoff_position(k)),
+                        (tm.single_end_s(k), plan.steps[k].position_in_world_m)):
+            d = foot[:2] - ctrl.icp_plan.com_at(t) - lateral
+            worst = max(worst, geo.extension(ctrl.z_walk, d[0], d[1]))
+    assert worst == pytest.approx(REACH_SWING, abs=0.005)
+    # a scenario's own height is used as is
+    s2 = _walk(walking={"com_height_m": 0.97})
+    ctrl2 = WalkingController(robot, s2.controller, s2.walking, s2.control_dt_s)
+    ctrl2.reset(robot.q_pin(qpos), robot.v_pin(qpos, qvel))
+    assert ctrl2.z_walk == 0.97

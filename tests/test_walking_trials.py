@@ -12,8 +12,8 @@ from vhip_wbc.paths import SCENARIOS_DIR
 from vhip_wbc.scenario import load_scenario
 from vhip_wbc.trial import run_scenario_mapping, run_trial
 
-#: The issue asks for < 1 cm; measured here 1.14 cm worst step (see experiments/walking).
-FOOTSTEP_ERROR_BOUND_M = 0.015
+#: The issue asks for < 1 cm; measured 9.0 mm worst step (see experiments/walking).
+FOOTSTEP_ERROR_BOUND_M = 0.010
 
 WALK = {"robot": "valkyrie_scale", "motion": "walking"}
 

@@ -23,11 +23,16 @@ knot to the next foothold's heel knot. Measured here (10 × 0.5 m): with a singl
 at the sole centre the last step came down 4 cm short and footstep errors reached 2 cm;
 with these knots the worst footstep error was 1.1 cm.
 
-**Walking height.** The CoM walks lower than it stands (DESIGN.md §10): the default is
-the highest height (≤ z0) at which the double-support leg, hip to ankle with the feet
+**Walking height.** The CoM walks lower than it stands (DESIGN.md §10): a first estimate
+is the highest height (≤ z0) at which the double-support leg, hip to ankle with the feet
 half a step length before and behind the hip, is at most 92 % of its straight length
-(:mod:`vhip_wbc.walking.reach`); a step that cannot be reached raises ScenarioError. The height is reached during the
-initial hold and transfer with a minimum-jerk ramp.
+(:mod:`vhip_wbc.walking.reach`); a step that cannot be reached raises ScenarioError. At
+``reset`` the height is lowered further until the swing leg at every planned liftoff
+(trailing foot) and touchdown (new foothold), the hip taken from the ICP plan's CoM, is
+at most ``REACH_SWING`` (96 %) of its length (two passes: the plan's ω depends on the
+height); 0.956 m for Table 6-1 on valkyrie_scale. A ``walking.com_height_m`` given in the
+scenario is used as is. The height is reached during the initial hold and transfer with
+a minimum-jerk ramp.
 
 **Touchdown.** The swing foot follows its trajectory for the planned single support.
 It becomes a stance foot (contact switch in the QP) as soon as, after 80 % of the swing,
@@ -58,11 +63,12 @@ from vhip_wbc.control.walking_height import (
     WalkingHeightParams,
 )
 from vhip_wbc.control.wbc import GRAVITY, Kinematics, WbcParams, WbcSolution, WholeBodyController
+from vhip_wbc.exceptions import ScenarioError
 from vhip_wbc.robot.model import RobotModel
 from vhip_wbc.scenario import ControllerSpec, WalkingSpec
 from vhip_wbc.walking.footsteps import LEFT, RIGHT, FootstepPlan, straight_line_plan
 from vhip_wbc.walking.icp_plan import CmpSegment, IcpPlan
-from vhip_wbc.walking.reach import walking_height
+from vhip_wbc.walking.reach import MAX_CROUCH_M, leg_geometry, swing_leg_height, walking_height
 from vhip_wbc.walking.state_machine import WalkingTiming, WalkPhase
 from vhip_wbc.walking.swing import SwingTrajectory, _quintic
 
@@ -112,6 +118,7 @@ class WalkingController:
         self.dt = dt_s
         self.mass = robot.total_mass_kg
         self.z0 = robot.description.z0_m
+        self.source = source
         self.z_walk = walking_height(robot, walking, source)
         params = wbc_params or WbcParams(friction_mu=robot.description.friction_mu)
         self.wbc = WholeBodyController(robot, params, dt_s)
@@ -144,6 +151,8 @@ class WalkingController:
             kin.foot_pos_m[LEFT], kin.foot_pos_m[RIGHT], w.steps, w.step_length_m, w.step_width_m
         )
         self.floor_foot_z = kin.foot_pos_m[:, 2].copy()
+        if w.com_height_m is None:
+            self._plan_swing_reach_height(kin.com_m[:2].copy())
         self.icp_plan = IcpPlan(
             self._cmp_segments(), self.z_walk, kin.com_m[:2].copy(), kin.com_m[:2].copy(), self.dt
         )
@@ -155,6 +164,39 @@ class WalkingController:
         self.height_law.reset()
         for i in (LEFT, RIGHT):
             self.wbc.set_stance(i)
+
+    def _plan_swing_reach_height(self, com_xy: np.ndarray) -> None:
+        """Lower ``z_walk`` for the swing leg's reach at liftoff and touchdown (docstring)."""
+        plan, tm = self.plan, self.timing
+        assert plan is not None
+        geo = leg_geometry(self.robot)
+        z = self.z_walk
+        for _ in range(2):
+            icp_plan = IcpPlan(self._cmp_segments(), z, com_xy, com_xy, self.dt)
+            offsets = []
+            for k in range(plan.n_steps):
+                side = plan.swing_side(k)
+                lateral = np.array([0.0, geo.hip_lateral_m if side == LEFT else -geo.hip_lateral_m])
+                for t, foot in (
+                    (tm.single_start_s(k), plan.liftoff_position(k)),
+                    (tm.single_end_s(k), plan.steps[k].position_in_world_m),
+                ):
+                    offsets.append(foot[:2] - (icp_plan.com_at(t) + lateral))
+            z = swing_leg_height(geo, self.z_walk, offsets)
+        if not z > self.z0 - MAX_CROUCH_M:
+            raise ScenarioError(
+                f"a {self.walk.step_length_m:g} m step is beyond the swing leg's reach at liftoff "
+                f"or touchdown for {self.robot.description.name}",
+                source=self.source,
+                field="walking.step_length_m",
+            )
+        self.z_walk = z
+        self.height_params = WalkingHeightParams.for_walking(
+            self.robot, self.spec, self.walk, z, self.source
+        )
+        self.height_law = WalkingHeightLaw(
+            self.height_params, self.dt, vertical_motion=self.spec.type == "vertical_motion"
+        )
 
     def _sole(self, foot_pos: np.ndarray) -> np.ndarray:
         """The sole centre of a foot frame at ``foot_pos`` (world xy, m)."""

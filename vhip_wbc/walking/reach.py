@@ -10,6 +10,18 @@ that leg at ``REACH_PLANNED`` of its length; if that height is more than
 ``MAX_CROUCH_M`` below z0 the step is beyond reach (ScenarioError on
 ``walking.step_length_m``); a given ``walking.com_height_m`` may stretch the leg to at
 most ``REACH_LIMIT``.
+
+That double-support midpoint is only a first estimate: with the CMP plan the CoM travels
+faster in double support than in single support, and at liftoff the trailing foot is
+~0.39 m behind the hip (not L/2 = 0.25 m), at touchdown the new foothold ~0.30 m ahead.
+:func:`swing_leg_height` lowers the height so that the swing leg at every planned
+liftoff and touchdown (hip from the planned CoM, :mod:`vhip_wbc.walking.icp_plan`) is at
+most ``REACH_SWING`` of its length. Measured on valkyrie_scale (10 × 0.5 m, posture rows
+fixed in the QP): CoM 0.975 m (trailing leg 98 % at liftoff) falls at the first liftoff,
+since the swing foot starts from rest while the hip moves on at ~0.7 m/s and the leg
+has nothing left to lengthen; 0.97 m walks; 0.93 m falls on the stance knee's torque
+limit (the stance leg is more bent). ``REACH_SWING`` = 0.96 plans 0.956 m, inside that
+window.
 """
 
 from __future__ import annotations
@@ -26,6 +38,7 @@ from vhip_wbc.scenario import WalkingSpec
 
 REACH_PLANNED = 0.92
 REACH_LIMIT = 0.96
+REACH_SWING = 0.96
 MAX_CROUCH_M = 0.10
 
 
@@ -114,4 +127,18 @@ def walking_height(robot: RobotModel, spec: WalkingSpec, source: str) -> float:
             source=source,
             field="walking.step_length_m",
         )
+    return z
+
+
+def swing_leg_height(
+    geo: LegGeometry, z_upper_m: float, hip_to_ankle_xy_m: list[np.ndarray], ratio: float = REACH_SWING
+) -> float:
+    """Highest CoM height (≤ ``z_upper_m``) with every swing-leg event at ``ratio`` of the leg.
+
+    ``hip_to_ankle_xy_m``: horizontal ankle − hip offsets (m) of the trailing leg at each
+    liftoff and of the leading leg at each touchdown; −inf if one cannot be reached.
+    """
+    z = z_upper_m
+    for d in hip_to_ankle_xy_m:
+        z = min(z, geo.height_for_extension(ratio, float(d[0]), float(d[1])))
     return z
