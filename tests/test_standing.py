@@ -112,3 +112,25 @@ def test_controller_com_state_matches_mujoco():
     np.testing.assert_allclose(kin.com_m, d.subtree_com[root], atol=1e-10)
     np.testing.assert_allclose(kin.com_vel_mps, d.subtree_linvel[root], atol=1e-10)
     assert np.linalg.norm(kin.com_vel_mps[:2]) > 0.02  # the push is moving the CoM
+
+
+def test_joint_tasks_drive_each_joint_to_its_own_reference():
+    """Spine and posture tasks are one row per joint: an arm joint displaced from its
+    nominal angle is accelerated back by kp·e − kd·q̇ (Table A-1's spine gains), and the
+    other arm joints are left at rest (catches rows that sum several joints)."""
+    robot, ctrl, sim, _, _ = _controller_at_rest()
+    k = robot.joint_names.index("left_shoulder_pitch")
+    qpos = sim.data.qpos.copy()
+    qpos[robot.mj_qpos_index[k]] += 0.2
+    q = robot.q_pin(qpos)
+    v = np.zeros(robot.nv)
+    wbc = ctrl.wbc
+    for _ in range(30):  # let the jerk regularization's memory converge
+        wbc.update_kinematics(q, v)
+        sol = wbc.solve(np.zeros(3))
+    p = wbc.p
+    expected = -p.posture_kp * 0.2
+    assert sol.qdd[6 + k] == pytest.approx(expected, rel=0.1)
+    others = [6 + j for j, n in enumerate(robot.joint_names) if "shoulder" in n or "elbow" in n]
+    others.remove(6 + k)
+    assert np.max(np.abs(sol.qdd[others])) < 0.1 * abs(expected)
