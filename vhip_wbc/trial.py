@@ -9,8 +9,6 @@ good torques held; NaN never reaches MuJoCo.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import time
 from dataclasses import asdict, dataclass
@@ -379,10 +377,6 @@ def run_scenario_mapping(
     """Validate and run one trial from a mapping; the JSON-able result dict."""
     scenario = parse_scenario(mapping, source=source)
     return run_trial(scenario, out_dir=out_dir, log=log, log_name=log_name).to_dict()
-
-
-def scenario_hash(mapping: dict) -> str:
-    return hashlib.sha256(json.dumps(mapping, sort_keys=True).encode()).hexdigest()[:12]
 
 
 __all__ = [
