@@ -32,7 +32,12 @@ Decisions the thesis leaves open, made here:
 * The switching test is the paper's Eq. (27) (α once, as Eqs. 6-9, 6-12; DESIGN §10).
 * z_max(t) (Fig. 6-5): the standing z_max over the first half of single support, then
   linear to z_max,end at its end, z_max,end the CoM height at which the stance leg would
-  be at ``reach.REACH_LIMIT`` over the planned end-of-support CoM (capped at z_max).
+  be at ``reach.REACH_LIMIT`` over the planned end-of-support CoM (capped at z_max), and
+  at which the swing leg reaches, at ``reach.REACH_SWING``, the foothold at this
+  touchdown and the trailing foot at the next liftoff (hip from the planned CoM): the
+  0.25 s double support is too short to come down again, and a CoM high at touchdown
+  missed the foothold by 5.5 cm and fell at the next liftoff (rear push 0.075 m/s with
+  the stance-leg bound alone, z_max,end 1.03 m, CoM up to 1.044 m).
   The prepare action uses z_max,end in Eq. (6-10).
 * Eq. (6-13)'s constant term prints α z̈_d in a denominator; the derivation from (6-12)
   gives α z̈_c, used here. With no real root (b² < 4ac) the vertex −b/2a is used, and
@@ -96,6 +101,7 @@ class WalkingHeightParams:
     jerk_max: float = 200.0
     alpha: float = 0.4
     reach_leg_m: float = 0.837 * 0.96  # hip-ankle length at the reach limit
+    swing_reach_leg_m: float = 0.837 * 0.96  # hip-ankle length allowed at liftoff / touchdown
     com_above_hip_m: float = 0.163
     ankle_height_m: float = 0.09
     gains: HeightPdGains = HeightPdGains()
@@ -116,7 +122,7 @@ class WalkingHeightParams:
         z_walk_m: float, source: str,
     ) -> WalkingHeightParams:
         """Scenario values over the section 6-3-1 defaults (controller.* keys)."""
-        from vhip_wbc.walking.reach import REACH_LIMIT, leg_geometry
+        from vhip_wbc.walking.reach import REACH_LIMIT, REACH_SWING, leg_geometry
 
         desc = robot.description
         geo = leg_geometry(robot)
@@ -138,6 +144,7 @@ class WalkingHeightParams:
                 phi_max_rad=walking.phi_max_rad,
                 delta_min_m=walking.delta_min_m,
                 reach_leg_m=REACH_LIMIT * geo.leg_length_m,
+                swing_reach_leg_m=REACH_SWING * geo.leg_length_m,
                 com_above_hip_m=geo.com_above_hip_m,
                 ankle_height_m=geo.ankle_height_m,
                 gains=HeightPdGains(kp=controller.height_kp, kd=controller.height_kd),
@@ -155,6 +162,9 @@ class SingleSupportInfo:
     duration_s: float
     planned_com_end_xy_m: np.ndarray
     stance_ankle_in_world_m: np.ndarray
+    #: horizontal ankle − hip offsets (m) of the swing leg at this touchdown and of the
+    #: trailing leg at the next liftoff, from the planned CoM (empty: no such bound)
+    swing_events_hip_to_ankle_xy_m: tuple[np.ndarray, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -254,6 +264,9 @@ class WalkingHeightLaw:
         dx = float(np.hypot(*(ss.planned_com_end_xy_m - ss.stance_ankle_in_world_m[:2])))
         r2 = p.reach_leg_m ** 2 - dx * dx
         z = (math.sqrt(r2) if r2 > 0 else 0.0) + p.com_above_hip_m + p.ankle_height_m
+        for d in ss.swing_events_hip_to_ankle_xy_m:
+            r2 = p.swing_reach_leg_m ** 2 - float(d @ d)
+            z = min(z, (math.sqrt(r2) if r2 > 0 else 0.0) + p.com_above_hip_m + p.ankle_height_m)
         return max(p.z_walk_m + 0.005, min(p.z_max_m, z))
 
     def update(
@@ -310,13 +323,22 @@ class WalkingHeightLaw:
             t_lower = (ss.remaining_s if ss else 0.0) - t_up  # Eq. (6-11)
             if t_lower < 0.0:
                 phase = WalkingHeightPhase.BANG_UP
-        if phase == WalkingHeightPhase.BANG_UP and z_m + zd_mps * abs(zd_mps) / (2.0 * p.alpha * p.zdd_c) > z_max:
+        z_max_apex = z_max
+        if ss is not None and zd_mps > 0.0:  # z_max(t) where the rise would stop (Fig. 6-5)
+            t_apex = zd_mps / (p.alpha * p.zdd_c) + 2.0 * p.zdd_c / p.jerk_max
+            ahead = SingleSupportInfo(max(ss.remaining_s - t_apex, 0.0), ss.duration_s,
+                                      ss.planned_com_end_xy_m, ss.stance_ankle_in_world_m,
+                                      ss.swing_events_hip_to_ankle_xy_m)
+            z_max_apex = self.z_max_at(ahead)
+        if phase == WalkingHeightPhase.BANG_UP and z_m + zd_mps * abs(zd_mps) / (2.0 * p.alpha * p.zdd_c) > z_max_apex:
             phase = WalkingHeightPhase.BANG_DOWN
         elif phase == WalkingHeightPhase.BANG_DOWN and zd_mps < 0.0:
             if ss is not None:
                 phase = WalkingHeightPhase.CIRCLE
                 dx = float(com_xy_m[0] - ss.stance_ankle_in_world_m[0])
-                self._l_max = math.hypot(dx, z_m - p.ankle_height_m)
+                dx_end = float(ss.planned_com_end_xy_m[0] - ss.stance_ankle_in_world_m[0])
+                self._l_max = min(math.hypot(dx, z_m - p.ankle_height_m),
+                                  math.hypot(dx_end, self.z_max_end(ss) - p.ankle_height_m))
             else:
                 phase = WalkingHeightPhase.RETURN
         elif phase == WalkingHeightPhase.CIRCLE and ss is None:
@@ -334,7 +356,15 @@ class WalkingHeightLaw:
         elif phase == WalkingHeightPhase.CIRCLE:
             assert ss is not None
             dx = float(com_xy_m[0] - ss.stance_ankle_in_world_m[0])
-            target = circle_acceleration(dx, float(com_vel_xy_mps[0]), self._l_max)
+            xd = float(com_vel_xy_mps[0])
+            target = circle_acceleration(dx, xd, self._l_max)
+            r2 = self._l_max ** 2 - dx * dx
+            if r2 > 1e-6:  # track the circle's height (PD, the height gains)
+                z_c = p.ankle_height_m + math.sqrt(r2)
+                zd_c = -dx * xd / math.sqrt(r2)
+                target += p.gains.kp * (z_c - z_m) + p.gains.kd * (zd_c - zd_mps)
+            if z_m > z_max:  # not above the Fig. 6-5 bound
+                target = min(target, p.gains.kp * (z_max - z_m) - p.gains.kd * zd_mps)
             target = max(-p.zdd_c, min(p.zdd_c, target))
         elif phase == WalkingHeightPhase.LOWER:
             assert ss is not None

@@ -119,6 +119,7 @@ class WalkingController:
         self.mass = robot.total_mass_kg
         self.z0 = robot.description.z0_m
         self.source = source
+        self._hip_lateral = leg_geometry(robot).hip_lateral_m
         self.z_walk = walking_height(robot, walking, source)
         params = wbc_params or WbcParams(friction_mu=robot.description.friction_mu)
         self.wbc = WholeBodyController(robot, params, dt_s)
@@ -156,6 +157,7 @@ class WalkingController:
         self.icp_plan = IcpPlan(
             self._cmp_segments(), self.z_walk, kin.com_m[:2].copy(), kin.com_m[:2].copy(), self.dt
         )
+        self._swing_events = [self._swing_events_of(k) for k in range(self.plan.n_steps)]
         self.in_contact = [True, True]
         self.touchdown_s: dict[int, float] = {}
         self.footstep_errors: list[float] = []
@@ -197,6 +199,21 @@ class WalkingController:
         self.height_law = WalkingHeightLaw(
             self.height_params, self.dt, vertical_motion=self.spec.type == "vertical_motion"
         )
+
+    def _hip_to_ankle(self, t: float, side: int, foot: np.ndarray) -> np.ndarray:
+        """Horizontal ankle − hip offset of leg ``side`` at ``t``, hip from the planned CoM."""
+        assert self.icp_plan is not None
+        lateral = self._hip_lateral if side == LEFT else -self._hip_lateral
+        return foot[:2] - (self.icp_plan.com_at(t) + np.array([0.0, lateral]))
+
+    def _swing_events_of(self, k: int) -> tuple[np.ndarray, ...]:
+        """Single support k's touchdown and the next liftoff (for the law's z_max,end)."""
+        plan, tm = self.plan, self.timing
+        assert plan is not None
+        events = [self._hip_to_ankle(tm.single_end_s(k), plan.swing_side(k), plan.steps[k].position_in_world_m)]
+        if k + 1 < plan.n_steps:
+            events.append(self._hip_to_ankle(tm.single_start_s(k + 1), plan.stance_side(k), plan.stance_position(k)))
+        return tuple(events)
 
     def _sole(self, foot_pos: np.ndarray) -> np.ndarray:
         """The sole centre of a foot frame at ``foot_pos`` (world xy, m)."""
@@ -328,6 +345,7 @@ class WalkingController:
                 duration_s=self.timing.single_support_s,
                 planned_com_end_xy_m=self.icp_plan.com_at(t_end),
                 stance_ankle_in_world_m=kin.foot_pos_m[self.plan.stance_side(k)],
+                swing_events_hip_to_ankle_xy_m=self._swing_events[k],
             )
         height = self.height_law.update(
             t_s=t_s,
