@@ -255,3 +255,25 @@ def test_walking_height_keeps_the_swing_leg_within_reach_at_liftoff_and_touchdow
     ctrl2 = WalkingController(robot, s2.controller, s2.walking, s2.control_dt_s)
     ctrl2.reset(robot.q_pin(qpos), robot.v_pin(qpos, qvel))
     assert ctrl2.z_walk == 0.97
+
+
+def test_z_max_end_keeps_the_swing_leg_within_reach():
+    """z_max,end (Fig. 6-5) is bounded by the swing leg at touchdown / next liftoff too."""
+    from vhip_wbc.control.walking_height import SingleSupportInfo, WalkingHeightLaw, WalkingHeightParams
+
+    p = WalkingHeightParams(z_walk_m=0.955, z_min_m=0.87, z_max_m=1.065, com_above_hip_m=0.163,
+                            ankle_height_m=0.09)
+    law = WalkingHeightLaw(p, 0.002, vertical_motion=True)
+    stance = np.array([0.0, -0.125, 0.09])
+    alone = SingleSupportInfo(0.3, 0.6, np.array([0.2, -0.05]), stance)
+    near = SingleSupportInfo(0.3, 0.6, np.array([0.2, -0.05]), stance, (np.array([0.30, 0.0]),))
+    far = SingleSupportInfo(0.3, 0.6, np.array([0.2, -0.05]), stance, (np.array([0.30, 0.0]), np.array([-0.39, 0.0])))
+    z_alone, z_near, z_far = law.z_max_end(alone), law.z_max_end(near), law.z_max_end(far)
+    assert z_alone > z_near > z_far >= p.z_walk_m
+    # the swing leg at 0.30 m and z_near is at its allowed length
+    hz = z_near - p.com_above_hip_m - p.ankle_height_m
+    assert math.hypot(hz, 0.30) == pytest.approx(p.swing_reach_leg_m, abs=1e-9)
+    # early in single support z_max is the standing value, and falls to z_max,end
+    assert law.z_max_at(SingleSupportInfo(0.5, 0.6, alone.planned_com_end_xy_m, stance)) == p.z_max_m
+    assert law.z_max_at(SingleSupportInfo(0.0, 0.6, far.planned_com_end_xy_m, stance,
+                                          far.swing_events_hip_to_ankle_xy_m)) == pytest.approx(z_far)
