@@ -35,6 +35,7 @@ trial result (JSON).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from dataclasses import dataclass
@@ -87,6 +88,11 @@ META_KEYS = ("scenario", "robot_mjcf", "robot_mjcf_sha256", "robot", "joint_name
 # Writing
 
 
+def _mapping_digest(mapping: dict) -> str:
+    """First 12 hex digits of the SHA-256 of the mapping as sorted JSON."""
+    return hashlib.sha256(json.dumps(mapping, sort_keys=True).encode()).hexdigest()[:12]
+
+
 def trial_log_path(out_dir: Path | None, scenario: Any, log_name: str | None = None) -> Path:
     """Where a trial's log goes; creates ``out_dir`` (default ``runs/``).
 
@@ -99,9 +105,7 @@ def trial_log_path(out_dir: Path | None, scenario: Any, log_name: str | None = N
     if log_name:
         name = log_name if log_name.endswith(".mcap") else f"{log_name}.mcap"
         return folder / name
-    from vhip_wbc.trial import scenario_hash
-
-    digest = scenario_hash(dict(_plain(scenario.mapping)))
+    digest = _mapping_digest(dict(_plain(scenario.mapping)))
     stem = f"{scenario.robot}_{scenario.controller.type}"
     push = scenario.push
     if push is None:
