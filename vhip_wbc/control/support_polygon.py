@@ -6,7 +6,7 @@ the polygon, section 5-1) and by the outcome monitor (polygon margin).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -37,9 +37,27 @@ def convex_hull(points_xy: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class SupportPolygon:
-    """A convex polygon with counter-clockwise ``vertices_xy`` (k, 2) in world (m)."""
+    """A convex polygon with counter-clockwise ``vertices_xy`` (k, 2) in world (m).
+
+    Its edges (start points, edge vectors, outward unit normals) are computed once at
+    construction; the queries below run every control tick.
+    """
 
     vertices_xy: np.ndarray
+    _start: np.ndarray = field(init=False, repr=False, compare=False)
+    _edge: np.ndarray = field(init=False, repr=False, compare=False)
+    _normal: np.ndarray = field(init=False, repr=False, compare=False)
+    _edge_sq: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        a = self.vertices_xy
+        e = np.concatenate([a[1:], a[:1]]) - a
+        n = np.stack([e[:, 1], -e[:, 0]], axis=1)  # outward normals of a CCW polygon
+        n /= np.sqrt((n * n).sum(axis=1))[:, None]
+        object.__setattr__(self, "_start", a)
+        object.__setattr__(self, "_edge", e)
+        object.__setattr__(self, "_normal", n)
+        object.__setattr__(self, "_edge_sq", (e * e).sum(axis=1))
 
     @staticmethod
     def from_points(points_xy: np.ndarray) -> SupportPolygon:
@@ -49,48 +67,26 @@ class SupportPolygon:
     def centroid_xy(self) -> np.ndarray:
         return self.vertices_xy.mean(axis=0)
 
-    def _edges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        a = self.vertices_xy
-        b = np.concatenate([a[1:], a[:1]])
-        e = b - a
-        n = np.stack([e[:, 1], -e[:, 0]], axis=1)  # outward normals of a CCW polygon
-        n /= np.sqrt((n * n).sum(axis=1))[:, None]
-        return a, e, n
+    def _closest_boundary_points(self, p: np.ndarray) -> np.ndarray:
+        t = np.clip(((p - self._start) * self._edge).sum(axis=1) / self._edge_sq, 0.0, 1.0)
+        return self._start + t[:, None] * self._edge
 
     def signed_distance(self, p_xy: np.ndarray) -> float:
         """Distance from ``p_xy`` to the boundary, positive inside, negative outside (m)."""
-        a, e, n = self._edges()
-        rel = np.asarray(p_xy, dtype=float) - a
-        d = (rel * n).sum(axis=1)  # > 0: outside the edge's line
+        p = np.asarray(p_xy, dtype=float)
+        d = ((p - self._start) * self._normal).sum(axis=1)  # > 0: outside the edge's line
         if d.max() <= 0.0:
             return float(-d.max())
-        t = np.clip((rel * e).sum(axis=1) / (e * e).sum(axis=1), 0.0, 1.0)
-        gap = rel - t[:, None] * e
+        gap = self._closest_boundary_points(p) - p
         return -float(np.sqrt((gap * gap).sum(axis=1)).min())
 
-    def clamp(self, p_xy: np.ndarray, margin_m: float = 0.0) -> tuple[np.ndarray, bool]:
-        """Closest point of the polygon (shrunk by ``margin_m``) to ``p_xy``.
-
-        Returns the clamped point and whether clamping happened (the CoP is saturated on
-        the polygon's edge, the activation condition of section 5-1).
+    def clamp(self, p_xy: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Closest point of the polygon to ``p_xy``, and whether ``p_xy`` was outside
+        (the CoP saturated on the polygon's edge, the activation condition of section 5-1).
         """
         p = np.asarray(p_xy, dtype=float)
-        if self.signed_distance(p) >= margin_m:
+        if self.signed_distance(p) >= 0.0:
             return p.copy(), False
-        poly = self
-        if margin_m > 0.0:
-            c = self.centroid_xy
-            poly = SupportPolygon(c + (self.vertices_xy - c) * _shrink_factor(self.vertices_xy, c, margin_m))
-        a, e, _ = poly._edges()
-        rel = p - a
-        t = np.clip((rel * e).sum(axis=1) / (e * e).sum(axis=1), 0.0, 1.0)
-        q = a + t[:, None] * e
+        q = self._closest_boundary_points(p)
         gap = q - p
-        k = int(np.argmin((gap * gap).sum(axis=1)))
-        return q[k], True
-
-
-def _shrink_factor(v: np.ndarray, c: np.ndarray, margin: float) -> float:
-    poly = SupportPolygon(v)
-    inner = poly.signed_distance(c)
-    return max(0.0, (inner - margin) / inner) if inner > 0 else 0.0
+        return q[int(np.argmin((gap * gap).sum(axis=1)))], True
