@@ -134,3 +134,33 @@ def test_joint_tasks_drive_each_joint_to_its_own_reference():
     others = [6 + j for j, n in enumerate(robot.joint_names) if "shoulder" in n or "elbow" in n]
     others.remove(6 + k)
     assert np.max(np.abs(sol.qdd[others])) < 0.1 * abs(expected)
+
+
+def test_non_finite_controller_output_ends_the_trial_as_controller_failure(monkeypatch):
+    """A NaN from the controller ends the trial flagged, and never reaches MuJoCo."""
+    from vhip_wbc.control import standing
+    from vhip_wbc.sim import simulator
+
+    real_tick = standing.StandingController.tick
+    calls = {"n": 0}
+
+    def poisoned_tick(self, *args, **kwargs):
+        out = real_tick(self, *args, **kwargs)
+        calls["n"] += 1
+        if calls["n"] == 100:
+            out.solution.tau_nm[:] = np.nan
+        return out
+
+    applied = []
+    real_step = simulator.Simulator.step
+
+    def recording_step(self, tau):
+        applied.append(np.all(np.isfinite(tau)))
+        real_step(self, tau)
+
+    monkeypatch.setattr(standing.StandingController, "tick", poisoned_tick)
+    monkeypatch.setattr(simulator.Simulator, "step", recording_step)
+    r = _stand("valkyrie_scale", 1.0)
+    assert r.reason == "controller_failure" and not r.recovered
+    assert r.ticks == 99  # the 99 good ticks are recorded, the poisoned one is not
+    assert len(applied) == 99 and all(applied)
