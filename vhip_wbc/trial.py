@@ -20,6 +20,7 @@ import numpy as np
 
 from vhip_wbc.control.height import HeightCommand, HeightPhase
 from vhip_wbc.control.standing import StandingController
+from vhip_wbc.control.support_polygon import SupportPolygon
 from vhip_wbc.control.wbc import Kinematics, WbcSolution
 from vhip_wbc.exceptions import ControllerFailure, ScenarioError
 from vhip_wbc.robot.model import RobotModel, load_robot
@@ -113,6 +114,8 @@ class _Recorder:
         self.cop_measured = z((n, 2))
         self.cop_saturated = z(n, dtype=np.int64)
         self.polygon_margin = z(n)
+        self.polygon = z((n, 9, 2))  # support polygon per tick: up to 8 vertices, closed
+        self.polygon_count = z(n, dtype=np.int64)
         self.ldot_desired = z((n, 3))
         self.hdot_achieved = z((n, 6))
         self.phase = z(n, dtype=np.int64)
@@ -136,7 +139,7 @@ class _Recorder:
     def record(
         self, t: float, data: mujoco.MjData, sol: WbcSolution, kin: Kinematics, *,
         icp_xy: np.ndarray, icp_ref_xy: np.ndarray, icp_error: float, cop_desired_xy: np.ndarray,
-        cop_unclamped_xy: np.ndarray, cop_saturated: bool, polygon_margin: float,
+        cop_unclamped_xy: np.ndarray, cop_saturated: bool, polygon: SupportPolygon,
         ldot_desired: np.ndarray, height: HeightCommand, forces: np.ndarray, points: np.ndarray,
         friction_ratio: float, push_force: np.ndarray, push_point: np.ndarray,
     ) -> int:
@@ -156,7 +159,12 @@ class _Recorder:
         self.cop_unclamped[i] = cop_unclamped_xy
         self.cop_measured[i] = measured_cop(forces, points)
         self.cop_saturated[i] = cop_saturated
-        self.polygon_margin[i] = polygon_margin
+        self.polygon_margin[i] = polygon.signed_distance(icp_xy)
+        v = polygon.vertices_xy
+        k = len(v)
+        self.polygon[i, :k] = v
+        self.polygon[i, k:] = v[0]  # closed outline, padded with the first vertex
+        self.polygon_count[i] = k
         self.ldot_desired[i] = ldot_desired
         self.hdot_achieved[i] = sol.momentum_rate_achieved
         self.phase[i] = int(height.phase)
@@ -272,7 +280,7 @@ def run_trial(
             icp_xy=out.icp.icp_xy_m, icp_ref_xy=out.icp.icp_ref_xy_m, icp_error=out.icp.icp_error_m,
             cop_desired_xy=out.icp.cop_desired_xy_m, cop_unclamped_xy=out.icp.cop_unclamped_xy_m,
             cop_saturated=out.icp.cop_saturated,
-            polygon_margin=out.polygon.signed_distance(out.icp.icp_xy_m),
+            polygon=out.polygon,
             ldot_desired=out.ldot_desired_n, height=out.height, forces=forces, points=points,
             friction_ratio=friction_ratio,
             push_force=sim.push_force_world if ball is None else ball.force_world_n,

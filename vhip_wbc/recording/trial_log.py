@@ -179,8 +179,11 @@ def recording_to_log(scenario: Any, robot: Any, rec: Any, result: dict[str, Any]
     """Group the trial loop's ``_Recorder`` arrays into topics (see the module docstring)."""
     g = rec.trimmed
     hdot = g("hdot_achieved")
-    verts, counts = polygon_columns(
-        g("contact_points"), g("in_contact") if hasattr(rec, "in_contact") else None)
+    if hasattr(rec, "polygon_count") and not hasattr(rec, "in_contact"):
+        verts, counts = g("polygon"), g("polygon_count")  # the controller's own polygons
+    else:
+        verts, counts = polygon_columns(
+            g("contact_points"), g("in_contact") if hasattr(rec, "in_contact") else None)
     channels = {
         "/state": {"qpos": g("qpos"), "qvel": g("qvel")},
         "/torque": {"desired": g("tau_desired"), "applied": g("tau_applied"),
