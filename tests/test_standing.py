@@ -164,3 +164,27 @@ def test_non_finite_controller_output_ends_the_trial_as_controller_failure(monke
     assert r.reason == "controller_failure" and not r.recovered
     assert r.ticks == 99  # the 99 good ticks are recorded, the poisoned one is not
     assert len(applied) == 99 and all(applied)
+
+
+def test_vectorized_contact_forces_equal_mj_contact_force():
+    """Simulator.contacts() decodes MuJoCo's pyramid multipliers like mj_contactForce does."""
+    import mujoco
+
+    robot, ctrl, sim, _, _ = _controller_at_rest()
+    d = sim.data
+    sim.push_force_world = np.array([120.0, -80.0, 0.0])  # some tangential load
+    for _ in range(40):
+        out = ctrl.tick(float(d.time), robot.q_pin(d.qpos), robot.v_pin(d.qpos, d.qvel))
+        sim.step(out.tau_nm)
+    forces, points, other, _ = sim.contacts()
+    expected = np.zeros((8, 3))
+    ft = np.zeros(6)
+    slot = {int(g): k for k, g in enumerate(np.concatenate(robot.mj_foot_geom_ids))}
+    for i in range(d.ncon):
+        c = d.contact[i]
+        g = int(c.geom2) if int(c.geom1) == robot.mj_floor_geom_id else int(c.geom1)
+        mujoco.mj_contactForce(robot.mj_model, d, i, ft)
+        f = c.frame.reshape(3, 3).T @ ft[:3]
+        expected[slot[g]] += f if int(c.geom1) == robot.mj_floor_geom_id else -f
+    np.testing.assert_allclose(forces, expected, atol=1e-9)
+    assert not other and np.abs(forces[:, :2]).max() > 1.0

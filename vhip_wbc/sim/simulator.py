@@ -43,6 +43,7 @@ class Simulator:
         self._slot_of_geom[foot_geoms] = np.arange(len(foot_geoms))
         self.floor = floor
         self._ft = np.zeros(6)
+        self._pyramid_rows = np.arange(4)
         self._torque = np.zeros(3)
 
     def reset(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
@@ -95,36 +96,36 @@ class Simulator:
             return forces, points, False, 0.0
         con = d.contact
         geom = con.geom[:ncon]
-        on_floor = (geom == self.floor).any(axis=1)
-        other_geom = np.where(geom[:, 0] == self.floor, geom[:, 1], geom[:, 0])
-        slot = self._slot_of_geom[other_geom]
+        efc_address = con.efc_address[:ncon]  # this accessor is slow (~13 µs): read once
+        floor_first = geom[:, 0] == self.floor
+        on_floor = floor_first | (geom[:, 1] == self.floor)
+        slot = self._slot_of_geom[np.where(floor_first, geom[:, 1], geom[:, 0])]
         body_contact = bool(np.any(on_floor & (slot < 0) & (con.dist[:ncon] < 0.0)))
-        idx = np.flatnonzero(on_floor & (slot >= 0) & (con.efc_address[:ncon] >= 0))
+        idx = np.flatnonzero(on_floor & (slot >= 0) & (efc_address >= 0))
         if idx.size == 0:
             return forces, points, body_contact, 0.0
+        friction = con.friction[idx]
         f_local = np.empty((idx.size, 3))
         if m.opt.cone == 0 and np.all(con.dim[idx] == 3):  # mjCONE_PYRAMIDAL
-            adr = con.efc_address[idx]
-            e = d.efc_force[adr[:, None] + np.arange(4)]
-            mu = con.friction[idx, :2]
+            e = d.efc_force[efc_address[idx, None] + self._pyramid_rows]
             f_local[:, 0] = e.sum(axis=1)
-            f_local[:, 1] = mu[:, 0] * (e[:, 0] - e[:, 1])
-            f_local[:, 2] = mu[:, 1] * (e[:, 2] - e[:, 3])
+            f_local[:, 1] = friction[:, 0] * (e[:, 0] - e[:, 1])
+            f_local[:, 2] = friction[:, 1] * (e[:, 2] - e[:, 3])
         else:
             for k, i in enumerate(idx):
                 mujoco.mj_contactForce(m, d, int(i), self._ft)
                 f_local[k] = self._ft[:3]
         frames = con.frame[idx].reshape(-1, 3, 3)  # rows: normal, tangent 1, tangent 2
         f_world = np.einsum("kij,ki->kj", frames, f_local)  # force on geom2 from geom1
-        sign = np.where(geom[idx, 0] == self.floor, 1.0, -1.0)
-        f_world *= sign[:, None]
+        f_world[~floor_first[idx]] *= -1.0
         np.add.at(forces, slot[idx], f_world)
         points[slot[idx]] = con.pos[idx]
         fn = f_local[:, 0]
-        ft = np.hypot(f_local[:, 1], f_local[:, 2])
-        mu0 = con.friction[idx, 0]
         ok = fn > 1e-9
-        worst = float((ft[ok] / (mu0[ok] * fn[ok])).max()) if ok.any() else 0.0
+        worst = 0.0
+        if ok.any():
+            ft = np.hypot(f_local[ok, 1], f_local[ok, 2])
+            worst = float((ft / (friction[ok, 0] * fn[ok])).max())
         return forces, points, body_contact, worst
 
 
