@@ -283,3 +283,31 @@ def test_from_mapping_precedence_and_errors():
     with pytest.raises(ScenarioError) as info:
         VerticalMotionParams.from_mapping({"z_max_m": 0.99}, z0_m=1.0)
     assert info.value.field == "controller.z_max_m"
+
+
+def test_lowering_first_is_one_bang_bang_down_then_holds_zmin_without_bang_up():
+    """Issue 9: beyond the base the law lowers (LOWER, STOP_LOWER) and holds z_min.
+
+    Once the CoM is back over the base (beyond_base False), still saturated with a large
+    ICP error, the law stays at z_min (no bang up: the CoP captures a CoM moving inward
+    over the base) and returns to z0 only when |ξ_e| is small.
+    """
+    params = VerticalMotionParams(z0_m=Z0, z_min_m=0.9, zdd_c=5.0)
+    law = BangBangHeightLaw(params, DT)
+    z, zd, rows = Z0, 0.0, []
+    for k in range(1500):
+        t = k * DT
+        beyond = t < 0.4
+        e = 0.08 if t < 1.2 else 0.0
+        cmd = law.update(t, z, zd, e, t < 1.2, beyond)
+        rows.append((z, int(cmd.phase)))
+        z += zd * DT + 0.5 * cmd.zdd_d * DT * DT
+        zd += cmd.zdd_d * DT
+    zs = np.array([r[0] for r in rows])
+    assert phase_sequence(np.array([r[1] for r in rows])) == [
+        HeightPhase.LOWER, HeightPhase.STOP_LOWER, HeightPhase.HOLD_ZMIN, HeightPhase.RETURN,
+        HeightPhase.IDLE,
+    ]
+    assert law.bang_up_s is None and law.lower_s == 0.0
+    assert zs.min() < Z0 - 0.05
+    assert zs.max() <= Z0 + 1e-9

@@ -32,8 +32,20 @@ say lowering helps, x_cp,zmin > x_cp,lip)::
       ──(z + sgn(ż) ż² / (2 α z̈_c) < z_min, Eq. (27) mirrored)──► STOP_LOWER
     STOP_LOWER target +z̈_c ──(ż > 0, or the stopping-time safeguard)──► HOLD_ZMIN
     HOLD_ZMIN  PD to z_min
-      ──(|ξ_e| > ξ_e,min, saturated, and the CoM no longer beyond the base)──► BANG_UP
       ──(|ξ_e| < icp_error_off_m)──► RETURN
+
+This is the chapter-3 bang-bang with the first bang downward (z̈_c,1 < 0, z_const =
+z_min): LOWER is the first bang, STOP_LOWER the second, and the CoM then stays at z_min.
+There is no further bang up from z_min. The walking PREPARE action (6-2-3) follows its
+lowering with a positive bang, but schedules it from the remaining single-support time
+t_r (Eqs. (6-10), (6-11)) and from the *future* alignment δ_f, ϕ_f of the stance foot;
+standing has neither. Standing, the lowering ends when the CoM is back over the base and
+moving inward, and then its LIP ICP ξ = c + ċ/ω lies behind the CoM, i.e. inside the
+base, so the CoP alone captures it (δ ≈ 0 there, the thesis's "default action",
+Fig. 6-4b). A bang up at that moment measured on atlas_scale (landing trials,
+experiments/atlas (c)): the ICP 0.08-0.12 m behind the toe line at the bang, the CoM then
+driven to 1.18 m (z_max 1.17) with the knee past its -0.08 rad limit, and the landing range
+lost instead of gained.
 
 Decisions that the thesis leaves open, made here:
 
@@ -393,20 +405,15 @@ class BangBangHeightLaw:
     def _lowering_transition(self, phase: HeightPhase, t_s: float, z_m: float, zd_mps: float,
                              icp_error_m: float, cop_saturated: bool,
                              beyond_base: bool) -> HeightPhase:
-        """LOWER → STOP_LOWER → HOLD_ZMIN → (BANG_UP | RETURN): the mirror of the bangs."""
+        """LOWER → STOP_LOWER → HOLD_ZMIN → RETURN: the bang-bang with the first bang down."""
         if (phase == HeightPhase.LOWER
                 and z_m + zd_mps * abs(zd_mps) * self._inv_2_alpha_zddc < self._zmin):
             self._down_deadline_s = t_s + max(-zd_mps, 0.0) * self._inv_alpha_zddc + self._ramp_s
             return HeightPhase.STOP_LOWER
         if phase == HeightPhase.STOP_LOWER and (zd_mps > 0.0 or t_s >= self._down_deadline_s):
             return HeightPhase.HOLD_ZMIN
-        if phase == HeightPhase.HOLD_ZMIN:
-            if cop_saturated and icp_error_m > self._on and not beyond_base:
-                if self.bang_up_s is None:
-                    self.bang_up_s = t_s
-                return HeightPhase.BANG_UP
-            if icp_error_m < self._off:
-                return HeightPhase.RETURN
+        if phase == HeightPhase.HOLD_ZMIN and icp_error_m < self._off:
+            return HeightPhase.RETURN
         return phase
 
 
