@@ -65,7 +65,8 @@ PLOTS: tuple[tuple[str, str], ...] = (
     ("com_height", "CoM height z, z0, z_max [m]"),
     ("icp_error", "ICP error ξ_e,x [m]"),
     ("cop_x", "CoP x desired / measured [m]"),
-    ("height_phase", "height-law phase (0 idle, 1 up, 2 down, 3 hold, 4 return)"),
+    ("height_phase", "height-law phase (0 idle, 1 up, 2 down, 3 hold, 4 return); walking action "
+                     "(0 default, 1 positive alignment, 2 prepare)"),
     ("tau_ankle_pitch", "ankle pitch τ (left) [N·m]"),
     ("tau_knee_pitch", "knee pitch τ (left) [N·m]"),
     ("tau_hip_pitch", "hip pitch τ (left) [N·m]"),
@@ -316,6 +317,10 @@ def plot_series(trial: ReplayTrial) -> dict[str, tuple[list[str], np.ndarray]]:
             [ch["/cop"]["desired"][:, 0], ch["/cop"]["measured"][:, 0]])),
         "height_phase": (["phase"], np.asarray(ch["/height"]["phase"], dtype=float)[:, None]),
     }
+    if "/walking" in ch and "action" in ch["/walking"]:  # walking logs: the 6-2-3 action chosen
+        cols["height_phase"] = (["phase", "action"], np.column_stack(
+            [np.asarray(ch["/walking"]["height_phase"], dtype=float),
+             np.asarray(ch["/walking"]["action"], dtype=float)]))
     for joint in ("ankle_pitch", "knee_pitch", "hip_pitch"):
         name = _find_joint(trial, joint)
         if name is not None:
