@@ -133,8 +133,6 @@ class _Recorder:
         self.contact_points = z((n, 8, 3))
         self.push_force = z((n, 3))
         self.push_point = z((n, 3))
-        self.xpos = z((n, m.nbody, 3))
-        self.xquat = z((n, m.nbody, 4))
 
     def record(
         self, t: float, data: mujoco.MjData, sol: WbcSolution, kin: Kinematics, *,
@@ -182,8 +180,6 @@ class _Recorder:
         self.contact_points[i] = kin.contact_points_m
         self.push_force[i] = push_force
         self.push_point[i] = push_point
-        self.xpos[i] = data.xpos[: self.xpos.shape[1]]  # and more bodies
-        self.xquat[i] = data.xquat[: self.xquat.shape[1]]
         self.n = i + 1
         return i
 

@@ -32,7 +32,7 @@ from vhip_wbc.exceptions import ControllerFailure
 from vhip_wbc.robot.model import load_robot
 from vhip_wbc.scenario import Scenario
 from vhip_wbc.sim.outcome import FallCriteria, check_fall, foot_tilt_rad
-from vhip_wbc.sim.simulator import Simulator, measured_cop
+from vhip_wbc.sim.simulator import Simulator
 from vhip_wbc.walking.controller import WalkingController
 from vhip_wbc.walking.state_machine import WalkPhase
 
@@ -112,41 +112,14 @@ def run_walking_trial(
         forces, points, body_contact, friction_ratio = sim.contacts()
         pushing = push is not None and push.start_s <= t < push.start_s + push.duration_s - 1e-9
         sim.push_force_world = push_vec if pushing else np.zeros(3)
-        i = rec.n
-        rec.t[i] = t
-        rec.qpos[i] = d.qpos
-        rec.qvel[i] = d.qvel
-        rec.tau_desired[i] = sol.tau_desired_nm
-        rec.tau_applied[i] = sol.tau_nm
-        rec.com[i] = kin.com_m
-        rec.com_vel[i] = kin.com_vel_mps
-        rec.icp[i] = out.icp_xy_m
-        rec.icp_ref[i] = out.icp_ref_xy_m
-        rec.icp_error[i] = out.icp_error_m
-        rec.cop_desired[i] = out.cop_desired_xy_m
-        rec.cop_unclamped[i] = out.cmp_unclamped_xy_m
-        rec.cop_measured[i] = measured_cop(forces, points)
-        rec.cop_saturated[i] = out.cop_saturated
-        rec.polygon_margin[i] = out.polygon.signed_distance(out.icp_xy_m)
-        rec.ldot_desired[i] = out.ldot_desired_n
-        rec.hdot_achieved[i] = sol.momentum_rate_achieved
-        rec.phase[i] = int(out.height.phase)
-        rec.zdd_desired[i] = out.height.zdd_d
-        rec.z_ref[i] = out.height.z_ref_m
-        rec.qp_status[i] = sol.status
-        rec.qp_iterations[i] = sol.iterations
-        rec.qp_solve_time[i] = sol.solve_time_s
-        rec.base_residual[i] = sol.base_residual
-        rec.tau_clamped[i] = sol.tau_clamped
-        rec.rho_min[i] = sol.rho.min()
-        rec.friction_ratio[i] = friction_ratio
-        rec.qp_forces[i] = sol.contact_forces_n
-        rec.mj_forces[i] = forces
-        rec.contact_points[i] = kin.contact_points_m
-        rec.push_force[i] = sim.push_force_world
-        rec.push_point[i] = sim.push_point_world()
-        rec.xpos[i] = d.xpos
-        rec.xquat[i] = d.xquat
+        i = rec.record(
+            t, d, sol, kin,
+            icp_xy=out.icp_xy_m, icp_ref_xy=out.icp_ref_xy_m, icp_error=out.icp_error_m,
+            cop_desired_xy=out.cop_desired_xy_m, cop_unclamped_xy=out.cmp_unclamped_xy_m,
+            cop_saturated=out.cop_saturated, polygon=out.polygon, ldot_desired=out.ldot_desired_n,
+            height=out.height, forces=forces, points=points, friction_ratio=friction_ratio,
+            push_force=sim.push_force_world, push_point=sim.push_point_world(),
+        )
         h = out.height
         rec.walk_phase[i] = int(out.phase)
         rec.step_index[i] = out.step_index
@@ -158,7 +131,6 @@ def run_walking_trial(
         rec.phi[i], rec.delta[i] = h.phi_rad, h.delta_m
         rec.phi_f[i], rec.delta_f[i] = h.phi_f_rad, h.delta_f_m
         rec.z_max_now[i] = h.z_max_now_m
-        rec.n += 1
         if not pushing and not out.cop_saturated:
             la = sol.momentum_rate_achieved[:3]
             momentum_err = max(momentum_err, float(np.linalg.norm(la - out.ldot_desired_n) / (mass * 9.81)))
