@@ -35,6 +35,8 @@ from vhip_wbc.sim.simulator import Simulator, measured_cop
 #: the trial ends as recovered. These bounds are 5x stricter than the end-of-trial test
 #: (speed < 0.05 m/s, ICP inside); experiments/bench_early_stop.py checks that searches
 #: give the same answers with and without it.
+NO_PUSH = np.zeros(3)
+NO_PUSH.setflags(write=False)  # shared by every tick without a push: never written
 EARLY_STOP_AFTER_PUSH_S = 0.5
 EARLY_STOP_SPEED_MPS = 0.01
 EARLY_STOP_MARGIN_M = 0.03
@@ -262,7 +264,8 @@ def run_trial(
             feet0 = kin.foot_pos_m[:, :2].copy()
             com0 = kin.com_m[:2].copy()
         forces, points, body_contact, friction_ratio = sim.contacts()
-        slip = float(np.max(np.hypot(*(kin.foot_pos_m[:, :2] - feet0).T)))
+        dxy = kin.foot_pos_m[:, :2] - feet0
+        slip = math.sqrt(float((dxy * dxy).sum(axis=1).max()))
         max_slip = max(max_slip, slip)
         max_foot_rot = max(max_foot_rot, foot_tilt_rad(kin.foot_rot[0]), foot_tilt_rad(kin.foot_rot[1]))
         if ball is not None:
@@ -270,7 +273,7 @@ def run_trial(
             push_end = math.inf if ball.contact_end_s is None else ball.contact_end_s
         else:
             pushing = push is not None and push.start_s <= t < push.start_s + push.duration_s - 1e-9
-            sim.push_force_world = push_vec if pushing else np.zeros(3)
+            sim.push_force_world = push_vec if pushing else NO_PUSH
         i = rec.record(
             t, d, sol, kin,
             icp_xy=out.icp.icp_xy_m, icp_ref_xy=out.icp.icp_ref_xy_m, icp_error=out.icp.icp_error_m,
@@ -285,7 +288,7 @@ def run_trial(
         ld = out.ldot_desired_n
         la = sol.momentum_rate_achieved[:3]
         if not pushing and not out.icp.cop_saturated:
-            momentum_err = max(momentum_err, float(np.linalg.norm(la - ld) / (mass * 9.81)))
+            momentum_err = max(momentum_err, math.hypot(*(la - ld)) / (mass * 9.81))
         reason = check_fall(crit, float(d.xpos[pelvis_body, 2]), body_contact, kin.foot_rot, slip)
         if reason is not None:
             break

@@ -34,6 +34,7 @@ class Simulator:
         self.push_site = robot.mj_push_site_id
         self.push_body = int(self.model.site_bodyid[self.push_site])
         self.push_force_world = np.zeros(3)
+        self._push_applied = False  # whether xfrc_applied holds a push to clear
         foot_geoms = np.concatenate(robot.mj_foot_geom_ids)
         floor = robot.mj_floor_geom_id
         if geom_id is not None:
@@ -48,6 +49,7 @@ class Simulator:
 
     def reset(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
         mujoco.mj_resetData(self.model, self.data)
+        self._push_applied = False
         self.data.qpos[: len(qpos)] = qpos
         self.data.qvel[: len(qvel)] = qvel
         mujoco.mj_forward(self.model, self.data)
@@ -61,9 +63,12 @@ class Simulator:
 
     def _apply_push(self) -> None:
         d = self.data
-        d.xfrc_applied[self.push_body] = 0.0
         if not self.push_force_world.any():
+            if self._push_applied:
+                d.xfrc_applied[self.push_body] = 0.0
+                self._push_applied = False
             return
+        self._push_applied = True
         # xfrc_applied acts at the body's CoM: move the force from the push point there
         arm = d.site_xpos[self.push_site] - d.xipos[self.push_body]
         d.xfrc_applied[self.push_body, :3] = self.push_force_world
