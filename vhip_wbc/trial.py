@@ -22,7 +22,8 @@ from vhip_wbc.control.height import HeightCommand, HeightPhase
 from vhip_wbc.control.standing import StandingController
 from vhip_wbc.control.support_polygon import SupportPolygon
 from vhip_wbc.control.wbc import Kinematics, WbcSolution
-from vhip_wbc.exceptions import ControllerFailure, ScenarioError
+from vhip_wbc.exceptions import ControllerFailure, RobotError, ScenarioError
+from vhip_wbc.robot.description import load_description
 from vhip_wbc.robot.model import RobotModel, load_robot
 from vhip_wbc.scenario import Scenario, apply_overrides, parse_scenario, read_scenario_mapping
 from vhip_wbc.sim.outcome import FallCriteria, check_fall, foot_tilt_rad
@@ -189,6 +190,15 @@ class _Recorder:
         return getattr(self, name)[: self.n]
 
 
+def load_scenario_robot(scenario: Scenario) -> RobotModel:
+    """The scenario's robot; an unknown or broken robot is reported against the scenario's
+    ``robot`` field (RobotError's own message names the robot file and field)."""
+    try:
+        return load_robot(scenario.robot)
+    except RobotError as exc:
+        raise ScenarioError(str(exc), source=scenario.source, field="robot") from None
+
+
 def run_trial(
     scenario: Scenario, *, out_dir: Path | None = None, log: bool = False, log_name: str | None = None
 ) -> TrialResult:
@@ -198,7 +208,7 @@ def run_trial(
 
         return run_walking_trial(scenario, out_dir=out_dir, log=log, log_name=log_name)
     wall0 = time.perf_counter()
-    robot = load_robot(scenario.robot)
+    robot = load_scenario_robot(scenario)
     qpos0, qvel0 = robot.standing_state()
     initial = None
     if scenario.initial is not None:  # issue 9: a solved whole-body initial state
@@ -373,7 +383,11 @@ def run_trial(
 def load_scenario_mapping(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> dict:
     """YAML file + ``--set`` overrides, validated (ScenarioError on bad input)."""
     mapping = apply_overrides(read_scenario_mapping(path), overrides, str(path))
-    parse_scenario(mapping, source=str(path))
+    scenario = parse_scenario(mapping, source=str(path))
+    try:  # an unknown robot is bad input too: catch it before anything runs or is written
+        load_description(scenario.robot)
+    except RobotError as exc:
+        raise ScenarioError(str(exc), source=str(path), field="robot") from None
     return mapping
 
 

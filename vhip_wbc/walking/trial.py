@@ -29,7 +29,6 @@ import mujoco
 import numpy as np
 
 from vhip_wbc.exceptions import ControllerFailure
-from vhip_wbc.robot.model import load_robot
 from vhip_wbc.scenario import Scenario
 from vhip_wbc.sim.outcome import FallCriteria, check_fall, foot_tilt_rad
 from vhip_wbc.sim.simulator import Simulator
@@ -56,11 +55,11 @@ def run_walking_trial(
     scenario: Scenario, *, out_dir: Path | None = None, log: bool = False, log_name: str | None = None
 ) -> Any:
     """Simulate a ``motion: walking`` scenario; returns a :class:`vhip_wbc.trial.TrialResult`."""
-    from vhip_wbc.trial import TrialResult, _Recorder
+    from vhip_wbc.trial import TrialResult, _Recorder, load_scenario_robot
 
     wall0 = time.perf_counter()
     assert scenario.walking is not None
-    robot = load_robot(scenario.robot)
+    robot = load_scenario_robot(scenario)
     ctrl = WalkingController(
         robot, scenario.controller, scenario.walking, scenario.control_dt_s, source=scenario.source
     )
