@@ -190,6 +190,20 @@ class _Recorder:
         return getattr(self, name)[: self.n]
 
 
+def controller_tick(ctrl: Any, robot: RobotModel, data: mujoco.MjData) -> Any | None:
+    """One control tick from MuJoCo's state (perfect state estimation), or None when the
+    QP failed or produced non-finite torques: the trial then ends as controller_failure
+    and the last good torques are the last ever sent (NaN never reaches MuJoCo)."""
+    q = robot.q_pin(data.qpos)
+    v = robot.v_pin(data.qpos, data.qvel)
+    try:
+        out = ctrl.tick(float(data.time), q, v)
+    except (ControllerFailure, FloatingPointError, np.linalg.LinAlgError):
+        return None
+    sol = out.solution
+    return out if sol.status == 0 and bool(np.all(np.isfinite(sol.tau_nm))) else None
+
+
 def load_scenario_robot(scenario: Scenario) -> RobotModel:
     """The scenario's robot; an unknown or broken robot is reported against the scenario's
     ``robot`` field (RobotError's own message names the robot file and field)."""
@@ -258,17 +272,11 @@ def run_trial(
     for _ in range(n_ticks):
         d = sim.data
         t = float(d.time)
-        q = robot.q_pin(d.qpos)
-        v = robot.v_pin(d.qpos, d.qvel)
-        try:
-            out = ctrl.tick(t, q, v)
-            sol = out.solution
-            ok = sol.status == 0 and np.all(np.isfinite(sol.tau_nm))
-        except (ControllerFailure, FloatingPointError, np.linalg.LinAlgError):
-            ok = False
-        if not ok:
+        out = controller_tick(ctrl, robot, d)
+        if out is None:
             reason = "controller_failure"
             break
+        sol = out.solution
         kin = out.kin
         if feet0 is None:
             feet0 = kin.foot_pos_m[:, :2].copy()

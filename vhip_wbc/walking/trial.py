@@ -28,7 +28,6 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from vhip_wbc.exceptions import ControllerFailure
 from vhip_wbc.scenario import Scenario
 from vhip_wbc.sim.outcome import FallCriteria, check_fall, foot_tilt_rad
 from vhip_wbc.sim.simulator import Simulator
@@ -55,7 +54,7 @@ def run_walking_trial(
     scenario: Scenario, *, out_dir: Path | None = None, log: bool = False, log_name: str | None = None
 ) -> Any:
     """Simulate a ``motion: walking`` scenario; returns a :class:`vhip_wbc.trial.TrialResult`."""
-    from vhip_wbc.trial import TrialResult, _Recorder, load_scenario_robot
+    from vhip_wbc.trial import TrialResult, _Recorder, controller_tick, load_scenario_robot
 
     wall0 = time.perf_counter()
     assert scenario.walking is not None
@@ -84,17 +83,11 @@ def run_walking_trial(
     for _k in range(n_ticks):
         d = sim.data
         t = float(d.time)
-        q = robot.q_pin(d.qpos)
-        v = robot.v_pin(d.qpos, d.qvel)
-        try:
-            out = ctrl.tick(t, q, v)
-            sol = out.solution
-            ok = sol.status == 0 and bool(np.all(np.isfinite(sol.tau_nm)))
-        except (ControllerFailure, FloatingPointError, np.linalg.LinAlgError):
-            ok = False
-        if not ok:
+        out = controller_tick(ctrl, robot, d)
+        if out is None:
             reason = "controller_failure"
             break
+        sol = out.solution
         kin = out.kin
         if com0 is None:
             com0 = kin.com_m[:2].copy()
