@@ -11,7 +11,7 @@ import pytest
 
 from vhip_wbc.exceptions import ScenarioError
 from vhip_wbc.scenario import parse_scenario
-from vhip_wbc.sim.ball import dead_point_speed_mps, drop_height_m, time_to_reach_s
+from vhip_wbc.pendulum.rope import dead_point_speed_mps, drop_height_m, time_to_reach_s
 
 
 def _mapping(**push):

@@ -15,7 +15,7 @@ from vhip_wbc.control.height import (
     VerticalMotionParams,
     horizontal_momentum_rate,
 )
-from vhip_wbc.exceptions import ControllerFailure, ScenarioError
+from vhip_wbc.exceptions import ControllerFailure, ParameterError
 
 DT = 0.002
 Z0 = 1.0
@@ -254,35 +254,18 @@ def test_horizontal_momentum_rate_eq_5_6():
 )
 def test_validation_names_the_field(changes, field):
     params = VerticalMotionParams(**{"z0_m": Z0, **changes})
-    with pytest.raises(ScenarioError) as info:
+    with pytest.raises(ParameterError) as info:
         params.validate()
     assert info.value.field == field
     assert field in str(info.value)
-    with pytest.raises(ScenarioError):
+    with pytest.raises(ParameterError):
         BangBangHeightLaw(params, DT)
 
 
 def test_alpha_one_is_allowed_and_bad_dt_rejected():
     VerticalMotionParams(z0_m=Z0, alpha=1.0).validate()
-    with pytest.raises(ScenarioError):
+    with pytest.raises(ParameterError):
         BangBangHeightLaw(P, 0.0)
-
-
-def test_from_mapping_precedence_and_errors():
-    robot_defaults = {"z_max_m": 1.17, "zdd_c": 3.0}
-    p = VerticalMotionParams.from_mapping(
-        {"type": "vertical_motion", "zdd_c": 2.0, "kp": 40, "k_xi": 2.0},
-        z0_m=1.11,
-        defaults=robot_defaults,
-    )
-    assert (p.z0_m, p.z_max_m, p.zdd_c, p.jerk_max, p.alpha) == (1.11, 1.17, 2.0, 80.0, 0.4)
-    assert p.gains == HeightPdGains(kp=40.0, kd=14.0)
-    with pytest.raises(ScenarioError) as info:
-        VerticalMotionParams.from_mapping({"alpha": "big"}, z0_m=1.0, file="s.yaml")
-    assert str(info.value).startswith("s.yaml: controller.alpha:")
-    with pytest.raises(ScenarioError) as info:
-        VerticalMotionParams.from_mapping({"z_max_m": 0.99}, z0_m=1.0)
-    assert info.value.field == "controller.z_max_m"
 
 
 def test_lowering_first_is_one_bang_bang_down_then_holds_zmin_without_bang_up():

@@ -8,11 +8,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vhip_wbc.control.standing import StandingController
-from vhip_wbc.robot.model import load_robot
-from vhip_wbc.scenario import ControllerSpec, parse_scenario
-from vhip_wbc.sim.simulator import Simulator
-from vhip_wbc.trial import run_trial
+from vhip_wbc.constants import GRAVITY_MPS2
+from vhip_wbc.scenario import parse_scenario
+from vhip_wbc.trial import assemble, run_trial
 
 
 def _stand(robot: str, duration: float, push: dict | None = None, controller: str = "default"):
@@ -48,20 +46,32 @@ def test_push_from_behind_recovered_and_fallen():
     assert big.sim_s < 4.0  # the trial ends at the fall
 
 
-def _controller_at_rest(robot_name: str = "valkyrie_scale"):
-    robot = load_robot(robot_name)
-    ctrl = StandingController(robot, ControllerSpec(), 0.002)
-    sim = Simulator(robot, 0.001, 0.002)
-    sim.reset(*robot.standing_state())
+def _controller_at_rest(robot_name: str = "valkyrie_scale", push_n: tuple[float, float] | None = None):
+    """The registry's ``default`` controller and the simulator of an assembled trial, at
+    rest; ``push_n`` (x, y) a constant force from t = 0 (N, world)."""
+    m = {"robot": robot_name, "controller": {"type": "default"}, "duration_s": 4.0}
+    if push_n is not None:
+        fx, fy = push_n
+        m["push"] = {"direction_deg": float(np.degrees(np.arctan2(fy, fx))) % 360.0,
+                     "force_n": float(np.hypot(fx, fy)), "start_s": 0.0, "duration_s": 2.0}
+    trial = assemble(parse_scenario(m, source="<test>"))
+    trial.controller.reset(0.0, trial.state)
+    return trial.robot, trial.controller, trial.sim, trial.state
+
+
+def _tick(robot, ctrl, sim, state):
     d = sim.data
-    q, v = robot.q_pin(d.qpos), robot.v_pin(d.qpos, d.qvel)
-    ctrl.reset(q, v)
-    return robot, ctrl, sim, q, v
+    state.q[:] = robot.q_pin(d.qpos)
+    state.v[:] = robot.v_pin(d.qpos, d.qvel)
+    out = ctrl.step(float(d.time), state)
+    sim.step(out.tau_nm)
+    return out
 
 
 @pytest.mark.parametrize("ldot", [[30.0, -20.0, 60.0], [-50.0, 10.0, -100.0], [0.0, 40.0, 0.0]])
 def test_qp_achieves_a_static_feasible_momentum_rate(ldot):
-    robot, ctrl, _, q, v = _controller_at_rest()
+    robot, ctrl, _, state = _controller_at_rest()
+    q, v = state.q, state.v
     wbc = ctrl.wbc
     ldot = np.asarray(ldot)
     for _ in range(20):  # warm start converges; the jerk regularization ties ticks
@@ -71,7 +81,7 @@ def test_qp_achieves_a_static_feasible_momentum_rate(ldot):
     assert sol.status == 0
     assert np.linalg.norm(achieved - ldot) <= 0.05 * np.linalg.norm(ldot)
     # the same rate follows from the contact forces: Σf + m g
-    total = sol.contact_forces_n.sum(axis=0) + np.array([0, 0, -robot.total_mass_kg * 9.81])
+    total = sol.contact_forces_n.sum(axis=0) + np.array([0, 0, -robot.total_mass_kg * GRAVITY_MPS2])
     np.testing.assert_allclose(total, achieved, atol=1e-4)
     # unilateral contacts, forces inside the QP's friction cones
     f = sol.contact_forces_n
@@ -83,26 +93,23 @@ def test_qp_achieves_a_static_feasible_momentum_rate(ldot):
 def test_mujoco_realizes_the_qp():
     """After the initial settling, MuJoCo's joint accelerations equal the QP's q̈_d and its
     contact forces equal the forces of ρ (the torques are consistent with both)."""
-    robot, ctrl, sim, _, _ = _controller_at_rest()
+    robot, ctrl, sim, state = _controller_at_rest()
     d = sim.data
     for _ in range(150):
-        out = ctrl.tick(float(d.time), robot.q_pin(d.qpos), robot.v_pin(d.qpos, d.qvel))
-        sim.step(out.tau_nm)
+        _tick(robot, ctrl, sim, state)
     forces, _, other, _ = sim.contacts()
     assert not other
-    qdd = out.solution.qdd
+    qdd = ctrl.solution.qdd
     assert np.max(np.abs(d.qacc[robot.mj_dof_index] - qdd[6:])) < 0.05
-    np.testing.assert_allclose(forces[:, 2], out.solution.contact_forces_n[:, 2], rtol=0.02)
+    np.testing.assert_allclose(forces[:, 2], ctrl.solution.contact_forces_n[:, 2], rtol=0.02)
 
 
 def test_controller_com_state_matches_mujoco():
     """The CoM position and velocity the ICP law uses (Pinocchio) equal MuJoCo's, mid-push."""
-    robot, ctrl, sim, _, _ = _controller_at_rest()
+    robot, ctrl, sim, state = _controller_at_rest(push_n=(150.0, 60.0))
     d = sim.data
-    sim.push_force_world = np.array([150.0, 60.0, 0.0])
     for _ in range(60):
-        out = ctrl.tick(float(d.time), robot.q_pin(d.qpos), robot.v_pin(d.qpos, d.qvel))
-        sim.step(out.tau_nm)
+        _tick(robot, ctrl, sim, state)
     kin = ctrl.wbc.update_kinematics(robot.q_pin(d.qpos), robot.v_pin(d.qpos, d.qvel))
     import mujoco
 
@@ -118,7 +125,7 @@ def test_joint_tasks_drive_each_joint_to_its_own_reference():
     """Spine and posture tasks are one row per joint: an arm joint displaced from its
     nominal angle is accelerated back by kp·e − kd·q̇ (Table A-1's spine gains), and the
     other arm joints are left at rest (catches rows that sum several joints)."""
-    robot, ctrl, sim, _, _ = _controller_at_rest()
+    robot, ctrl, sim, _ = _controller_at_rest()
     k = robot.joint_names.index("left_shoulder_pitch")
     qpos = sim.data.qpos.copy()
     qpos[robot.mj_qpos_index[k]] += 0.2
@@ -138,17 +145,17 @@ def test_joint_tasks_drive_each_joint_to_its_own_reference():
 
 def test_non_finite_controller_output_ends_the_trial_as_controller_failure(monkeypatch):
     """A NaN from the controller ends the trial flagged, and never reaches MuJoCo."""
-    from vhip_wbc.control import standing
+    from vhip_wbc.controllers import standing
     from vhip_wbc.sim import simulator
 
-    real_tick = standing.StandingController.tick
+    real_step_ctrl = standing.StandingController.step
     calls = {"n": 0}
 
-    def poisoned_tick(self, *args, **kwargs):
-        out = real_tick(self, *args, **kwargs)
+    def poisoned_step(self, *args, **kwargs):
+        out = real_step_ctrl(self, *args, **kwargs)
         calls["n"] += 1
         if calls["n"] == 100:
-            out.solution.tau_nm[:] = np.nan
+            out.tau_nm[:] = np.nan
         return out
 
     applied = []
@@ -158,24 +165,24 @@ def test_non_finite_controller_output_ends_the_trial_as_controller_failure(monke
         applied.append(np.all(np.isfinite(tau)))
         real_step(self, tau)
 
-    monkeypatch.setattr(standing.StandingController, "tick", poisoned_tick)
+    monkeypatch.setattr(standing.StandingController, "step", poisoned_step)
     monkeypatch.setattr(simulator.Simulator, "step", recording_step)
     r = _stand("valkyrie_scale", 1.0)
     assert r.reason == "controller_failure" and not r.recovered
     assert r.ticks == 99  # the 99 good ticks are recorded, the poisoned one is not
     assert len(applied) == 99 and all(applied)
+    assert r.failure["type"] == "ControllerFailure" and "non-finite" in r.failure["error"]
+    assert r.failure["t_s"] == pytest.approx(99 * 0.002)
 
 
 def test_vectorized_contact_forces_equal_mj_contact_force():
     """Simulator.contacts() decodes MuJoCo's pyramid multipliers like mj_contactForce does."""
     import mujoco
 
-    robot, ctrl, sim, _, _ = _controller_at_rest()
+    robot, ctrl, sim, state = _controller_at_rest(push_n=(120.0, -80.0))  # tangential load
     d = sim.data
-    sim.push_force_world = np.array([120.0, -80.0, 0.0])  # some tangential load
     for _ in range(40):
-        out = ctrl.tick(float(d.time), robot.q_pin(d.qpos), robot.v_pin(d.qpos, d.qvel))
-        sim.step(out.tau_nm)
+        _tick(robot, ctrl, sim, state)
     forces, points, other, _ = sim.contacts()
     expected = np.zeros((8, 3))
     ft = np.zeros(6)

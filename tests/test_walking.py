@@ -18,7 +18,8 @@ from vhip_wbc.control.walking_height import (
     prepare_time_up_s,
 )
 from vhip_wbc.exceptions import ScenarioError
-from vhip_wbc.scenario import WalkingSpec, parse_scenario
+from vhip_wbc.scenario import parse_scenario
+from vhip_wbc.spec import WalkingSpec
 from vhip_wbc.walking.footsteps import LEFT, RIGHT, straight_line_plan
 from vhip_wbc.walking.icp_plan import CmpSegment, IcpPlan
 from vhip_wbc.walking.state_machine import WalkingTiming, WalkPhase
@@ -82,7 +83,7 @@ def test_planned_com_follows_the_icp():
 
 
 def test_timing_phases():
-    tm = WalkingTiming(steps=3)
+    tm = WalkingTiming(WalkingSpec(steps=3))
     assert tm.phase_at(0.1) == (WalkPhase.HOLD, -1)
     assert tm.phase_at(1.0) == (WalkPhase.TRANSFER, -1)
     assert tm.phase_at(tm.single_start_s(1) + 0.1) == (WalkPhase.SINGLE, 1)
@@ -183,17 +184,18 @@ def test_walking_keys_rejected_for_standing():
     assert e.value.field == "walking"
 
 
-def test_step_beyond_reach_is_a_scenario_error():
+def test_step_beyond_reach_is_a_parameter_error():
+    from vhip_wbc.exceptions import ParameterError
     from vhip_wbc.robot.model import load_robot
     from vhip_wbc.walking.reach import walking_height
 
     robot = load_robot("valkyrie_scale")
     z = walking_height(robot, WalkingSpec(), "t.yaml")
     assert robot.description.z0_m - 0.05 < z < robot.description.z0_m  # DESIGN §10: walk lower
-    with pytest.raises(ScenarioError) as e:
+    with pytest.raises(ParameterError) as e:
         walking_height(robot, WalkingSpec(step_length_m=1.0), "t.yaml")
     assert e.value.field == "walking.step_length_m"
-    with pytest.raises(ScenarioError) as e:
+    with pytest.raises(ParameterError) as e:
         walking_height(robot, WalkingSpec(com_height_m=1.05), "t.yaml")
     assert e.value.field == "walking.com_height_m"
 
@@ -229,15 +231,13 @@ def test_wbc_joint_task_rows_are_one_per_joint():
 
 
 def test_walking_height_keeps_the_swing_leg_within_reach_at_liftoff_and_touchdown():
-    from vhip_wbc.robot.model import load_robot
-    from vhip_wbc.walking.controller import WalkingController
+    from vhip_wbc.trial import assemble
     from vhip_wbc.walking.reach import REACH_SWING, leg_geometry, walking_height
 
-    robot = load_robot("valkyrie_scale")
     s = _walk()
-    ctrl = WalkingController(robot, s.controller, s.walking, s.control_dt_s)
-    qpos, qvel = robot.standing_state()
-    ctrl.reset(robot.q_pin(qpos), robot.v_pin(qpos, qvel))
+    trial = assemble(s)  # the walking controller, built by the registry
+    robot, ctrl = trial.robot, trial.controller
+    ctrl.reset(0.0, trial.state)
     first = walking_height(robot, s.walking, "t.yaml")
     assert ctrl.z_walk < first - 0.01  # the double-support midpoint estimate overreaches
     assert ctrl.height_params.z_walk_m == ctrl.z_walk
@@ -251,9 +251,9 @@ def test_walking_height_keeps_the_swing_leg_within_reach_at_liftoff_and_touchdow
             worst = max(worst, geo.extension(ctrl.z_walk, d[0], d[1]))
     assert worst == pytest.approx(REACH_SWING, abs=0.005)
     # a scenario's own height is used as is
-    s2 = _walk(walking={"com_height_m": 0.97})
-    ctrl2 = WalkingController(robot, s2.controller, s2.walking, s2.control_dt_s)
-    ctrl2.reset(robot.q_pin(qpos), robot.v_pin(qpos, qvel))
+    trial2 = assemble(_walk(walking={"com_height_m": 0.97}))
+    ctrl2 = trial2.controller
+    ctrl2.reset(0.0, trial2.state)
     assert ctrl2.z_walk == 0.97
 
 

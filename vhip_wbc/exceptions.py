@@ -26,6 +26,18 @@ class ScenarioError(InputError):
     """A scenario file or override that is malformed, unknown or out of range."""
 
 
+class ParameterError(InputError):
+    """A controller, perturbation or planner parameter that is out of range or infeasible.
+
+    Raised by the layers below the scenario files (control, walking, simulation, plug-ins);
+    ``field`` names the parameter as the scenario spells it (e.g. ``controller.z_max_m``).
+    """
+
+
+class PluginError(InputError):
+    """A controller or perturbation plug-in that cannot be found, imported or constructed."""
+
+
 class RobotError(InputError):
     """An unknown robot, a missing or inconsistent robot description."""
 
@@ -43,7 +55,15 @@ class LogFileError(InputError):
 
 
 class ControllerFailure(VhipWbcError):
-    """The whole-body QP failed or produced non-finite values (trial ends 'controller_failure')."""
+    """A controller could not produce torques this tick (trial ends 'controller_failure').
+
+    ``details`` carries what is known about the failure (for the whole-body QP: its status,
+    iteration count and the tick), kept in the trial result.
+    """
+
+    def __init__(self, message: str, *, details: dict | None = None):
+        self.details = dict(details or {})
+        super().__init__(message)
 
 
 class RegressionFailure(VhipWbcError):

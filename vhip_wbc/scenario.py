@@ -34,143 +34,35 @@ from __future__ import annotations
 import copy
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from vhip_wbc.exceptions import ScenarioError
+from vhip_wbc.pendulum.rope import dead_point_speed_mps, time_to_reach_s
+from vhip_wbc.spec import BallPushSpec, InitialStateSpec, PushSpec, WalkingSpec
+from vhip_wbc.validation import FieldReader
 
-CONTROLLER_TYPES = ("default", "vertical_motion")
 MOTIONS = ("standing", "walking")
+#: push kinds parsed here; any other ``push.kind`` names a perturbation plug-in
+BUILTIN_PUSH_KINDS = ("force", "ball")
 
-
-@dataclass(frozen=True)
-class PushSpec:
-    """A constant horizontal force at the robot's chest push point (thesis 5-2-1).
-
-    Exactly one of ``normalized_impulse`` (m/s, Eq. 5-7), ``impulse_ns`` or ``force_n``
-    is given; :meth:`force_magnitude_n` resolves it for a robot of mass ``mass_kg``.
-    """
-
-    direction_deg: float
-    duration_s: float = 0.15
-    start_s: float = 1.0
-    normalized_impulse: float | None = None
-    impulse_ns: float | None = None
-    force_n: float | None = None
-    step: int | None = None
-    support_fraction: float | None = None
-    #: ``"force"`` (the constant force above) or ``"ball"`` (a pendulum, :class:`BallPushSpec`;
-    #: then ``impulse_ns`` is the nominal Eq. (5-12) momentum, ``start_s`` the release and
-    #: ``duration_s`` the window from the release to the end of the expected contact)
-    kind: str = "force"
-    ball: BallPushSpec | None = None
-
-    def force_magnitude_n(self, mass_kg: float) -> float:
-        if self.force_n is not None:
-            return self.force_n
-        if self.impulse_ns is not None:
-            return self.impulse_ns / self.duration_s
-        assert self.normalized_impulse is not None
-        return self.normalized_impulse * mass_kg / self.duration_s
-
-    def force_in_heading_frame(self, mass_kg: float) -> tuple[float, float, float]:
-        """Force vector (N) in the robot's heading frame: 0° pushes along +x (from behind),
-        90° along +y (from the robot's right side)."""
-        f = self.force_magnitude_n(mass_kg)
-        a = math.radians(self.direction_deg)
-        return (f * math.cos(a), f * math.sin(a), 0.0)
-
-
-@dataclass(frozen=True)
-class BallPushSpec:
-    """``push.kind: ball``: a medicine ball on a rope hitting a plate on the chest (5-2-3).
-
-    The rope (pivot to ball centre, ``rope_m``) hangs so that at its dead point the ball's
-    surface is ``gap_m`` short of the plate; the ball is held at the horizontal distance
-    ``release_offset_m`` from the dead point (l_ball, Eq. 5-11) until ``release_s``, then
-    swings in the vertical plane of ``direction_deg``. ``contact_timeconst_s`` and
-    ``contact_dampratio`` are the ball geom's MuJoCo ``solref`` (a padded ball); see
-    :mod:`vhip_wbc.sim.ball`.
-    """
-
-    mass_kg: float
-    rope_m: float
-    release_offset_m: float
-    direction_deg: float
-    radius_m: float = 0.17
-    gap_m: float = 0.0
-    release_s: float = 0.0
-    contact_timeconst_s: float = 0.02
-    contact_dampratio: float = 1.0
-
-
-@dataclass(frozen=True)
-class InitialStateSpec:
-    """``initial:``: a whole-body initial state solved by :mod:`vhip_wbc.sim.initial_state`.
-
-    ``com_velocity_mps`` (x, y[, z]) world CoM velocity with both feet at rest;
-    ``com_offset_m`` (x, y) CoM shift from the nominal posture with the feet in place;
-    ``com_height_m`` the initial CoM height, which also becomes the controller's z0.
-    """
-
-    com_velocity_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    com_offset_m: tuple[float, float] = (0.0, 0.0)
-    com_height_m: float | None = None
+__all__ = ["BallPushSpec", "ControllerSpec", "InitialStateSpec", "PushSpec", "Scenario",
+           "WalkingSpec", "apply_overrides", "load_scenario", "parse_scenario",
+           "read_scenario_mapping"]
 
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """Controller selection and its parameters; ``None`` means "the robot's default"."""
+    """``controller:``: ``type`` names a registered controller (``default``,
+    ``vertical_motion``, any registered name) or ``"package.module:factory"``; every other
+    key is the controller's own parameter, validated against the parameters the
+    controller declares when the trial is assembled (:mod:`vhip_wbc.registry`)."""
 
     type: str = "default"
-    k_xi: float = 2.0
-    height_kp: float = 50.0
-    height_kd: float = 14.0
-    z_max_m: float | None = None
-    zdd_c: float | None = None
-    jerk_max: float | None = None
-    alpha: float | None = None
-    icp_error_min_m: float | None = None
-    icp_error_off_m: float | None = None
-    #: vertical motion, standing: lower first when the CoM is beyond the base (None: robot's z_min)
-    z_min_m: float | None = None
-    lower_first: bool = True
-
-
-@dataclass(frozen=True)
-class WalkingSpec:
-    """``motion: walking`` parameters (thesis Table 6-1 defaults, section 6-3-1).
-
-    ``com_height_m`` None: the walking controller plans it for kinematic reach.
-    ``cmp_outside_polygon_m``: how far r_cmp,d may leave the support polygon (Fig. 6-7).
-    ``phi_max_rad``/``delta_min_m``: the section 6-2-3 thresholds (φ in (−φ_max, φ_max)).
-    """
-
-    steps: int = 10
-    step_length_m: float = 0.5
-    step_width_m: float = 0.25
-    single_support_s: float = 0.6
-    double_support_s: float = 0.25
-    swing_height_m: float = 0.1
-    com_height_m: float | None = None
-    cmp_outside_polygon_m: float = 0.0
-    phi_max_rad: float = 0.85
-    delta_min_m: float = 0.04
-
-    #: fixed parts of the walking timeline (s), see vhip_wbc.walking.state_machine
-    HOLD_S = 0.5
-    INITIAL_TRANSFER_S = 1.0
-    FINAL_TRANSFER_S = 1.0
-    SETTLE_S = 1.0
-
-    def single_start_s(self, k: int) -> float:
-        return self.HOLD_S + self.INITIAL_TRANSFER_S + k * (self.single_support_s + self.double_support_s)
-
-    def plan_end_s(self) -> float:
-        return self.single_start_s(self.steps - 1) + self.single_support_s + self.FINAL_TRANSFER_S
+    params: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -205,98 +97,12 @@ def _plain(obj: Any) -> Any:
 # validation helpers
 
 
-class _Reader:
-    """Pulls typed fields out of a mapping, recording which keys were consumed."""
-
-    def __init__(self, mapping: Mapping[str, Any], prefix: str, source: str):
-        if not isinstance(mapping, Mapping):
-            raise ScenarioError(
-                f"expected a mapping, got {type(mapping).__name__}", source=source, field=prefix
-            )
-        self.mapping = mapping
-        self.prefix = prefix
-        self.source = source
-        self.used: set[str] = set()
-
-    def _field(self, key: str) -> str:
-        return f"{self.prefix}.{key}" if self.prefix else key
-
-    def error(self, key: str, message: str) -> ScenarioError:
-        return ScenarioError(message, source=self.source, field=self._field(key))
-
-    def number(
-        self,
-        key: str,
-        default: float | None = None,
-        *,
-        required: bool = False,
-        lo: float | None = None,
-        hi: float | None = None,
-        lo_open: bool = False,
-        hi_open: bool = False,
-    ) -> float | None:
-        self.used.add(key)
-        if key not in self.mapping or self.mapping[key] is None:
-            if required:
-                raise self.error(key, "missing (required number)")
-            return default
-        v = self.mapping[key]
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            raise self.error(key, f"expected a finite number, got {v!r}")
-        lo_ok = lo is None or (v > lo if lo_open else v >= lo)
-        hi_ok = hi is None or (v < hi if hi_open else v <= hi)
-        if not (lo_ok and hi_ok):
-            left = "-inf" if lo is None else f"{lo:g}"
-            right = "inf" if hi is None else f"{hi:g}"
-            interval = f"{'(' if lo_open or lo is None else '['}{left}, {right}"
-            interval += ")" if hi_open or hi is None else "]"
-            raise self.error(key, f"expected a number in {interval}, got {v!r}")
-        return float(v)
-
-    def boolean(self, key: str, default: bool) -> bool:
-        self.used.add(key)
-        v = self.mapping.get(key, default)
-        if not isinstance(v, bool):
-            raise self.error(key, f"expected true or false, got {v!r}")
-        return v
-
-    def choice(self, key: str, allowed: Iterable[str], default: str | None = None) -> str:
-        self.used.add(key)
-        allowed = tuple(allowed)
-        v = self.mapping.get(key, default)
-        if v is None:
-            raise self.error(key, f"missing (one of {', '.join(allowed)})")
-        if v not in allowed:
-            raise self.error(key, f"expected one of {', '.join(allowed)}, got {v!r}")
-        return str(v)
-
-    def string(self, key: str, default: str | None = None) -> str:
-        self.used.add(key)
-        v = self.mapping.get(key, default)
-        if not isinstance(v, str) or not v:
-            raise self.error(key, f"expected a non-empty string, got {v!r}")
-        return v
-
-    def sub(self, key: str) -> _Reader | None:
-        self.used.add(key)
-        v = self.mapping.get(key)
-        if v is None:
-            return None
-        return _Reader(v, self._field(key), self.source)
-
-    def finish(self) -> None:
-        unknown = [k for k in self.mapping if k not in self.used]
-        if unknown:
-            raise self.error(
-                str(unknown[0]),
-                f"unknown key; allowed here: {', '.join(sorted(self.used))}",
-            )
+def _Reader(mapping: Any, prefix: str, source: str) -> FieldReader:  # noqa: N802
+    return FieldReader(mapping, prefix, source, ScenarioError)
 
 
-def _parse_ball_push(r: _Reader, walking: WalkingSpec | None) -> PushSpec:
-    """``push.kind: ball`` (see :class:`BallPushSpec`); pendulum facts from sim.ball."""
-    from vhip_wbc.sim.ball import dead_point_speed_mps, time_to_reach_s
-
+def _parse_ball_push(r: FieldReader, walking: WalkingSpec | None) -> PushSpec:
+    """``push.kind: ball`` (see :class:`BallPushSpec`); pendulum facts from pendulum.rope."""
     r.used.add("kind")
     if walking is not None:
         raise r.error("kind", "a ball push is for standing trials (motion: standing)")
@@ -329,7 +135,7 @@ def _parse_ball_push(r: _Reader, walking: WalkingSpec | None) -> PushSpec:
                     ball=ball)
 
 
-def _vector(r: _Reader, key: str, sizes: tuple[int, ...], default: tuple[float, ...],
+def _vector(r: FieldReader, key: str, sizes: tuple[int, ...], default: tuple[float, ...],
             bound: float) -> tuple[float, ...]:
     r.used.add(key)
     v = r.mapping.get(key)
@@ -344,7 +150,7 @@ def _vector(r: _Reader, key: str, sizes: tuple[int, ...], default: tuple[float, 
     return tuple(float(x) for x in v)
 
 
-def _parse_initial(r: _Reader) -> InitialStateSpec:
+def _parse_initial(r: FieldReader) -> InitialStateSpec:
     vel = _vector(r, "com_velocity_mps", (2, 3), (0.0, 0.0, 0.0), 5.0)
     offset = _vector(r, "com_offset_m", (2,), (0.0, 0.0), 0.5)
     height = r.number("com_height_m", lo=0.2, hi=3.0)
@@ -353,9 +159,25 @@ def _parse_initial(r: _Reader) -> InitialStateSpec:
                             com_offset_m=offset, com_height_m=height)
 
 
-def _parse_push(r: _Reader, walking: WalkingSpec | None = None) -> PushSpec:
-    if r.mapping.get("kind") == "ball":
+def _parse_plugin_push(r: FieldReader, kind: str) -> PushSpec:
+    """A push of a plug-in ``kind``: ``direction_deg`` and ``start_s``/``duration_s`` are
+    read here (the harness needs them); the other keys are the plug-in's parameters."""
+    r.used.add("kind")
+    direction = r.number("direction_deg", required=True, lo=0.0, hi=360.0, hi_open=True)
+    duration = r.number("duration_s", 0.15, lo=0.0, hi=2.0, lo_open=True)
+    start = r.number("start_s", 1.0, lo=0.0)
+    known = {"kind", "direction_deg", "duration_s", "start_s"}
+    params = tuple((str(k), copy.deepcopy(v)) for k, v in r.mapping.items() if k not in known)
+    return PushSpec(direction_deg=direction, duration_s=duration, start_s=start, kind=kind,
+                    params=params)
+
+
+def _parse_push(r: FieldReader, walking: WalkingSpec | None = None) -> PushSpec:
+    kind = r.mapping.get("kind", "force")
+    if kind == "ball":
         return _parse_ball_push(r, walking)
+    if isinstance(kind, str) and kind and kind not in BUILTIN_PUSH_KINDS:
+        return _parse_plugin_push(r, kind)
     direction = r.number("direction_deg", required=True, lo=0.0, hi=360.0, hi_open=True)
     duration = r.number("duration_s", 0.15 if walking is None else 0.03, lo=0.0, hi=2.0,
                         lo_open=True)
@@ -402,28 +224,15 @@ def _parse_push(r: _Reader, walking: WalkingSpec | None = None) -> PushSpec:
                     support_fraction=fraction, **given)
 
 
-def _parse_controller(r: _Reader | None, source: str) -> ControllerSpec:
+def _parse_controller(r: FieldReader | None) -> ControllerSpec:
     if r is None:
         return ControllerSpec()
-    spec = ControllerSpec(
-        type=r.choice("type", CONTROLLER_TYPES, default="default"),
-        k_xi=r.number("k_xi", 2.0, lo=0.0, lo_open=True),
-        height_kp=r.number("height_kp", 50.0, lo=0.0, lo_open=True),
-        height_kd=r.number("height_kd", 14.0, lo=0.0),
-        z_max_m=r.number("z_max_m", lo=0.0, lo_open=True),
-        zdd_c=r.number("zdd_c", lo=0.0, lo_open=True),
-        jerk_max=r.number("jerk_max", lo=0.0, lo_open=True),
-        alpha=r.number("alpha", lo=0.0, hi=1.0, lo_open=True),
-        icp_error_min_m=r.number("icp_error_min_m", lo=0.0, lo_open=True),
-        icp_error_off_m=r.number("icp_error_off_m", lo=0.0, lo_open=True),
-        z_min_m=r.number("z_min_m", lo=0.0, lo_open=True),
-        lower_first=r.boolean("lower_first", True),
-    )
-    r.finish()
-    return spec
+    kind = r.string("type", "default")
+    params = {str(k): copy.deepcopy(v) for k, v in r.mapping.items() if k != "type"}
+    return ControllerSpec(type=kind, params=params)
 
 
-def _parse_walking(r: _Reader | None) -> WalkingSpec:
+def _parse_walking(r: FieldReader | None) -> WalkingSpec:
     if r is None:
         return WalkingSpec()
     steps_v = r.mapping.get("steps", 10)
@@ -451,7 +260,7 @@ def parse_scenario(mapping: Mapping[str, Any], source: str = "<scenario>") -> Sc
     r = _Reader(mapping, "", source)
     robot = r.string("robot")
     motion = r.choice("motion", MOTIONS, default="standing")
-    controller = _parse_controller(r.sub("controller"), source)
+    controller = _parse_controller(r.sub("controller"))
     duration = r.number("duration_s", 4.0, lo=0.0, hi=600.0, lo_open=True)
     walking = None
     if motion == "walking":

@@ -1,57 +1,86 @@
-"""One push trial: scenario in, :class:`TrialResult` (and optionally an MCAP log) out.
+"""One trial: a scenario in, a :class:`TrialResult` (and optionally an MCAP log) out.
 
-The loop, per 2 ms control tick: read MuJoCo's state (perfect state estimation), convert
-it to Pinocchio's convention, run the standing controller, check the fall criteria,
-record the tick into preallocated arrays, hold the torques over the physics steps.
-A QP failure or a non-finite value ends the trial as ``controller_failure`` with the last
-good torques held; NaN never reaches MuJoCo.
+The trial is assembled once from the scenario (:func:`assemble`: robot, controller from
+the registry, perturbations, simulator, observer, recorder) and run by one loop for every
+motion and every controller (:func:`simulate`), per 2 ms control tick::
+
+    state (MuJoCo → Pinocchio convention) → controller.step → checks (torques finite)
+      → observer (the harness's own kinematics) → MuJoCo contacts → recorder
+      → fall criteria → end conditions (walking: steps done; standing: at rest)
+      → simulator.step (torques held over the physics steps, perturbations around each)
+      → divergence check (MuJoCo warnings, non-finite state)
+
+The outcome and the result are computed the same way for every motion: a fall ends the
+trial (:mod:`vhip_wbc.sim.outcome`); otherwise standing trials are *recovered* when at the
+end the ICP is inside the support polygon and the CoM speed below 0.05 m/s, walking trials
+when the steps the thesis asks for are completed (6-3-1).
+
+A controller that raises or returns non-finite torques ends the trial as
+``controller_failure`` with the cause in ``failure``; its torques never reach MuJoCo. A
+simulation MuJoCo flags (a warning: bad accelerations, a reset) or whose state turns
+non-finite ends as ``simulation_diverged``.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
 
-from vhip_wbc.control.height import HeightCommand, HeightPhase
-from vhip_wbc.control.standing import StandingController
+from vhip_wbc.constants import GRAVITY_MPS2
+from vhip_wbc.contract import RobotState
+from vhip_wbc.control.icp import icp
 from vhip_wbc.control.support_polygon import SupportPolygon
-from vhip_wbc.control.wbc import Kinematics, WbcSolution
-from vhip_wbc.exceptions import ControllerFailure, RobotError, ScenarioError
-from vhip_wbc.robot.description import load_description
+from vhip_wbc.exceptions import ControllerFailure, InputError, ParameterError, RobotError, ScenarioError
+from vhip_wbc.recording.recorder import Recorder
+from vhip_wbc.registry import build_params, resolve_controller, resolve_perturbation
 from vhip_wbc.robot.model import RobotModel, load_robot
 from vhip_wbc.scenario import Scenario, apply_overrides, parse_scenario, read_scenario_mapping
+from vhip_wbc.sim.observer import Observer
 from vhip_wbc.sim.outcome import FallCriteria, check_fall, foot_tilt_rad
 from vhip_wbc.sim.simulator import Simulator, measured_cop
 
-#: Early stop of a standing trial (``sim.early_stop``, default on): once the push is over
-#: by EARLY_STOP_AFTER_PUSH_S, the height law is idle (re-armed), the CoM speed is below
-#: EARLY_STOP_SPEED_MPS, the ICP is EARLY_STOP_MARGIN_M inside the polygon and the CoM is
-#: within EARLY_STOP_HEIGHT_M of z0 — all of it without a break for EARLY_STOP_HOLD_S —
-#: the trial ends as recovered. These bounds are 5x stricter than the end-of-trial test
-#: (speed < 0.05 m/s, ICP inside); experiments/bench_early_stop.py checks that searches
-#: give the same answers with and without it.
-NO_PUSH = np.zeros(3)
-NO_PUSH.setflags(write=False)  # shared by every tick without a push: never written
+#: Early stop of a standing trial (``sim.early_stop``, default on): once every perturbation
+#: is over by EARLY_STOP_AFTER_PUSH_S, the controller is not busy (the ``busy`` signal: the
+#: height law re-armed), the CoM speed is below EARLY_STOP_SPEED_MPS, the ICP is
+#: EARLY_STOP_MARGIN_M inside the polygon and the CoM within EARLY_STOP_HEIGHT_M of the
+#: nominal height — all of it without a break for EARLY_STOP_HOLD_S — the trial ends as
+#: recovered. These bounds are 5x stricter than the end-of-trial test (speed < 0.05 m/s,
+#: ICP inside); experiments/bench_early_stop.py checks searches give the same answers.
 EARLY_STOP_AFTER_PUSH_S = 0.5
 EARLY_STOP_SPEED_MPS = 0.01
 EARLY_STOP_MARGIN_M = 0.03
 EARLY_STOP_HEIGHT_M = 0.005
 EARLY_STOP_HOLD_S = 0.25
+#: a foot is *loaded* (its contact points count for the support polygon, and, walking,
+#: its slip is measured from where it was loaded) above this share of the weight
+FOOT_LOADED_SHARE = 0.01
+#: MuJoCo warnings that make a simulation meaningless
+_DIVERGENCE_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADCTRL, mujoco.mjtWarning.mjWARN_CONTACTFULL, mujoco.mjtWarning.mjWARN_CNSTRFULL,
+)
 
 
 @dataclass(frozen=True)
 class TrialResult:
     """Outcome and summary of one trial (the JSON of ``vhip-wbc trial --json``).
 
+    ``reason``: ``recovered``, ``not_settled``, a fall criterion (``pelvis_low``,
+    ``body_contact``, ``foot_tipped``, ``foot_slipped``), ``controller_failure`` or
+    ``simulation_diverged``; ``failure`` then holds the cause (message, exception type,
+    tick time, and what the controller reported, e.g. the QP's status and iterations).
     ``min_polygon_margin_m`` is the smallest signed distance of the ICP to the support
     polygon's boundary (positive inside); ``max_com_drift_m`` the largest horizontal CoM
     distance from its start; ``max_foot_slip_m`` the largest horizontal foot displacement.
+    Fields from the controller's signals (``max_icp_error_m``, ``max_base_residual``,
+    ``min_rho``, ``max_momentum_error_rel``, ``tau_clamped_ticks``, ``qp_max_iterations``)
+    are None when the controller does not report them.
     """
 
     recovered: bool
@@ -66,17 +95,17 @@ class TrialResult:
     max_foot_slip_m: float
     max_foot_rotation_deg: float
     min_polygon_margin_m: float
-    max_icp_error_m: float
+    max_icp_error_m: float | None
     max_com_height_m: float
     min_com_height_m: float
     bang_up_s: float | None
     bang_down_s: float | None
     max_friction_ratio: float
-    min_rho: float
-    max_base_residual: float
-    max_momentum_error_rel: float
-    tau_clamped_ticks: int
-    qp_max_iterations: int
+    min_rho: float | None
+    max_base_residual: float | None
+    max_momentum_error_rel: float | None
+    tau_clamped_ticks: int | None
+    qp_max_iterations: int | None
     sim_s: float
     wall_s: float
     ticks: int
@@ -89,119 +118,16 @@ class TrialResult:
     nominal_impulse_ns: float | None = None  # ball push: m_ball √(2 g δz_ball), Eq. (5-12)
     initial_com_velocity_mps: list[float] | None = None  # initial: the solved CoM velocity
     z0_m: float | None = None  # the controller's nominal CoM height (m)
+    z_max_m: float | None = None  # the controller's maximum CoM height (m), if it has one
+    failure: dict[str, Any] | None = None  # cause of controller_failure / simulation_diverged
+    controller_summary: dict[str, Any] | None = None  # the controller's other summary values
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
 
-class _Recorder:
-    """Preallocated per-tick arrays (one row per control tick)."""
-
-    def __init__(self, n: int, robot: RobotModel):
-        m = robot.mj_model
-        nj = robot.n_joints
-        z = np.zeros
-        self.n = 0
-        self.t = z(n)
-        self.qpos = z((n, m.nq))
-        self.qvel = z((n, m.nv))
-        self.tau_desired = z((n, nj))
-        self.tau_applied = z((n, nj))
-        self.com = z((n, 3))
-        self.com_vel = z((n, 3))
-        self.icp = z((n, 2))
-        self.icp_ref = z((n, 2))
-        self.icp_error = z(n)
-        self.cop_desired = z((n, 2))
-        self.cop_unclamped = z((n, 2))
-        self.cop_measured = z((n, 2))
-        self.cop_saturated = z(n, dtype=np.int64)
-        self.polygon_margin = z(n)
-        self.polygon = z((n, 9, 2))  # support polygon per tick: up to 8 vertices, closed
-        self.polygon_count = z(n, dtype=np.int64)
-        self.ldot_desired = z((n, 3))
-        self.hdot_achieved = z((n, 6))
-        self.phase = z(n, dtype=np.int64)
-        self.zdd_desired = z(n)
-        self.z_ref = z(n)
-        self.qp_status = z(n, dtype=np.int64)
-        self.qp_iterations = z(n, dtype=np.int64)
-        self.qp_solve_time = z(n)
-        self.base_residual = z(n)
-        self.tau_clamped = z(n, dtype=np.int64)
-        self.rho_min = z(n)
-        self.friction_ratio = z(n)
-        self.qp_forces = z((n, 8, 3))
-        self.mj_forces = z((n, 8, 3))
-        self.contact_points = z((n, 8, 3))
-        self.push_force = z((n, 3))
-        self.push_point = z((n, 3))
-
-    def record(
-        self, t: float, data: mujoco.MjData, sol: WbcSolution, kin: Kinematics, *,
-        icp_xy: np.ndarray, icp_ref_xy: np.ndarray, icp_error: float, cop_desired_xy: np.ndarray,
-        cop_unclamped_xy: np.ndarray, cop_saturated: bool, polygon: SupportPolygon,
-        ldot_desired: np.ndarray, height: HeightCommand, forces: np.ndarray, points: np.ndarray,
-        friction_ratio: float, push_force: np.ndarray, push_point: np.ndarray,
-    ) -> int:
-        """Write one control tick into row ``n`` and return that row's index."""
-        i = self.n
-        self.t[i] = t
-        self.qpos[i] = data.qpos[: self.qpos.shape[1]]  # a ball model has more joints
-        self.qvel[i] = data.qvel[: self.qvel.shape[1]]
-        self.tau_desired[i] = sol.tau_desired_nm
-        self.tau_applied[i] = sol.tau_nm
-        self.com[i] = kin.com_m
-        self.com_vel[i] = kin.com_vel_mps
-        self.icp[i] = icp_xy
-        self.icp_ref[i] = icp_ref_xy
-        self.icp_error[i] = icp_error
-        self.cop_desired[i] = cop_desired_xy
-        self.cop_unclamped[i] = cop_unclamped_xy
-        self.cop_measured[i] = measured_cop(forces, points)
-        self.cop_saturated[i] = cop_saturated
-        self.polygon_margin[i] = polygon.signed_distance(icp_xy)
-        v = polygon.vertices_xy
-        k = len(v)
-        self.polygon[i, :k] = v
-        self.polygon[i, k:] = v[0]  # closed outline, padded with the first vertex
-        self.polygon_count[i] = k
-        self.ldot_desired[i] = ldot_desired
-        self.hdot_achieved[i] = sol.momentum_rate_achieved
-        self.phase[i] = int(height.phase)
-        self.zdd_desired[i] = height.zdd_d
-        self.z_ref[i] = height.z_ref_m
-        self.qp_status[i] = sol.status
-        self.qp_iterations[i] = sol.iterations
-        self.qp_solve_time[i] = sol.solve_time_s
-        self.base_residual[i] = sol.base_residual
-        self.tau_clamped[i] = sol.tau_clamped
-        self.rho_min[i] = sol.rho.min()
-        self.friction_ratio[i] = friction_ratio
-        self.qp_forces[i] = sol.contact_forces_n
-        self.mj_forces[i] = forces
-        self.contact_points[i] = kin.contact_points_m
-        self.push_force[i] = push_force
-        self.push_point[i] = push_point
-        self.n = i + 1
-        return i
-
-    def trimmed(self, name: str) -> np.ndarray:
-        return getattr(self, name)[: self.n]
-
-
-def controller_tick(ctrl: Any, robot: RobotModel, data: mujoco.MjData) -> Any | None:
-    """One control tick from MuJoCo's state (perfect state estimation), or None when the
-    QP failed or produced non-finite torques: the trial then ends as controller_failure
-    and the last good torques are the last ever sent (NaN never reaches MuJoCo)."""
-    q = robot.q_pin(data.qpos)
-    v = robot.v_pin(data.qpos, data.qvel)
-    try:
-        out = ctrl.tick(float(data.time), q, v)
-    except (ControllerFailure, FloatingPointError, np.linalg.LinAlgError):
-        return None
-    sol = out.solution
-    return out if sol.status == 0 and bool(np.all(np.isfinite(sol.tau_nm))) else None
+# --------------------------------------------------------------------------------------
+# assembly
 
 
 def load_scenario_robot(scenario: Scenario) -> RobotModel:
@@ -213,190 +139,395 @@ def load_scenario_robot(scenario: Scenario) -> RobotModel:
         raise ScenarioError(str(exc), source=scenario.source, field="robot") from None
 
 
-def run_trial(
-    scenario: Scenario, *, out_dir: Path | None = None, log: bool = False, log_name: str | None = None
-) -> TrialResult:
-    """Simulate ``scenario``; with ``log`` write its MCAP into ``out_dir`` (default ``runs/``)."""
-    if scenario.motion == "walking":
-        from vhip_wbc.walking.trial import run_walking_trial
+def controller_factory_and_params(scenario: Scenario) -> tuple[Any, Any]:
+    """Resolve ``controller.type`` and validate its parameters (InputError on bad input)."""
+    spec = scenario.controller
+    factory = resolve_controller(spec.type, scenario.source)
+    extra: dict[str, Any] = {}
+    if scenario.walking is not None:
+        params_type = getattr(factory, "params_type", None)
+        fields = getattr(params_type, "__dataclass_fields__", None)
+        if fields is not None and "walking" not in fields:
+            raise ScenarioError(f"controller {spec.type!r} does not support walking (its parameters "
+                                "have no 'walking' field)", source=scenario.source, field="motion")
+        extra["walking"] = scenario.walking
+    params = build_params(factory, spec.params, "controller", scenario.source, extra)
+    return factory, params
 
-        return run_walking_trial(scenario, out_dir=out_dir, log=log, log_name=log_name)
-    wall0 = time.perf_counter()
+
+def perturbation_factory_and_params(scenario: Scenario) -> tuple[Any, Any] | None:
+    push = scenario.push
+    if push is None:
+        return None
+    factory = resolve_perturbation(push.kind, scenario.source)
+    params = build_params(factory, dict(push.params), "push", scenario.source) if push.params or \
+        getattr(factory, "params_type", None) is not None else {}
+    return factory, params
+
+
+@dataclass
+class Trial:
+    """A trial assembled from its scenario, ready to :func:`simulate`."""
+
+    scenario: Scenario
+    robot: RobotModel
+    controller: Any
+    perturbations: tuple
+    sim: Simulator
+    state: RobotState
+    nominal_z_m: float
+    initial_com_velocity_mps: list[float] | None = None
+    extras: dict[str, Any] = field(default_factory=dict)
+
+
+def assemble(scenario: Scenario) -> Trial:
+    """Build everything a trial needs from its scenario (all validation happens here)."""
     robot = load_scenario_robot(scenario)
+    factory, params = controller_factory_and_params(scenario)
+    pert = perturbation_factory_and_params(scenario)
     qpos0, qvel0 = robot.standing_state()
-    initial = None
-    if scenario.initial is not None:  # issue 9: a solved whole-body initial state
-        from vhip_wbc.sim.initial_state import solve_initial_state
+    nominal_q = robot.q_pin(qpos0)
+    nominal_z: float | None = None
+    init_vel = None
+    try:
+        if scenario.initial is not None:  # a solved whole-body initial state
+            from vhip_wbc.sim.initial_state import solve_initial_state
 
-        initial = solve_initial_state(robot, scenario.initial, scenario.source)
-        qpos0, qvel0 = initial.qpos_mj, initial.qvel_mj
-    z0 = robot.description.z0_m if initial is None else initial.com_height_m
-    ctrl = StandingController(robot, scenario.controller, scenario.control_dt_s,
-                              source=scenario.source, z0_m=z0)
-    ball = None
-    if scenario.push is not None and scenario.push.kind == "ball":
-        from vhip_wbc.sim.ball import BallPush
+            initial = solve_initial_state(robot, scenario.initial, scenario.source)
+            qpos0, qvel0 = initial.qpos_mj, initial.qvel_mj
+            nominal_q, nominal_z = initial.q_nominal, float(initial.com_height_m)
+            init_vel = initial.com_velocity_mps.tolist()
+        perturbations = () if pert is None else (pert[0](robot, pert[1], scenario.push),)
+        try:
+            controller = factory(robot, params, scenario.control_dt_s)
+        except InputError:
+            raise
+        except Exception as exc:
+            raise ScenarioError(f"the controller's factory raised {type(exc).__name__}: {exc}",
+                                source=scenario.source, field="controller.type") from None
+    except ParameterError as exc:  # a lower layer's parameter error: name the scenario file
+        raise ScenarioError(str(exc).split(": ", 1)[-1] if exc.source else str(exc),
+                            source=scenario.source, field=exc.field) from None
+    for method in ("reset", "step"):
+        if not callable(getattr(controller, method, None)):
+            raise ScenarioError(f"the controller built by {scenario.controller.type!r} has no {method}() "
+                                "(see vhip_wbc.contract.Controller)", source=scenario.source,
+                                field="controller.type")
+    sim = Simulator(robot, scenario.physics_dt_s, scenario.control_dt_s, perturbations=perturbations,
+                    qpos0=qpos0)
+    sim.reset(qpos0, qvel0)
+    d = sim.data
+    state = RobotState(q=robot.q_pin(d.qpos), v=robot.v_pin(d.qpos, d.qvel), nominal_q=nominal_q,
+                       nominal_com_height_m=nominal_z)
+    z_nom = robot.description.z0_m if nominal_z is None else nominal_z
+    return Trial(scenario, robot, controller, perturbations, sim, state, z_nom, init_vel)
 
-        ball = BallPush(robot, scenario.push.ball, qpos0)
-        sim = Simulator(robot, scenario.physics_dt_s, scenario.control_dt_s, model=ball.model,
-                        geom_id=ball.geom_id, hooks=(ball,))
-        sim.reset(*ball.full_state(qpos0, qvel0))
-    else:
-        sim = Simulator(robot, scenario.physics_dt_s, scenario.control_dt_s)
-        sim.reset(qpos0, qvel0)
-    q0 = robot.q_pin(sim.data.qpos)
-    v0 = robot.v_pin(sim.data.qpos, sim.data.qvel)
-    if initial is None:
-        ctrl.reset(q0, v0)
-    else:  # references from the nominal posture at z0, not from the disturbed state
-        ctrl.reset(initial.q_nominal, np.zeros(robot.nv))
+
+# --------------------------------------------------------------------------------------
+# the loop
+
+
+def _failure(exc: BaseException, t_s: float) -> dict[str, Any]:
+    out: dict[str, Any] = {"error": str(exc) or type(exc).__name__, "type": type(exc).__name__, "t_s": t_s}
+    if isinstance(exc, ControllerFailure):
+        out.update(exc.details)
+    return out
+
+
+def _diverged(d: mujoco.MjData, t_before: float) -> str | None:
+    for w in _DIVERGENCE_WARNINGS:
+        if d.warning[w].number:
+            return f"MuJoCo warning {mujoco.mjtWarning(w).name} at t = {d.time:.4f} s"
+    if d.time < t_before:
+        return f"MuJoCo reset the simulation (time went back from {t_before:.4f} s)"
+    if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+        return f"non-finite state at t = {d.time:.4f} s"
+    return None
+
+
+@dataclass
+class TrialRun:
+    """The outcome of :func:`simulate`: the result fields and the recording."""
+
+    result: dict[str, Any]
+    recorder: Recorder
+    trial: Trial
+
+
+def simulate(trial: Trial, *, profile: bool = False) -> TrialRun:
+    """Run an assembled trial to its end; returns the result fields and the recording.
+
+    ``profile``: also record each tick's wall times (s) of the loop's sections in
+    ``recorder.profile`` (``state``, ``controller``, ``harness``: observer, contacts,
+    recording and checks, ``mj_step``), for the benchmark.
+    """
+    wall0 = time.perf_counter()
+    clock = time.perf_counter
+    sc, robot, ctrl, sim = trial.scenario, trial.robot, trial.controller, trial.sim
+    d = sim.data
+    state = trial.state
+    q, v = state.q, state.v
+    obs = Observer(robot)
     crit = FallCriteria(pelvis_min_height_m=robot.description.pelvis_min_height_m)
     mass = robot.total_mass_kg
-    push = scenario.push
-    push_vec = np.zeros(3)
-    if push is not None and ball is None:
-        push_vec = np.asarray(push.force_in_heading_frame(mass))
-    n_ticks = int(round(scenario.duration_s / scenario.control_dt_s))
-    rec = _Recorder(n_ticks, robot)
-    pelvis_body = mujoco.mj_name2id(robot.mj_model, mujoco.mjtObj.mjOBJ_BODY,
-                                    robot.description.pelvis_body)
-    feet0 = None
-    com0 = None
+    n_ticks = int(round(sc.duration_s / sc.control_dt_s))
+    n_feet = len(obs.feet)
+    n_pts = obs.contact_points_m.shape[0]
+    rec = Recorder(n_ticks, robot.nq, robot.nv, robot.n_joints, n_pts, n_feet)
+    pelvis_body = mujoco.mj_name2id(robot.mj_model, mujoco.mjtObj.mjOBJ_BODY, robot.description.pelvis_body)
+    perturbations = trial.perturbations
+    walking = sc.walking
+    pushed_step = None if sc.push is None else sc.push.step
+    steps_needed = walking.steps_needed(pushed_step) if walking is not None else 0
+    loaded_n = FOOT_LOADED_SHARE * mass * GRAVITY_MPS2
+    slices = obs.slices
+    n_joints = robot.n_joints
+    nq_r, nv_r = robot.nq, robot.nv
     reason: str | None = None
-    tau_hold = np.zeros(robot.n_joints)
-    momentum_err = 0.0
+    failure: dict[str, Any] | None = None
+    steps_done = 0
+    anchor: list[np.ndarray | None] = [None] * n_feet
+    max_slip = max_rot = 0.0
     settled_since: float | None = None
-    push_end = 0.0 if push is None else push.start_s + push.duration_s
-    max_foot_rot = 0.0
-    max_slip = 0.0
+    polygon: SupportPolygon | None = None
+    prof = {k: np.zeros(n_ticks) for k in ("state", "controller", "harness", "mj_step")} if profile else None
+    ctrl.reset(float(d.time), state)
     for _ in range(n_ticks):
-        d = sim.data
         t = float(d.time)
-        out = controller_tick(ctrl, robot, d)
-        if out is None:
-            reason = "controller_failure"
+        t0 = clock() if prof else 0.0
+        q[:] = robot.q_pin(d.qpos)
+        v[:] = robot.v_pin(d.qpos, d.qvel)
+        t1 = clock() if prof else 0.0
+        try:
+            out = ctrl.step(t, state)
+            tau = np.asarray(out.tau_nm, dtype=float)
+            if tau.shape != (n_joints,):
+                raise ControllerFailure(f"expected {n_joints} torques (robot.joint_names), got shape {tau.shape}")
+            if not np.isfinite(tau).all():
+                raise ControllerFailure(f"non-finite torques at t = {t:.3f} s", details={"t_s": t})
+        except InputError:
+            raise
+        except Exception as exc:  # the controller's failure ends the trial, never the process
+            reason, failure = "controller_failure", _failure(exc, t)
             break
-        sol = out.solution
-        kin = out.kin
-        if feet0 is None:
-            feet0 = kin.foot_pos_m[:, :2].copy()
-            com0 = kin.com_m[:2].copy()
+        i = rec.n
+        t2 = clock() if prof else 0.0
+        obs.update(q, v)
         forces, points, body_contact, friction_ratio = sim.contacts()
-        dxy = kin.foot_pos_m[:, :2] - feet0
-        slip = math.sqrt(float((dxy * dxy).sum(axis=1).max()))
-        max_slip = max(max_slip, slip)
-        max_foot_rot = max(max_foot_rot, foot_tilt_rad(kin.foot_rot[0]), foot_tilt_rad(kin.foot_rot[1]))
-        if ball is not None:
-            pushing = bool(ball.force_world_n.any())
-            push_end = math.inf if ball.contact_end_s is None else ball.contact_end_s
+        com, vcom = obs.com_m, obs.com_vel_mps
+        xi = icp(com[:2], vcom[:2], float(com[2]))
+        loaded = tuple(bool(forces[s, 2].sum() > loaded_n) for s in slices)
+        pts = obs.contact_points_m
+        if any(loaded):
+            sel = np.concatenate([pts[s] for s, on in zip(slices, loaded, strict=True) if on])
         else:
-            pushing = push is not None and push.start_s <= t < push.start_s + push.duration_s - 1e-9
-            sim.push_force_world = push_vec if pushing else NO_PUSH
-        i = rec.record(
-            t, d, sol, kin,
-            icp_xy=out.icp.icp_xy_m, icp_ref_xy=out.icp.icp_ref_xy_m, icp_error=out.icp.icp_error_m,
-            cop_desired_xy=out.icp.cop_desired_xy_m, cop_unclamped_xy=out.icp.cop_unclamped_xy_m,
-            cop_saturated=out.icp.cop_saturated,
-            polygon=out.polygon,
-            ldot_desired=out.ldot_desired_n, height=out.height, forces=forces, points=points,
-            friction_ratio=friction_ratio,
-            push_force=sim.push_force_world if ball is None else ball.force_world_n,
-            push_point=sim.push_point_world(),
-        )
-        ld = out.ldot_desired_n
-        la = sol.momentum_rate_achieved[:3]
-        if not pushing and not out.icp.cop_saturated:
-            momentum_err = max(momentum_err, math.hypot(*(la - ld)) / (mass * 9.81))
-        reason = check_fall(crit, float(d.xpos[pelvis_body, 2]), body_contact, kin.foot_rot, slip)
+            sel = pts
+        polygon = SupportPolygon.from_points(sel[:, :2])
+        margin = polygon.signed_distance(xi)
+        rec.t[i] = t
+        rec.qpos[i] = d.qpos[:nq_r]
+        rec.qvel[i] = d.qvel[:nv_r]
+        rec.tau_applied[i] = tau
+        rec.com[i] = com
+        rec.com_vel[i] = vcom
+        rec.icp[i] = xi
+        verts = polygon.vertices_xy
+        k = len(verts)
+        rec.polygon[i, :k] = verts
+        rec.polygon[i, k:] = verts[0]
+        rec.polygon_count[i] = k
+        rec.polygon_margin[i] = margin
+        rec.cop_measured[i] = measured_cop(forces, points)
+        rec.mj_forces[i] = forces
+        rec.contact_points[i] = pts
+        rec.friction_ratio[i] = friction_ratio
+        rec.feet_loaded[i] = loaded
+        for p in perturbations:
+            rec.push_force[i] += p.force_world_n(t)
+            rec.push_point[i] = p.point_world_m(d)
+        signals = out.signals
+        if signals:
+            rec.record_signals(i, signals)
+        rec.n = i + 1
+        # --- fall criteria
+        slip = 0.0
+        for f in range(n_feet):
+            if walking is not None:  # walking: from where the foot was last loaded
+                if not loaded[f]:
+                    anchor[f] = None
+                    continue
+                if anchor[f] is None:
+                    anchor[f] = obs.foot_pos_m[f, :2].copy()
+            elif anchor[f] is None:  # standing: from where it started
+                anchor[f] = obs.foot_pos_m[f, :2].copy()
+            a = anchor[f]
+            slip = max(slip, math.hypot(obs.foot_pos_m[f, 0] - a[0], obs.foot_pos_m[f, 1] - a[1]))
+        max_slip = max(max_slip, slip)
+        max_rot = max(max_rot, *(foot_tilt_rad(r) for r in obs.foot_rot))
+        reason = check_fall(crit, float(d.xpos[pelvis_body, 2]), body_contact, obs.foot_rot, slip)
         if reason is not None:
             break
-        if scenario.early_stop:
+        # --- end conditions
+        if walking is not None:
+            steps = signals.get("walking/steps_completed")
+            if steps is None:
+                raise ScenarioError("a walking controller must emit the signal 'walking/steps_completed'",
+                                    source=sc.source, field="controller.type")
+            steps_done = int(steps)
+            if pushed_step is not None and steps_done >= steps_needed:
+                break  # four steps after the pushed one: the outcome is decided
+        elif sc.early_stop and perturbations:
+            end = max(p.end_s for p in perturbations)
             at_rest = (
-                push is not None
-                and t >= push_end + EARLY_STOP_AFTER_PUSH_S
-                and out.height.phase == HeightPhase.IDLE
-                and float(np.linalg.norm(kin.com_vel_mps)) < EARLY_STOP_SPEED_MPS
-                and rec.polygon_margin[i] > EARLY_STOP_MARGIN_M
-                and abs(kin.com_m[2] - z0) < EARLY_STOP_HEIGHT_M
+                t >= end + EARLY_STOP_AFTER_PUSH_S
+                and not signals.get("busy", 0)
+                and float(np.linalg.norm(vcom)) < EARLY_STOP_SPEED_MPS
+                and margin > EARLY_STOP_MARGIN_M
+                and abs(com[2] - trial.nominal_z_m) < EARLY_STOP_HEIGHT_M
             )
             settled_since = (settled_since if settled_since is not None else t) if at_rest else None
             if settled_since is not None and t - settled_since >= EARLY_STOP_HOLD_S:
                 break
-        tau_hold = sol.tau_nm
-        sim.step(tau_hold)
-    sim_s = float(sim.data.time)
+        t3 = clock() if prof else 0.0
+        sim.step(tau)
+        if prof:
+            t4 = clock()
+            prof["state"][i], prof["controller"][i] = t1 - t0, t2 - t1
+            prof["harness"][i], prof["mj_step"][i] = t3 - t2, t4 - t3
+        why = _diverged(d, t)
+        if why is not None:
+            reason, failure = "simulation_diverged", {"error": why, "t_s": t}
+            break
     n = rec.n
     recovered = False
     if reason is None:
-        final_speed = float(np.linalg.norm(rec.com_vel[n - 1, :2])) if n else math.inf
-        inside = n > 0 and rec.polygon_margin[n - 1] > 0.0
-        recovered = inside and final_speed < crit.settle_speed_mps
+        if walking is not None:
+            recovered = steps_done >= steps_needed
+        else:
+            final_speed = float(np.linalg.norm(rec.com_vel[n - 1, :2])) if n else math.inf
+            recovered = n > 0 and rec.polygon_margin[n - 1] > 0.0 and final_speed < crit.settle_speed_mps
         reason = "recovered" if recovered else "not_settled"
-    law = ctrl.height_law
-    bang_up = getattr(law, "bang_up_s", None)
-    bang_down = getattr(law, "bang_down_s", None)
-    impulse = 0.0 if push is None else float(np.linalg.norm(push_vec)) * push.duration_s
-    if ball is not None:
-        impulse = ball.impulse_ns
+    result = _result_fields(trial, rec, reason, recovered, failure, max_slip, max_rot, steps_done)
+    result["sim_s"] = float(d.time)
+    result["wall_s"] = time.perf_counter() - wall0
+    if prof is not None:
+        rec.profile = {k: a[: rec.n] for k, a in prof.items()}
+    return TrialRun(result, rec, trial)
+
+
+def _max(x: np.ndarray | None, default: Any = None) -> Any:
+    return default if x is None or x.size == 0 else float(np.nanmax(x))
+
+
+def _result_fields(trial: Trial, rec: Recorder, reason: str, recovered: bool, failure: dict | None,
+                   max_slip: float, max_rot: float, steps_done: int) -> dict[str, Any]:
+    sc, robot = trial.scenario, trial.robot
+    n = rec.n
+    mass = robot.total_mass_kg
+    summary: dict[str, Any] = {}
+    for p in trial.perturbations:
+        summary.update(p.summary())
+    ctrl_summary = dict(getattr(trial.controller, "summary", dict)() or {})
     com = rec.trimmed("com")
-    tau_applied = rec.trimmed("tau_applied")
+    tau = rec.trimmed("tau_applied")
     qd = rec.trimmed("qvel")[:, robot.mj_dof_index]
-    energy = float(np.abs(tau_applied * qd).sum() * scenario.control_dt_s)
-    peak = np.abs(tau_applied).max(axis=0) if n else np.zeros(robot.n_joints)
-    result_kwargs: dict[str, Any] = dict(
+    energy = float(np.abs(tau * qd).sum() * sc.control_dt_s)
+    peak = np.abs(tau).max(axis=0) if n else np.zeros(robot.n_joints)
+    sig = rec.signal
+    # momentum tracking, where the QP's model holds (no perturbation acting, CoP inside)
+    mom_err = None
+    ld, la = sig("momentum/ldot_desired"), sig("momentum/ldot_achieved")
+    if ld is not None and la is not None and n:
+        ok = ~rec.trimmed("push_force").any(axis=1)
+        sat = sig("cop/saturated")
+        if sat is not None:
+            ok &= sat == 0
+        err = np.linalg.norm(la - ld, axis=1)[ok] / (mass * GRAVITY_MPS2)
+        mom_err = float(err.max()) if err.size else 0.0
+    clamped = sig("torque/clamped")
+    iters = sig("qp/iterations")
+    impulse = float(summary.pop("impulse_ns", 0.0))
+    push = sc.push
+    out: dict[str, Any] = dict(
         recovered=bool(recovered),
         reason=reason,
-        controller=scenario.controller.type,
-        robot=scenario.robot,
+        controller=sc.controller.type,
+        robot=sc.robot,
         direction_deg=None if push is None else push.direction_deg,
         normalized_impulse=impulse / mass,
         impulse_ns=impulse,
-        push_force_n=float(np.linalg.norm(push_vec)) if ball is None else ball.peak_force_n,
-        max_com_drift_m=float(np.max(np.hypot(*(com[:, :2] - com0).T))) if n else 0.0,
+        push_force_n=float(summary.pop("push_force_n", 0.0)),
+        max_com_drift_m=float(np.max(np.hypot(*(com[:, :2] - com[0, :2]).T))) if n else 0.0,
         max_foot_slip_m=max_slip,
-        max_foot_rotation_deg=math.degrees(max_foot_rot),
+        max_foot_rotation_deg=math.degrees(max_rot),
         min_polygon_margin_m=float(rec.trimmed("polygon_margin").min()) if n else 0.0,
-        max_icp_error_m=float(rec.trimmed("icp_error").max()) if n else 0.0,
+        max_icp_error_m=_max(sig("icp/error"), None if sig("icp/error") is None else 0.0),
         max_com_height_m=float(com[:, 2].max()) if n else 0.0,
         min_com_height_m=float(com[:, 2].min()) if n else 0.0,
-        bang_up_s=bang_up,
-        bang_down_s=bang_down,
+        bang_up_s=ctrl_summary.pop("bang_up_s", None),
+        bang_down_s=ctrl_summary.pop("bang_down_s", None),
         max_friction_ratio=float(rec.trimmed("friction_ratio").max()) if n else 0.0,
-        min_rho=float(rec.trimmed("rho_min").min()) if n else 0.0,
-        max_base_residual=float(rec.trimmed("base_residual").max()) if n else 0.0,
-        max_momentum_error_rel=momentum_err,
-        tau_clamped_ticks=int(np.count_nonzero(rec.trimmed("tau_clamped"))),
-        qp_max_iterations=int(rec.trimmed("qp_iterations").max()) if n else 0,
-        sim_s=sim_s,
-        energy_j=energy,
-        peak_torque_nm={name: float(x) for name, x in zip(robot.joint_names, peak, strict=True)},
+        min_rho=None if sig("qp/rho_min") is None else (float(np.nanmin(sig("qp/rho_min"))) if n else 0.0),
+        max_base_residual=_max(sig("qp/base_residual"), None if sig("qp/base_residual") is None else 0.0),
+        max_momentum_error_rel=mom_err,
+        tau_clamped_ticks=None if clamped is None else int(np.count_nonzero(clamped)),
+        qp_max_iterations=None if iters is None else (int(iters.max()) if n else 0),
         ticks=n,
         mcap=None,
-        contact_duration_s=None if ball is None else ball.contact_duration_s,
-        nominal_impulse_ns=None if ball is None else ball.nominal_impulse_ns,
-        initial_com_velocity_mps=None if initial is None else initial.com_velocity_mps.tolist(),
-        z0_m=z0,
+        energy_j=energy,
+        peak_torque_nm={name: float(x) for name, x in zip(robot.joint_names, peak, strict=True)},
+        initial_com_velocity_mps=trial.initial_com_velocity_mps,
+        z0_m=ctrl_summary.pop("z0_m", trial.nominal_z_m),
+        z_max_m=ctrl_summary.pop("z_max_m", None),
+        failure=failure,
     )
+    if sc.walking is not None:
+        out["steps_completed"] = steps_done
+        out["max_footstep_error_m"] = ctrl_summary.pop("max_footstep_error_m", None)
+        ctrl_summary.pop("steps_completed", None)
+    for key in ("contact_duration_s", "nominal_impulse_ns"):
+        if key in summary:
+            out[key] = summary.pop(key)
+    ctrl_summary.update(summary)
+    out["controller_summary"] = ctrl_summary or None
+    return out
+
+
+def run_trial(scenario: Scenario, *, out_dir: Path | None = None, log: bool = False,
+              log_name: str | None = None) -> TrialResult:
+    """Simulate ``scenario``; with ``log`` write its MCAP into ``out_dir`` (default ``runs/``)."""
+    wall0 = time.perf_counter()
+    run = simulate(assemble(scenario))
+    result = run.result
     if log:
         from vhip_wbc.recording.trial_log import trial_log_path, write_trial_recording
 
         path = trial_log_path(out_dir, scenario, log_name)
-        result_kwargs["mcap"] = str(path)
-        result_kwargs["wall_s"] = time.perf_counter() - wall0
-        write_trial_recording(path, scenario, robot, rec, result_kwargs)
-    result_kwargs["wall_s"] = time.perf_counter() - wall0
-    return TrialResult(**result_kwargs)
+        result["mcap"] = str(path)
+        result["wall_s"] = time.perf_counter() - wall0
+        write_trial_recording(path, scenario, run.trial.robot, run.recorder, result)
+    result["wall_s"] = time.perf_counter() - wall0
+    return TrialResult(**result)
 
 
 def load_scenario_mapping(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> dict:
-    """YAML file + ``--set`` overrides, validated (ScenarioError on bad input)."""
+    """YAML file + ``--set`` overrides, validated (ScenarioError on bad input): the
+    scenario, its robot, its controller (resolved, parameters checked) and perturbation."""
     mapping = apply_overrides(read_scenario_mapping(path), overrides, str(path))
-    scenario = parse_scenario(mapping, source=str(path))
+    validate_scenario(parse_scenario(mapping, source=str(path)))
+    return mapping
+
+
+def validate_scenario(scenario: Scenario) -> None:
+    """Everything that can be checked without simulating (InputError on bad input)."""
+    from vhip_wbc.robot.description import load_description
+
     try:  # an unknown robot is bad input too: catch it before anything runs or is written
         load_description(scenario.robot)
     except RobotError as exc:
-        raise ScenarioError(str(exc), source=str(path), field="robot") from None
-    return mapping
+        raise ScenarioError(str(exc), source=scenario.source, field="robot") from None
+    controller_factory_and_params(scenario)
+    perturbation_factory_and_params(scenario)
 
 
 def run_scenario_mapping(
@@ -409,10 +540,13 @@ def run_scenario_mapping(
 
 
 __all__ = [
-    "HeightPhase",
-    "ScenarioError",
+    "Trial",
     "TrialResult",
+    "TrialRun",
+    "assemble",
     "load_scenario_mapping",
     "run_scenario_mapping",
     "run_trial",
+    "simulate",
+    "validate_scenario",
 ]

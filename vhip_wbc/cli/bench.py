@@ -11,8 +11,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "bench",
         help="time the 500 Hz control tick and the closed loop",
         description=(
-            "Time an unpushed stand: per-tick breakdown (state conversion, Pinocchio, ICP and "
-            "height law, QP build, QP solve, inverse dynamics, mj_step, contact read-out) as "
+            "Time an unpushed stand in the trial loop: per-tick breakdown (state conversion, the "
+            "controller's step, the harness's measurements and checks, mj_step; inside the thesis "
+            "controller: Pinocchio, ICP and height law, QP build, QP solve, inverse dynamics) as "
             "median and p99, and the closed-loop real-time factor (sim time / wall time of the "
             "real trial loop, median of --repeats runs). Run it on an idle machine."
         ),

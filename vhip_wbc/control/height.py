@@ -78,12 +78,12 @@ from __future__ import annotations
 
 import enum
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from vhip_wbc.exceptions import ControllerFailure, ScenarioError
+from vhip_wbc.constants import GRAVITY_MPS2
+from vhip_wbc.exceptions import ControllerFailure, ParameterError
 
 __all__ = [
     "BangBangHeightLaw",
@@ -95,7 +95,6 @@ __all__ = [
     "horizontal_momentum_rate",
 ]
 
-GRAVITY_MPS2 = 9.81
 
 
 class HeightPhase(enum.IntEnum):
@@ -147,62 +146,14 @@ class VerticalMotionParams:
     #: lowest CoM height of the lowering-first branch [m]; None: never lower first
     z_min_m: float | None = None
 
-    #: Scenario keys under ``controller:`` read by :meth:`from_mapping` (gains: kp, kd).
-    SCENARIO_KEYS = (
-        "z_max_m",
-        "zdd_c",
-        "jerk_max",
-        "alpha",
-        "icp_error_min_m",
-        "icp_error_off_m",
-        "rearm_height_tol_m",
-        "rearm_speed_tol_mps",
-        "kp",
-        "kd",
-    )
-
-    @classmethod
-    def from_mapping(
-        cls,
-        mapping: Mapping[str, object],
-        *,
-        z0_m: float,
-        defaults: Mapping[str, object] | None = None,
-        source: str = "controller",
-        file: str | None = None,
-    ) -> VerticalMotionParams:
-        """Build and validate from a scenario's ``controller:`` mapping.
-
-        Values come from ``mapping``, else from ``defaults`` (the robot description's
-        robot-specific values), else from the thesis's Valkyrie defaults. Keys not in
-        :attr:`SCENARIO_KEYS` are ignored (they belong to other parts of the
-        controller). ``file`` is the scenario path, used as the error's source.
-        """
-        merged: dict[str, object] = dict(defaults or {})
-        merged.update(mapping)
-        kwargs: dict[str, float] = {}
-        gains: dict[str, float] = {}
-        for key in cls.SCENARIO_KEYS:
-            if key not in merged:
-                continue
-            value = merged[key]
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ScenarioError(
-                    f"expected a number, got {value!r}", source=file, field=f"{source}.{key}"
-                )
-            (gains if key in ("kp", "kd") else kwargs)[key] = float(value)
-        params = cls(z0_m=float(z0_m), gains=HeightPdGains(**gains), **kwargs)
-        params.validate(source=source, file=file)
-        return params
-
     def validate(self, source: str = "controller", file: str | None = None) -> None:
         """Reject parameters that make the law meaningless, naming the field.
 
-        Raises :class:`ScenarioError` with ``field`` like ``"controller.z_max_m"``.
+        Raises :class:`~vhip_wbc.exceptions.ParameterError` with ``field`` like ``"controller.z_max_m"``.
         """
 
         def fail(name: str, message: str) -> None:
-            raise ScenarioError(message, source=file, field=f"{source}.{name}")
+            raise ParameterError(message, source=file, field=f"{source}.{name}")
 
         for f in fields(self):
             if f.name == "gains" or (f.name == "z_min_m" and self.z_min_m is None):
@@ -288,7 +239,7 @@ class BangBangHeightLaw:
     def __init__(self, params: VerticalMotionParams, dt_s: float):
         params.validate()
         if not (math.isfinite(dt_s) and dt_s > 0.0):
-            raise ScenarioError(f"expected a control period > 0 s, got {dt_s!r}", field="dt_s")
+            raise ParameterError(f"expected a control period > 0 s, got {dt_s!r}", field="dt_s")
         self.params = params
         self.dt_s = float(dt_s)
         p = params

@@ -14,14 +14,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.control.support_polygon import SupportPolygon
 
-G = 9.81
 
-
-def icp(com_xy_m: np.ndarray, com_vel_xy_mps: np.ndarray, com_z_m: float, g: float = G) -> np.ndarray:
+def icp(com_xy_m: np.ndarray, com_vel_xy_mps: np.ndarray, com_z_m: float, g: float = GRAVITY_MPS2) -> np.ndarray:
     """Eq. (2-9): ξ = c_xy + √(z/g) ċ_xy (m)."""
     return com_xy_m + math.sqrt(com_z_m / g) * com_vel_xy_mps
+
+
+def icp_feedback(cmp_ref_xy_m: np.ndarray, icp_xy_m: np.ndarray, icp_ref_xy_m: np.ndarray,
+                 k_xi: float) -> np.ndarray:
+    """Eq. (2-12): r_cmp,d = r_cmp,r + k_ξ (ξ − ξ_r) (m), before any clamping."""
+    return cmp_ref_xy_m + k_xi * (icp_xy_m - icp_ref_xy_m)
 
 
 @dataclass(frozen=True)
@@ -43,6 +48,6 @@ def icp_control(
 ) -> IcpCommand:
     """Eq. (2-12): r_cop,d = r_cop,r + k_ξ (ξ − ξ_r), clamped into the support polygon."""
     err = icp_xy_m - icp_ref_xy_m
-    raw = cop_ref_xy_m + k_xi * err
+    raw = icp_feedback(cop_ref_xy_m, icp_xy_m, icp_ref_xy_m, k_xi)
     clamped, saturated = polygon.clamp(raw)
     return IcpCommand(icp_xy_m, icp_ref_xy_m, raw, clamped, saturated, float(np.hypot(*err)))

@@ -63,9 +63,7 @@ import numpy as np
 
 from vhip_wbc.control.height import HeightPdGains
 from vhip_wbc.control.support_polygon import SupportPolygon
-from vhip_wbc.exceptions import ScenarioError
-from vhip_wbc.robot.model import RobotModel
-from vhip_wbc.scenario import ControllerSpec, WalkingSpec
+from vhip_wbc.exceptions import ParameterError
 
 
 class WalkingAction(enum.IntEnum):
@@ -110,48 +108,11 @@ class WalkingHeightParams:
 
     def __post_init__(self) -> None:
         if not self.z_min_m < self.z_walk_m < self.z_max_m:
-            raise ScenarioError(
+            raise ParameterError(
                 f"need z_min < walking height < z_max, got {self.z_min_m:g}, "
                 f"{self.z_walk_m:g}, {self.z_max_m:g} m",
                 field="walking.com_height_m",
             )
-
-    @classmethod
-    def for_walking(
-        cls, robot: RobotModel, controller: ControllerSpec, walking: WalkingSpec,
-        z_walk_m: float, source: str,
-    ) -> WalkingHeightParams:
-        """Scenario values over the section 6-3-1 defaults (controller.* keys)."""
-        from vhip_wbc.walking.reach import REACH_LIMIT, REACH_SWING, leg_geometry
-
-        desc = robot.description
-        geo = leg_geometry(robot)
-        kw: dict[str, float] = {}
-        for key in ("zdd_c", "jerk_max", "alpha", "icp_error_min_m", "z_max_m"):
-            v = getattr(controller, key)
-            if v is not None:
-                kw[key] = v
-        if "alpha" not in kw and "alpha" in desc.vertical_motion:
-            kw["alpha"] = float(desc.vertical_motion["alpha"])
-        z_max = kw.pop("z_max_m", desc.z_max_m)
-        z_min = float(desc.z_min_m)
-        try:
-            return cls(
-                z_walk_m=z_walk_m,
-                z_min_m=z_min,
-                z_max_m=z_max,
-                phi_min_rad=-walking.phi_max_rad,
-                phi_max_rad=walking.phi_max_rad,
-                delta_min_m=walking.delta_min_m,
-                reach_leg_m=REACH_LIMIT * geo.leg_length_m,
-                swing_reach_leg_m=REACH_SWING * geo.leg_length_m,
-                com_above_hip_m=geo.com_above_hip_m,
-                ankle_height_m=geo.ankle_height_m,
-                gains=HeightPdGains(kp=controller.height_kp, kd=controller.height_kd),
-                **kw,
-            )
-        except ScenarioError as exc:
-            raise ScenarioError(str(exc).split(": ", 1)[-1], source=source, field=exc.field) from None
 
 
 @dataclass(frozen=True)

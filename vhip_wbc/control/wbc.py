@@ -31,11 +31,11 @@ import numpy as np
 import pinocchio as pin
 import proxsuite
 
+from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.robot.model import RobotModel
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 N_BASIS = 4
-GRAVITY = 9.81
 
 
 @dataclass(frozen=True)
@@ -206,7 +206,7 @@ class WholeBodyController:
         self.l_box[nv:] = p.rho_min
         self.qdd_prev = np.zeros(nv)
         self.rho_prev = np.zeros(self.n_rho)
-        self.rho_prev[:] = self.mass * GRAVITY / (self.n_rho * self.basis[0, 2])
+        self.rho_prev[:] = self.mass * GRAVITY_MPS2 / (self.n_rho * self.basis[0, 2])
         self.qp = proxsuite.proxqp.dense.QP(n, 6, 0, True)
         self.qp.settings.eps_abs = p.eps_abs
         self.qp.settings.eps_rel = 0.0
@@ -317,11 +317,11 @@ class WholeBodyController:
         self.A_eq[:, :nv] = data.Ag
         self.A_eq[:, nv:] = -Q
         self.b_eq[:] = -(data.dAg @ v)
-        self.b_eq[2] -= self.mass * GRAVITY
+        self.b_eq[2] -= self.mass * GRAVITY_MPS2
         # --- momentum objective, written on ρ: Q_lin ρ + m g = l̇_d
         J[self.r_mom, nv:] = lin.T
         b[self.r_mom] = ldot_desired_n
-        b[2] += self.mass * GRAVITY
+        b[2] += self.mass * GRAVITY_MPS2
         # --- pelvis and chest orientation (angular rows of the frame Jacobians)
         for rows, fid, rref, kp, kd in (
             (self.r_pel, self.robot.pelvis_frame, self.pelvis_rot_ref, p.pelvis_kp, p.pelvis_kd),

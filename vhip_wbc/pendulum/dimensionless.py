@@ -13,6 +13,7 @@ import math
 from vhip_wbc.pendulum import _validate as check
 from vhip_wbc.pendulum import bangbang
 from vhip_wbc.pendulum.capture import HeightBounds, height_bounds
+from vhip_wbc.pendulum.lip import G_DEFAULT
 
 
 def position(x: float, z0: float) -> float:
@@ -20,7 +21,7 @@ def position(x: float, z0: float) -> float:
     return float(x) / check.positive("z0", z0, "m")
 
 
-def velocity(xd: float, z0: float, g: float = 9.81) -> float:
+def velocity(xd: float, z0: float, g: float = G_DEFAULT) -> float:
     """ẋ' = ẋ/√(g z0) (Eq. 3-32)."""
     return float(xd) / math.sqrt(check.positive("g", g, "m/s²") * check.positive("z0", z0, "m"))
 
@@ -30,7 +31,7 @@ def height(z: float, z0: float) -> float:
     return float(z) / check.positive("z0", z0, "m")
 
 
-def vertical_acceleration(zdd: float, g: float = 9.81) -> float:
+def vertical_acceleration(zdd: float, g: float = G_DEFAULT) -> float:
     """z̈' = z̈/g (Eq. 3-33)."""
     return float(zdd) / check.positive("g", g, "m/s²")
 
@@ -40,7 +41,7 @@ def inertia(inertia_kgm2: float, mass_kg: float, z0: float) -> float:
     return float(inertia_kgm2) / (check.positive("mass_kg", mass_kg, "kg") * check.positive("z0", z0, "m") ** 2)
 
 
-def torque(torque_nm: float, mass_kg: float, z0: float, g: float = 9.81) -> float:
+def torque(torque_nm: float, mass_kg: float, z0: float, g: float = G_DEFAULT) -> float:
     """τ'_y = τ_y/(m g z0) (Eq. 3-34); equal to the CMP offset δx'_cmp (Eq. 3-36)."""
     return float(torque_nm) / (check.positive("mass_kg", mass_kg, "kg") * g * check.positive("z0", z0, "m"))
 

@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.pendulum import _validate as check
 
-G_DEFAULT = 9.81  #: m/s², the thesis's value
+G_DEFAULT = GRAVITY_MPS2  #: m/s², the thesis's value
 
 
 def natural_frequency(z0: float, g: float = G_DEFAULT) -> float:

@@ -64,22 +64,19 @@ __all__ = [
 DEFAULT_RUNS_DIR = Path("runs")
 POLYGON_MAX_POINTS = 9  # 8 contact points + the closing vertex
 
-#: The fields the replay and the plots read; a log without one of them is not a trial log.
+#: The harness's fields, in every trial log whatever the controller; the replay and the
+#: plots draw the controller's topics (``/icp`` reference, ``/cop`` desired, ``/height``,
+#: ``/momentum``, ``/qp``, ...) when they are present.
 REQUIRED_FIELDS: dict[str, tuple[str, ...]] = {
     "/state": ("qpos", "qvel"),
-    "/torque": ("desired", "applied", "clamped"),
+    "/torque": ("applied",),
     "/com": ("position", "velocity"),
-    "/icp": ("position", "reference", "error"),
-    "/cop": ("desired", "unclamped", "measured", "saturated"),
+    "/icp": ("position",),
+    "/cop": ("measured",),
     "/polygon": ("vertices", "n_vertices", "margin"),
-    "/momentum": ("ldot_desired", "ldot_achieved", "kdot_achieved"),
-    "/height": ("phase", "zdd_desired", "z_ref"),
-    "/qp": ("status", "iterations", "solve_time", "base_residual"),
-    "/contact": ("qp_forces", "mj_forces", "points"),
+    "/contact": ("mj_forces", "points"),
     "/push": ("force", "point"),
 }
-#: Recorder arrays logged when the trial loop records them: (topic, field, recorder name).
-_OPTIONAL = (("/qp", "rho_min", "rho_min"), ("/contact", "friction_ratio", "friction_ratio"))
 META_KEYS = ("scenario", "robot_mjcf", "robot_mjcf_sha256", "robot", "joint_names", "z0_m",
              "z_max_m", "vhip_wbc_version", "result")
 
@@ -175,36 +172,32 @@ def body_poses_from_qpos(m: Any, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return xpos, xquat
 
 
+def signal_topic(name: str) -> tuple[str, str]:
+    """(topic, field) of a controller signal: ``"icp/reference"`` → ``("/icp", "reference")``;
+    a name without a slash goes to ``/controller``."""
+    topic, sep, fld = name.rpartition("/")
+    return (f"/{topic}", fld) if sep else ("/controller", name)
+
+
 def recording_to_log(scenario: Any, robot: Any, rec: Any, result: dict[str, Any]) -> TrialLog:
-    """Group the trial loop's ``_Recorder`` arrays into topics (see the module docstring)."""
+    """Group the trial's :class:`~vhip_wbc.recording.recorder.Recorder` into topics: the
+    harness's channels (module docstring) and the controller's signals by their names."""
     g = rec.trimmed
-    hdot = g("hdot_achieved")
-    if hasattr(rec, "polygon_count") and not hasattr(rec, "in_contact"):
-        verts, counts = g("polygon"), g("polygon_count")  # the controller's own polygons
-    else:
-        verts, counts = polygon_columns(
-            g("contact_points"), g("in_contact") if hasattr(rec, "in_contact") else None)
-    channels = {
+    channels: dict[str, dict[str, np.ndarray]] = {
         "/state": {"qpos": g("qpos"), "qvel": g("qvel")},
-        "/torque": {"desired": g("tau_desired"), "applied": g("tau_applied"),
-                    "clamped": g("tau_clamped")},
+        "/torque": {"applied": g("tau_applied")},
         "/com": {"position": g("com"), "velocity": g("com_vel")},
-        "/icp": {"position": g("icp"), "reference": g("icp_ref"), "error": g("icp_error")},
-        "/cop": {"desired": g("cop_desired"), "unclamped": g("cop_unclamped"),
-                 "measured": g("cop_measured"), "saturated": g("cop_saturated")},
-        "/polygon": {"vertices": verts, "n_vertices": counts, "margin": g("polygon_margin")},
-        "/momentum": {"ldot_desired": g("ldot_desired"), "ldot_achieved": hdot[:, :3],
-                      "kdot_achieved": hdot[:, 3:]},
-        "/height": {"phase": g("phase"), "zdd_desired": g("zdd_desired"), "z_ref": g("z_ref")},
-        "/qp": {"status": g("qp_status"), "iterations": g("qp_iterations"),
-                "solve_time": g("qp_solve_time"), "base_residual": g("base_residual")},
-        "/contact": {"qp_forces": g("qp_forces"), "mj_forces": g("mj_forces"),
-                     "points": g("contact_points")},
+        "/icp": {"position": g("icp")},
+        "/cop": {"measured": g("cop_measured")},
+        "/polygon": {"vertices": g("polygon"), "n_vertices": g("polygon_count"),
+                     "margin": g("polygon_margin")},
+        "/contact": {"mj_forces": g("mj_forces"), "points": g("contact_points"),
+                     "friction_ratio": g("friction_ratio"), "feet_loaded": g("feet_loaded")},
         "/push": {"force": g("push_force"), "point": g("push_point")},
     }
-    for topic, field, name in _OPTIONAL:  # recorder arrays newer than this module's table
-        if hasattr(rec, name):
-            channels[topic][field] = g(name)
+    for name in rec.signals:
+        topic, fld = signal_topic(name)
+        channels.setdefault(topic, {})[fld] = g(name)
     import mujoco
 
     m = robot.mj_model
@@ -215,15 +208,16 @@ def recording_to_log(scenario: Any, robot: Any, rec: Any, result: dict[str, Any]
         if name:
             body_poses[name] = (np.ascontiguousarray(xpos[:, b]), np.ascontiguousarray(xquat[:, b]))
     desc = robot.description
-    z_max = scenario.controller.z_max_m if scenario.controller.z_max_m is not None else desc.z_max_m
+    z0 = result.get("z0_m")
+    z_max = result.get("z_max_m")
     metadata = trial_metadata(
         scenario.to_yaml(),
         Path(desc.mjcf_path).read_text(),
         json.dumps(result, sort_keys=True),
         robot=desc.name,
         joint_names=json.dumps(list(robot.joint_names)),
-        z0_m=repr(float(desc.z0_m)),
-        z_max_m=repr(float(z_max)),
+        z0_m=repr(float(desc.z0_m if z0 is None else z0)),
+        z_max_m=repr(float(desc.z_max_m if z_max is None else z_max)),
     )
     return TrialLog(time_s=g("t").copy(), channels=channels, body_poses=body_poses,
                     metadata=metadata)

@@ -252,6 +252,22 @@ class RobotModel:
                              source=str(self.description.yaml_path), field=field)
         return np.array(order, dtype=int)
 
+    @property
+    def contact_points_per_foot(self) -> tuple[int, ...]:
+        """Number of contact points of each foot (left, right)."""
+        n = len(self.description.contact_points_in_foot_m)
+        return (n, n)
+
+    @property
+    def contact_points_in_feet_m(self) -> tuple[np.ndarray, ...]:
+        """Each foot's contact points in its foot frame (m), left then right."""
+        pts = np.asarray(self.description.contact_points_in_foot_m, dtype=float)
+        return (pts, pts)
+
+    @property
+    def n_contact_points(self) -> int:
+        return sum(self.contact_points_per_foot)
+
     # ------------------------------------------------------------------ conversions
     def q_pin(self, qpos_mj: np.ndarray) -> np.ndarray:
         """Pinocchio configuration [p, qx, qy, qz, qw, joints] of a MuJoCo qpos."""

@@ -48,6 +48,7 @@ from pathlib import Path, PurePosixPath
 import mujoco
 import numpy as np
 
+from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.exceptions import RobotError
 
 PACKAGE_URI = "package://"
@@ -56,7 +57,6 @@ FLOOR_GEOM = "floor"
 CONTACT_SPHERE_RADIUS_M = 0.005
 CONTACT_FRICTION = (1.0, 0.005, 0.0001)
 TIMESTEP_S = 0.001
-GRAVITY_MPS2 = 9.81
 
 
 @dataclass(frozen=True)

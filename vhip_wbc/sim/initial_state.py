@@ -17,7 +17,7 @@ The posture solved with zero offset is the *nominal* state at the requested heig
 controller's references (posture, r_cop,r = ξ_r = its CoM) and its z0 come from it, so
 that an offset or a velocity is a disturbance from that equilibrium. A target the legs
 cannot reach with the feet flat on the floor (or that needs a joint beyond its range) is a
-:class:`~vhip_wbc.exceptions.ScenarioError` naming the ``initial.*`` field.
+:class:`~vhip_wbc.exceptions.ParameterError` naming the ``initial.*`` field.
 """
 
 from __future__ import annotations
@@ -27,9 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from vhip_wbc.exceptions import ScenarioError
+from vhip_wbc.exceptions import ParameterError
 from vhip_wbc.robot.model import RobotModel
-from vhip_wbc.scenario import InitialStateSpec
+from vhip_wbc.spec import InitialStateSpec
 
 _LOCAL = pin.ReferenceFrame.LOCAL
 TOLERANCE = 1e-9
@@ -118,7 +118,7 @@ def _check(problem: _Problem, q: np.ndarray, res: np.ndarray, field: str, source
         side = ("left", "right")[k]
         where = (f"puts the {side} foot {-1000 * dz[k]:.1f} mm through the floor"
                  if dz[k] < 0 else f"lifts the {side} foot {1000 * dz[k]:.1f} mm off the floor")
-        raise ScenarioError(
+        raise ParameterError(
             f"{what} is out of the legs' reach: no posture with both feet flat on the floor "
             f"(the closest {where}, CoM error {1000 * np.linalg.norm(res[12:15]):.1f} mm)",
             source=source, field=field)
@@ -127,7 +127,7 @@ def _check(problem: _Problem, q: np.ndarray, res: np.ndarray, field: str, source
     if bad.size:
         j = int(bad[0])
         name = problem.robot.joint_names[j]
-        raise ScenarioError(
+        raise ParameterError(
             f"{what} needs {name} = {q[7 + j]:.3f} rad, outside its range "
             f"[{lo[j]:.3f}, {hi[j]:.3f}] (the foot would go through the floor)",
             source=source, field=field)
@@ -135,7 +135,7 @@ def _check(problem: _Problem, q: np.ndarray, res: np.ndarray, field: str, source
 
 def solve_initial_state(robot: RobotModel, spec: InitialStateSpec,
                         source: str = "<scenario>") -> InitialState:
-    """The initial state of ``spec`` (see the module docstring); ScenarioError if infeasible."""
+    """The initial state of ``spec`` (see the module docstring); ParameterError if infeasible."""
     qpos0, _ = robot.standing_state()
     q_std = robot.q_pin(qpos0)
     problem = _Problem(robot, q_std)
@@ -164,7 +164,7 @@ def solve_initial_state(robot: RobotModel, spec: InitialStateSpec,
         sol, *_ = np.linalg.lstsq(js, rhs, rcond=None)
         v[problem.dofs] = sol
         if np.max(np.abs(js @ sol - rhs)) > 1e-6:
-            raise ScenarioError("no joint velocity gives this CoM velocity with the feet at "
+            raise ParameterError("no joint velocity gives this CoM velocity with the feet at "
                                 "rest (singular legs)", source=source,
                                 field="initial.com_velocity_mps")
     pin.centerOfMass(problem.model, problem.data, q, v)

@@ -13,28 +13,36 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from vhip_wbc.exceptions import RobotError
 from vhip_wbc.robot.model import RobotModel
 
 
 class Simulator:
-    """``model``: an augmented MjModel (e.g. :class:`vhip_wbc.sim.ball.BallPush`'s) that
-    extends the robot's: same bodies, joints and actuators first; ``geom_id`` maps the
-    robot's geom ids into it. ``hooks``: objects with ``before_step(data)`` and
-    ``after_step(model, data)``, called around every physics step."""
+    """The MuJoCo side of a trial: the robot's model, or one a perturbation extends (same
+    bodies, joints and actuators first; ``geom_id`` maps the robot's geom ids into it), and
+    the perturbations called around every physics step
+    (:class:`vhip_wbc.contract.Perturbation`)."""
 
     def __init__(self, robot: RobotModel, physics_dt_s: float, control_dt_s: float, *,
-                 model: mujoco.MjModel | None = None, geom_id=None, hooks: tuple = ()):
+                 perturbations: tuple = (), qpos0: np.ndarray | None = None):
         self.robot = robot
-        self.model = robot.mj_model if model is None else model
+        model = robot.mj_model
+        model.opt.timestep = physics_dt_s
+        geom_id = None
+        if qpos0 is None:
+            qpos0 = robot.standing_state()[0]
+        for p in perturbations:
+            extended = p.extend_model(model, qpos0)
+            if extended is not None:
+                if geom_id is not None:
+                    raise RobotError("two perturbations extend the MuJoCo model; at most one may")
+                model, geom_id = extended, p.geom_id
+        self.model = model
         self.model.opt.timestep = physics_dt_s
-        self.hooks = tuple(hooks)
+        self.perturbations = tuple(perturbations)
         self.data = mujoco.MjData(self.model)
         self.substeps = int(round(control_dt_s / physics_dt_s))
         self.ctrl_index = np.asarray(robot.ctrl_index, dtype=int)
-        self.push_site = robot.mj_push_site_id
-        self.push_body = int(self.model.site_bodyid[self.push_site])
-        self.push_force_world = np.zeros(3)
-        self._push_applied = False  # whether xfrc_applied holds a push to clear
         foot_geoms = np.concatenate(robot.mj_foot_geom_ids)
         floor = robot.mj_floor_geom_id
         if geom_id is not None:
@@ -48,8 +56,10 @@ class Simulator:
         self._torque = np.zeros(3)
 
     def reset(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
+        """The robot's state (MuJoCo convention), extended by the perturbations."""
         mujoco.mj_resetData(self.model, self.data)
-        self._push_applied = False
+        for p in self.perturbations:
+            qpos, qvel = p.initial_state(qpos, qvel)
         self.data.qpos[: len(qpos)] = qpos
         self.data.qvel[: len(qvel)] = qvel
         mujoco.mj_forward(self.model, self.data)
@@ -58,32 +68,17 @@ class Simulator:
     def time_s(self) -> float:
         return float(self.data.time)
 
-    def push_point_world(self) -> np.ndarray:
-        return self.data.site_xpos[self.push_site].copy()
-
-    def _apply_push(self) -> None:
-        d = self.data
-        if not self.push_force_world.any():
-            if self._push_applied:
-                d.xfrc_applied[self.push_body] = 0.0
-                self._push_applied = False
-            return
-        self._push_applied = True
-        # xfrc_applied acts at the body's CoM: move the force from the push point there
-        arm = d.site_xpos[self.push_site] - d.xipos[self.push_body]
-        d.xfrc_applied[self.push_body, :3] = self.push_force_world
-        d.xfrc_applied[self.push_body, 3:] = np.cross(arm, self.push_force_world)
-
     def step(self, tau_nm: np.ndarray) -> None:
         """One control period: torques held over ``substeps`` physics steps."""
-        self.data.ctrl[self.ctrl_index] = tau_nm
+        m, d = self.model, self.data
+        d.ctrl[self.ctrl_index] = tau_nm
+        perturbations = self.perturbations
         for _ in range(self.substeps):
-            self._apply_push()
-            for h in self.hooks:
-                h.before_step(self.data)
-            mujoco.mj_step(self.model, self.data)
-            for h in self.hooks:
-                h.after_step(self.model, self.data)
+            for p in perturbations:
+                p.before_step(m, d)
+            mujoco.mj_step(m, d)
+            for p in perturbations:
+                p.after_step(m, d)
 
     def contacts(self) -> tuple[np.ndarray, np.ndarray, bool, float]:
         """Floor contact forces on the 8 foot spheres (world, N), their positions, whether

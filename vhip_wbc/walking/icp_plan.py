@@ -26,7 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-G = 9.81
+from vhip_wbc.constants import GRAVITY_MPS2
+
 
 
 @dataclass(frozen=True)
@@ -57,7 +58,7 @@ class IcpPlan:
         com_start_xy_m: np.ndarray,
         com_dt_s: float = 0.002,
     ):
-        self.omega = math.sqrt(G / z0_m)
+        self.omega = math.sqrt(GRAVITY_MPS2 / z0_m)
         w = self.omega
         self.t0 = np.array([s.t_start_s for s in segments])
         self.T = np.array([s.duration_s for s in segments])

@@ -7,7 +7,7 @@ nominal-posture offset, the foot half a step length before and behind it in doub
 support (laterally the step width against the hip width), and the leg as the straight
 hip-pitch → knee → ankle chain. The walking height is the highest height (≤ z0) with
 that leg at ``REACH_PLANNED`` of its length; if that height is more than
-``MAX_CROUCH_M`` below z0 the step is beyond reach (ScenarioError on
+``MAX_CROUCH_M`` below z0 the step is beyond reach (ParameterError on
 ``walking.step_length_m``); a given ``walking.com_height_m`` may stretch the leg to at
 most ``REACH_LIMIT``.
 
@@ -32,9 +32,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from vhip_wbc.exceptions import ScenarioError
+from vhip_wbc.exceptions import ParameterError
 from vhip_wbc.robot.model import RobotModel
-from vhip_wbc.scenario import WalkingSpec
+from vhip_wbc.spec import WalkingSpec
 
 REACH_PLANNED = 0.92
 REACH_LIMIT = 0.96
@@ -110,7 +110,7 @@ def walking_height(robot: RobotModel, spec: WalkingSpec, source: str) -> float:
     if spec.com_height_m is not None:
         ext = geo.extension(spec.com_height_m, dx, dy)
         if ext > REACH_LIMIT:
-            raise ScenarioError(
+            raise ParameterError(
                 f"at this CoM height a {spec.step_length_m:g} m step stretches the leg to "
                 f"{100 * ext:.0f} % of its length (limit {100 * REACH_LIMIT:.0f} %)",
                 source=source,
@@ -121,7 +121,7 @@ def walking_height(robot: RobotModel, spec: WalkingSpec, source: str) -> float:
     if z < z0 - MAX_CROUCH_M:
         hz = z0 - MAX_CROUCH_M - geo.com_above_hip_m - geo.ankle_height_m
         longest = 2.0 * math.sqrt(max(0.0, (REACH_PLANNED * geo.leg_length_m) ** 2 - hz * hz - dy * dy))
-        raise ScenarioError(
+        raise ParameterError(
             f"a {spec.step_length_m:g} m step is beyond the legs' reach "
             f"(at most {longest:.2f} m for {robot.description.name})",
             source=source,

@@ -19,6 +19,8 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass
 
+from vhip_wbc.spec import WalkingSpec
+
 
 class WalkPhase(enum.IntEnum):
     HOLD = 0
@@ -31,14 +33,34 @@ class WalkPhase(enum.IntEnum):
 
 @dataclass(frozen=True)
 class WalkingTiming:
-    """Durations (s): Table 6-1 single/double support, plus the start and end transfers."""
+    """The timeline of a :class:`~vhip_wbc.spec.WalkingSpec` (durations in s): Table 6-1
+    single/double support, plus the start and end transfers (the spec's constants)."""
 
-    steps: int
-    single_support_s: float = 0.6
-    double_support_s: float = 0.25
-    hold_s: float = 0.5
-    initial_transfer_s: float = 1.0
-    final_transfer_s: float = 1.0
+    spec: WalkingSpec
+
+    @property
+    def steps(self) -> int:
+        return self.spec.steps
+
+    @property
+    def single_support_s(self) -> float:
+        return self.spec.single_support_s
+
+    @property
+    def double_support_s(self) -> float:
+        return self.spec.double_support_s
+
+    @property
+    def hold_s(self) -> float:
+        return self.spec.HOLD_S
+
+    @property
+    def initial_transfer_s(self) -> float:
+        return self.spec.INITIAL_TRANSFER_S
+
+    @property
+    def final_transfer_s(self) -> float:
+        return self.spec.FINAL_TRANSFER_S
 
     @property
     def step_period_s(self) -> float:
@@ -46,7 +68,7 @@ class WalkingTiming:
 
     def single_start_s(self, k: int) -> float:
         """Start of single support ``k``."""
-        return self.hold_s + self.initial_transfer_s + k * self.step_period_s
+        return self.spec.single_start_s(k)
 
     def single_end_s(self, k: int) -> float:
         return self.single_start_s(k) + self.single_support_s
@@ -54,7 +76,7 @@ class WalkingTiming:
     @property
     def walk_end_s(self) -> float:
         """End of the final transfer: the robot should be at rest after this."""
-        return self.single_end_s(self.steps - 1) + self.final_transfer_s
+        return self.spec.plan_end_s()
 
     def phase_at(self, t_s: float) -> tuple[WalkPhase, int]:
         """(phase, step index) at time ``t_s``; the index is the last single support's."""

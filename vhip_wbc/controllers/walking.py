@@ -48,24 +48,25 @@ next single support (the foot has settled), or at the plan's end for the last st
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from vhip_wbc.control.height import HeightPdGains
-from vhip_wbc.control.icp import icp
+from vhip_wbc.constants import GRAVITY_MPS2
+from vhip_wbc.contract import ControllerOutput, RobotState
+from vhip_wbc.control.icp import icp, icp_feedback
 from vhip_wbc.control.support_polygon import SupportPolygon
 from vhip_wbc.control.walking_height import (
     SingleSupportInfo,
     WalkingAction,
-    WalkingHeightCommand,
     WalkingHeightLaw,
-    WalkingHeightParams,
 )
-from vhip_wbc.control.wbc import GRAVITY, Kinematics, WbcParams, WbcSolution, WholeBodyController
-from vhip_wbc.exceptions import ScenarioError
+from vhip_wbc.control.wbc import Kinematics, WbcParams, WholeBodyController
+from vhip_wbc.controllers.params import ThesisParams, walking_height_params
+from vhip_wbc.controllers.standing import check_solution, qp_signals
+from vhip_wbc.exceptions import ParameterError
 from vhip_wbc.robot.model import RobotModel
-from vhip_wbc.scenario import ControllerSpec, WalkingSpec
+from vhip_wbc.spec import WalkingSpec
 from vhip_wbc.walking.footsteps import LEFT, RIGHT, FootstepPlan, straight_line_plan
 from vhip_wbc.walking.icp_plan import CmpSegment, IcpPlan
 from vhip_wbc.walking.reach import MAX_CROUCH_M, leg_geometry, swing_leg_height, walking_height
@@ -80,40 +81,23 @@ LATE_DESCENT_MPS = 0.2
 LATE_MAX_S = 0.1
 
 
-@dataclass
-class WalkingTickOutput:
-    tau_nm: np.ndarray
-    kin: Kinematics
-    solution: WbcSolution
-    polygon: SupportPolygon
-    phase: WalkPhase
-    step_index: int
-    icp_xy_m: np.ndarray
-    icp_ref_xy_m: np.ndarray
-    cmp_ref_xy_m: np.ndarray
-    cmp_desired_xy_m: np.ndarray
-    cmp_unclamped_xy_m: np.ndarray
-    cop_desired_xy_m: np.ndarray
-    cop_saturated: bool
-    icp_error_m: float
-    height: WalkingHeightCommand
-    ldot_desired_n: np.ndarray
-    in_contact: tuple[bool, bool]
-
-
 class WalkingController:
+    """``default`` / ``vertical_motion`` for ``motion: walking`` (the public contract)."""
+
     def __init__(
         self,
         robot: RobotModel,
-        controller: ControllerSpec,
+        params: ThesisParams,
         walking: WalkingSpec,
         dt_s: float,
         *,
+        vertical_motion: bool,
         source: str = "walking",
         wbc_params: WbcParams | None = None,
     ):
         self.robot = robot
-        self.spec = controller
+        self.spec = params
+        self.vertical_motion = vertical_motion
         self.walk = walking
         self.dt = dt_s
         self.mass = robot.total_mass_kg
@@ -121,32 +105,20 @@ class WalkingController:
         self.source = source
         self._hip_lateral = leg_geometry(robot).hip_lateral_m
         self.z_walk = walking_height(robot, walking, source)
-        params = wbc_params or WbcParams(friction_mu=robot.description.friction_mu)
-        self.wbc = WholeBodyController(robot, params, dt_s)
-        self.timing = WalkingTiming(
-            steps=walking.steps,
-            single_support_s=walking.single_support_s,
-            double_support_s=walking.double_support_s,
-            hold_s=walking.HOLD_S,
-            initial_transfer_s=walking.INITIAL_TRANSFER_S,
-            final_transfer_s=walking.FINAL_TRANSFER_S,
-        )
+        self.wbc = WholeBodyController(robot, wbc_params or WbcParams(friction_mu=robot.description.friction_mu), dt_s)
+        self.timing = WalkingTiming(walking)
         self.sole_offset_xy = np.asarray(robot.description.contact_points_in_foot_m, float)[:, :2].mean(axis=0)
-        self.height_params = WalkingHeightParams.for_walking(
-            robot, controller, walking, self.z_walk, source
-        )
-        self.height_law = WalkingHeightLaw(
-            self.height_params, dt_s, vertical_motion=controller.type == "vertical_motion"
-        )
-        self.gains = HeightPdGains(kp=controller.height_kp, kd=controller.height_kd)
+        self.height_params = walking_height_params(robot, params, walking, self.z_walk, source)
+        self.height_law = WalkingHeightLaw(self.height_params, dt_s, vertical_motion=vertical_motion)
         self.cmp_heel_toe_xy = (np.array([CMP_HEEL_M, 0.0]), np.array([CMP_TOE_M, 0.0]))
         self.plan: FootstepPlan | None = None
         self.icp_plan: IcpPlan | None = None
 
     # ------------------------------------------------------------------ setup
-    def reset(self, q: np.ndarray, v: np.ndarray) -> None:
+    def reset(self, t_s: float, state: RobotState) -> None:
+        q = state.nominal_q
         self.wbc.set_references_from_state(q)
-        kin = self.wbc.update_kinematics(q, v)
+        kin = self.wbc.update_kinematics(q, np.zeros(self.robot.nv))
         w = self.walk
         self.plan = straight_line_plan(
             kin.foot_pos_m[LEFT], kin.foot_pos_m[RIGHT], w.steps, w.step_length_m, w.step_width_m
@@ -186,19 +158,15 @@ class WalkingController:
                     offsets.append(foot[:2] - (icp_plan.com_at(t) + lateral))
             z = swing_leg_height(geo, self.z_walk, offsets)
         if not z > self.z0 - MAX_CROUCH_M:
-            raise ScenarioError(
+            raise ParameterError(
                 f"a {self.walk.step_length_m:g} m step is beyond the swing leg's reach at liftoff "
                 f"or touchdown for {self.robot.description.name}",
                 source=self.source,
                 field="walking.step_length_m",
             )
         self.z_walk = z
-        self.height_params = WalkingHeightParams.for_walking(
-            self.robot, self.spec, self.walk, z, self.source
-        )
-        self.height_law = WalkingHeightLaw(
-            self.height_params, self.dt, vertical_motion=self.spec.type == "vertical_motion"
-        )
+        self.height_params = walking_height_params(self.robot, self.spec, self.walk, z, self.source)
+        self.height_law = WalkingHeightLaw(self.height_params, self.dt, vertical_motion=self.vertical_motion)
 
     def _hip_to_ankle(self, t: float, side: int, foot: np.ndarray) -> np.ndarray:
         """Horizontal ankle − hip offset of leg ``side`` at ``t``, hip from the planned CoM."""
@@ -317,8 +285,8 @@ class WalkingController:
         return len(self.footstep_errors)
 
     # ------------------------------------------------------------------ tick
-    def tick(self, t_s: float, q: np.ndarray, v: np.ndarray, *, measure: bool = False) -> WalkingTickOutput:
-        kin = self.wbc.update_kinematics(q, v)
+    def step(self, t_s: float, state: RobotState) -> ControllerOutput:
+        kin = self.wbc.update_kinematics(state.q, state.v)
         phase, k = self.timing.phase_at(t_s)
         self._update_contacts(t_s, phase, k, kin)
         self._record_footstep_error(t_s, kin)
@@ -329,7 +297,7 @@ class WalkingController:
         xi = icp(c[:2], cd[:2], float(c[2]))
         assert self.icp_plan is not None
         ref = self.icp_plan.reference(t_s)
-        raw = ref.cmp_xy_m + self.spec.k_xi * (xi - ref.icp_xy_m)  # Eq. (2-12)
+        raw = icp_feedback(ref.cmp_xy_m, xi, ref.icp_xy_m, self.spec.k_xi)
         cop, saturated = polygon.clamp(raw)
         cmp = raw
         gap = float(np.hypot(*(raw - cop)))
@@ -362,27 +330,34 @@ class WalkingController:
         )
         ldot = np.empty(3)
         ldot[2] = self.mass * height.zdd_d
-        ldot[:2] = (c[:2] - cmp) / self.z_walk * self.mass * GRAVITY + (c[:2] - cop) / float(c[2]) * ldot[2]
-        sol = self.wbc.solve(ldot, measure=measure)
-        return WalkingTickOutput(
-            tau_nm=sol.tau_nm,
-            kin=kin,
-            solution=sol,
-            polygon=polygon,
-            phase=phase,
-            step_index=k,
-            icp_xy_m=xi,
-            icp_ref_xy_m=ref.icp_xy_m,
-            cmp_ref_xy_m=ref.cmp_xy_m,
-            cmp_desired_xy_m=cmp,
-            cmp_unclamped_xy_m=raw,
-            cop_desired_xy_m=cop,
-            cop_saturated=saturated,
-            icp_error_m=float(np.hypot(*err)),
-            height=height,
-            ldot_desired_n=ldot,
-            in_contact=(self.in_contact[LEFT], self.in_contact[RIGHT]),
-        )
+        ldot[:2] = (c[:2] - cmp) / self.z_walk * self.mass * GRAVITY_MPS2 + (c[:2] - cop) / float(c[2]) * ldot[2]
+        sol = self.wbc.solve(ldot)
+        check_solution(sol, t_s)
+        signals = qp_signals(sol, ldot)
+        signals.update({
+            "icp/reference": ref.icp_xy_m,
+            "icp/error": float(np.hypot(*err)),
+            "cop/desired": cop,
+            "cop/unclamped": raw,
+            "cop/saturated": saturated,
+            "height/phase": int(height.phase),
+            "height/zdd_desired": height.zdd_d,
+            "height/z_ref": height.z_ref_m,
+            "walking/walk_phase": int(phase),
+            "walking/step_index": k,
+            "walking/in_contact": np.array(self.in_contact, dtype=np.int64),
+            "walking/cmp_ref": ref.cmp_xy_m,
+            "walking/cmp_desired": cmp,
+            "walking/action": int(height.action),
+            "walking/height_phase": int(height.phase),
+            "walking/phi": height.phi_rad,
+            "walking/delta": height.delta_m,
+            "walking/phi_f": height.phi_f_rad,
+            "walking/delta_f": height.delta_f_m,
+            "walking/z_max_now": height.z_max_now_m,
+            "walking/steps_completed": self.steps_completed,
+        })
+        return ControllerOutput(sol.tau_nm, signals)
 
     def _z_ref(self, t_s: float) -> float:
         """Standing height → walking height over the hold and initial transfer (min-jerk)."""
@@ -391,4 +366,13 @@ class WalkingController:
         return self.z0 + (self.z_walk - self.z0) * sig
 
 
-__all__ = ["WalkingAction", "WalkingController", "WalkingTickOutput"]
+    def summary(self) -> dict[str, Any]:
+        errors = self.footstep_errors
+        up = [t for t, _ in self.height_law.actions_fired]
+        return {"z0_m": self.z0, "z_max_m": self.height_params.z_max_m, "walking_height_m": self.z_walk,
+                "steps_completed": self.steps_completed,
+                "max_footstep_error_m": max(errors) if errors else None,
+                "bang_up_s": up[0] if up else None, "bang_down_s": None}
+
+
+__all__ = ["WalkingAction", "WalkingController"]

@@ -1,0 +1,119 @@
+"""Parameters of the thesis's controllers, and the one place their precedence is resolved.
+
+Precedence, for every parameter that has a robot-specific value: the scenario's
+``controller:`` key, else the robot description's value, else the thesis's default
+(:func:`resolve`). The standing vertical-motion law (section 5-1) takes its defaults from
+:class:`~vhip_wbc.control.height.VerticalMotionParams` (Valkyrie, 5-2-1) and its robot
+values from the description's ``vertical_motion`` table; the walking law (section 6-2)
+takes its defaults from :class:`~vhip_wbc.control.walking_height.WalkingHeightParams`
+(6-3-1) and only ``alpha`` and ``z_max_m`` from the description.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from vhip_wbc.control.height import HeightPdGains, VerticalMotionParams
+from vhip_wbc.control.walking_height import WalkingHeightParams
+from vhip_wbc.exceptions import ParameterError
+from vhip_wbc.robot.model import RobotModel
+from vhip_wbc.spec import WalkingSpec
+from vhip_wbc.walking.reach import REACH_LIMIT, REACH_SWING, leg_geometry
+
+_POS = {"lo": 0.0, "lo_open": True}
+
+
+@dataclass(frozen=True)
+class ThesisParams:
+    """``controller:`` keys of ``default`` and ``vertical_motion`` (None: robot / thesis value).
+
+    k_xi: ICP gain k_ξ of Eq. (2-12) [-] (thesis 2). height_kp, height_kd: PD gains of
+    Eq. (2-18)/(5-5) [1/s², 1/s] (50, 14). z_max_m, zdd_c [m/s²], jerk_max [m/s³], alpha,
+    icp_error_min_m (ξ_e,min), icp_error_off_m, z_min_m: the vertical-motion law's
+    parameters (section 5-1; walking: 6-2). lower_first: standing, lower first when the
+    CoM is beyond the base. profile: emit per-phase wall times as ``profile/*`` signals
+    (the benchmark's breakdown). ``walking`` is filled by the harness for
+    ``motion: walking``.
+    """
+
+    k_xi: float = field(default=2.0, metadata=_POS)
+    height_kp: float = field(default=50.0, metadata=_POS)
+    height_kd: float = field(default=14.0, metadata={"lo": 0.0})
+    z_max_m: float | None = field(default=None, metadata=_POS)
+    zdd_c: float | None = field(default=None, metadata=_POS)
+    jerk_max: float | None = field(default=None, metadata=_POS)
+    alpha: float | None = field(default=None, metadata={"lo": 0.0, "lo_open": True, "hi": 1.0})
+    icp_error_min_m: float | None = field(default=None, metadata=_POS)
+    icp_error_off_m: float | None = field(default=None, metadata=_POS)
+    z_min_m: float | None = field(default=None, metadata=_POS)
+    lower_first: bool = True
+    profile: bool = False
+    walking: WalkingSpec | None = field(default=None, metadata={"injected": True})
+
+    @property
+    def gains(self) -> HeightPdGains:
+        return HeightPdGains(kp=self.height_kp, kd=self.height_kd)
+
+
+def resolve(keys: tuple[str, ...], scenario: Any, robot: Mapping[str, Any]) -> dict[str, float]:
+    """``{key: value}`` for the keys given by the scenario (attribute not None) or, failing
+    that, by the robot (``robot`` mapping); keys given by neither are left out, so that
+    the dataclass built from the result supplies the thesis's default."""
+    out: dict[str, float] = {}
+    for key in keys:
+        v = getattr(scenario, key, None)
+        if v is None:
+            v = robot.get(key)
+        if v is not None:
+            out[key] = float(v)
+    return out
+
+
+_STANDING_KEYS = ("z_max_m", "zdd_c", "jerk_max", "alpha", "icp_error_min_m", "icp_error_off_m")
+
+
+def vertical_motion_params(robot: RobotModel, params: ThesisParams, source: str,
+                           z0_m: float) -> VerticalMotionParams:
+    """The standing law's parameters (section 5-1) for nominal CoM height ``z0_m``.
+
+    ``z_min_m`` (lowering first) is the scenario's, else the description's
+    ``height_m.z_min``, unless ``lower_first`` is false.
+    """
+    desc = robot.description
+    robot_values = {**desc.vertical_motion, "z_max_m": desc.z_max_m, "z_min_m": desc.z_min_m}
+    values = resolve(_STANDING_KEYS, params, robot_values)
+    if params.lower_first:
+        values.update(resolve(("z_min_m",), params, robot_values))
+    out = VerticalMotionParams(z0_m=float(z0_m), gains=params.gains, **values)
+    out.validate("controller", file=source)
+    return out
+
+
+def walking_height_params(robot: RobotModel, params: ThesisParams, walking: WalkingSpec,
+                          z_walk_m: float, source: str) -> WalkingHeightParams:
+    """The walking law's parameters (sections 6-2, 6-3-1) at walking height ``z_walk_m``."""
+    desc = robot.description
+    geo = leg_geometry(robot)
+    robot_values = {"alpha": desc.vertical_motion.get("alpha"), "z_max_m": desc.z_max_m}
+    kw = resolve(("zdd_c", "jerk_max", "alpha", "icp_error_min_m"), params, {"alpha": robot_values["alpha"]})
+    z_max = resolve(("z_max_m",), params, robot_values)["z_max_m"]
+    try:
+        return WalkingHeightParams(
+            z_walk_m=z_walk_m,
+            z_min_m=float(desc.z_min_m),
+            z_max_m=z_max,
+            phi_min_rad=-walking.phi_max_rad,
+            phi_max_rad=walking.phi_max_rad,
+            delta_min_m=walking.delta_min_m,
+            reach_leg_m=REACH_LIMIT * geo.leg_length_m,
+            swing_reach_leg_m=REACH_SWING * geo.leg_length_m,
+            com_above_hip_m=geo.com_above_hip_m,
+            ankle_height_m=geo.ankle_height_m,
+            gains=params.gains,
+            **kw,
+        )
+    except ParameterError as exc:
+        raise ParameterError(str(exc).split(": ", 1)[-1], source=source, field=exc.field) from None
+

@@ -1,0 +1,152 @@
+"""The thesis's standing balance controller: ICP control + a height law + the whole-body QP.
+
+One call per control tick (500 Hz)::
+
+    ξ = c_xy + √(z/g) ċ_xy                                      Eq. (2-9)
+    r_cop,d = clamp_polygon(r_cop,r + k_ξ (ξ − ξ_r))            Eq. (2-12), section 5-1
+    z̈_d = height law (default PD, Eq. 2-18/5-1, or bang-bang, section 5-1)
+    l̇_d,z = m z̈_d ;  l̇_d,xy = (c_xy − r_cop,d)/z (m g + l̇_d,z)   Eq. (5-6)
+    (q̈_d, ρ) = QP(l̇_d) ; τ = inverse dynamics                   Eq. (2-17), (2-19)
+
+The references r_cop,r and ξ_r are the same point, the CoM's ground projection in the
+nominal standing posture (if they differ, the ICP feedback settles the CoM at another
+equilibrium and it drifts by centimetres). Built through the registry as ``default``
+(constant height) and ``vertical_motion`` (section 5-1), see
+:mod:`vhip_wbc.controllers.thesis`.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from vhip_wbc.constants import GRAVITY_MPS2
+from vhip_wbc.contract import ControllerOutput, RobotState
+from vhip_wbc.control.height import (
+    BangBangHeightLaw,
+    DefaultHeightLaw,
+    HeightPhase,
+    horizontal_momentum_rate,
+)
+from vhip_wbc.control.icp import icp, icp_control
+from vhip_wbc.control.support_polygon import SupportPolygon
+from vhip_wbc.control.wbc import WbcParams, WbcSolution, WholeBodyController
+from vhip_wbc.controllers.params import ThesisParams, vertical_motion_params
+from vhip_wbc.exceptions import ControllerFailure
+from vhip_wbc.robot.model import RobotModel
+
+
+def qp_signals(sol: WbcSolution, ldot_desired_n: np.ndarray) -> dict[str, Any]:
+    """The whole-body QP's per-tick signals, shared by the standing and walking controllers."""
+    return {
+        "torque/desired": sol.tau_desired_nm,
+        "torque/clamped": sol.tau_clamped,
+        "momentum/ldot_desired": ldot_desired_n,
+        "momentum/ldot_achieved": sol.momentum_rate_achieved[:3],
+        "momentum/kdot_achieved": sol.momentum_rate_achieved[3:],
+        "qp/status": sol.status,
+        "qp/iterations": sol.iterations,
+        "qp/solve_time": sol.solve_time_s,
+        "qp/base_residual": sol.base_residual,
+        "qp/rho_min": float(sol.rho.min()),
+        "contact/qp_forces": sol.contact_forces_n,
+    }
+
+
+def check_solution(sol: WbcSolution, t_s: float) -> None:
+    """ControllerFailure, with the QP's status, iterations and tick, if the QP failed."""
+    if sol.status != 0:
+        raise ControllerFailure(
+            f"whole-body QP not solved at t = {t_s:.3f} s (proxsuite status {sol.status}, "
+            f"{sol.iterations} iterations)",
+            details={"qp_status": sol.status, "qp_iterations": sol.iterations, "t_s": t_s})
+
+
+class StandingController:
+    """``default`` / ``vertical_motion`` for ``motion: standing`` (the public contract)."""
+
+    def __init__(self, robot: RobotModel, params: ThesisParams, dt_s: float, *,
+                 vertical_motion: bool, source: str = "controller",
+                 wbc_params: WbcParams | None = None):
+        self.robot = robot
+        self.params = params
+        self.vertical_motion = vertical_motion
+        self.source = source
+        self.dt_s = dt_s
+        self.mass = robot.total_mass_kg
+        self.wbc = WholeBodyController(
+            robot, wbc_params or WbcParams(friction_mu=robot.description.friction_mu), dt_s)
+        self.z0_m = robot.description.z0_m
+        self.height_law = self._height_law(self.z0_m)
+        self.ref_xy = np.zeros(2)
+        self.solution: WbcSolution | None = None
+
+    def _height_law(self, z0_m: float) -> DefaultHeightLaw | BangBangHeightLaw:
+        if self.vertical_motion:
+            return BangBangHeightLaw(
+                vertical_motion_params(self.robot, self.params, self.source, z0_m), self.dt_s)
+        return DefaultHeightLaw(z0_m, self.params.gains)
+
+    def reset(self, t_s: float, state: RobotState) -> None:
+        """References from the nominal posture the scenario asks for (``state.nominal_q``)."""
+        z0 = state.nominal_com_height_m
+        if z0 is not None and z0 != self.z0_m:
+            self.z0_m = float(z0)
+            self.height_law = self._height_law(self.z0_m)
+        q = state.nominal_q
+        self.wbc.set_references_from_state(q)
+        kin = self.wbc.update_kinematics(q, np.zeros(self.robot.nv))
+        self.ref_xy = kin.com_m[:2].copy()
+        self.height_law.reset()
+
+    def step(self, t_s: float, state: RobotState) -> ControllerOutput:
+        profile = self.params.profile
+        t0 = time.perf_counter() if profile else 0.0
+        kin = self.wbc.update_kinematics(state.q, state.v)
+        t1 = time.perf_counter() if profile else 0.0
+        polygon = SupportPolygon.from_points(kin.contact_points_m[:, :2])
+        c, cd = kin.com_m, kin.com_vel_mps
+        xi = icp(c[:2], cd[:2], c[2])
+        cmd = icp_control(xi, self.ref_xy, self.ref_xy, polygon, self.params.k_xi)
+        err = xi - self.ref_xy
+        n = float(np.hypot(err[0], err[1]))
+        # δ = (r_cop,d − c)·ξ_e/|ξ_e| < 0: the CoM is beyond the base (lower first)
+        beyond = n > 0.0 and float((cmd.cop_desired_xy_m - c[:2]) @ err) < 0.0
+        height = self.height_law.update(
+            t_s, float(c[2]), float(cd[2]), cmd.icp_error_m, cmd.cop_saturated, beyond)
+        ldot = np.empty(3)
+        ldot[2] = self.mass * height.zdd_d
+        ldot[:2] = horizontal_momentum_rate(
+            c[:2], cmd.cop_desired_xy_m, float(c[2]), self.mass, ldot[2], GRAVITY_MPS2)
+        t2 = time.perf_counter() if profile else 0.0
+        sol = self.wbc.solve(ldot, measure=profile)
+        self.solution = sol  # the last QP solution, for tests and diagnostics
+        check_solution(sol, t_s)
+        signals = qp_signals(sol, ldot)
+        signals.update({
+            "icp/reference": self.ref_xy,
+            "icp/error": cmd.icp_error_m,
+            "cop/desired": cmd.cop_desired_xy_m,
+            "cop/unclamped": cmd.cop_unclamped_xy_m,
+            "cop/saturated": cmd.cop_saturated,
+            "height/phase": int(height.phase),
+            "height/zdd_desired": height.zdd_d,
+            "height/z_ref": height.z_ref_m,
+            "busy": int(height.phase != HeightPhase.IDLE),
+        })
+        if profile:
+            signals["profile/pinocchio"] = t1 - t0
+            signals["profile/icp_height"] = t2 - t1
+            for name, value in sol.timings_s.items():
+                signals[f"profile/{name}"] = value
+        return ControllerOutput(sol.tau_nm, signals)
+
+    def summary(self) -> dict[str, Any]:
+        law = self.height_law
+        z_max = law.params.z_max_m if isinstance(law, BangBangHeightLaw) else (
+            self.params.z_max_m if self.params.z_max_m is not None else self.robot.description.z_max_m)
+        return {"z0_m": self.z0_m, "z_max_m": float(z_max),
+                "bang_up_s": getattr(law, "bang_up_s", None),
+                "bang_down_s": getattr(law, "bang_down_s", None)}
