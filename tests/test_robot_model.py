@@ -218,12 +218,13 @@ def test_standing_state(name):
     assert np.all(np.abs(com[:2] - soles.mean(axis=0)[:2]) < 2e-3)
     assert np.allclose(soles[:, 2], 0.0, atol=1e-4)
     assert 0.22 < abs(soles[0, 1] - soles[1, 1]) < 0.30  # stance width
-    for body, geoms in zip(robot.mj_foot_body_ids, robot.mj_foot_geom_ids, strict=True):
+    for body, geoms, foot in zip(robot.mj_foot_body_ids, robot.mj_foot_geom_ids, desc.feet,
+                                 strict=True):
         assert np.allclose(d.xmat[body].reshape(3, 3), np.eye(3), atol=1e-9)  # feet flat
         bottoms = d.geom_xpos[geoms, 2] - m.geom_size[geoms, 0]
         assert np.all(np.abs(bottoms) <= 1e-4)
         # contact points of the description are where the spheres touch the floor
-        points = d.xpos[body] + desc.contact_points_in_foot_m @ d.xmat[body].reshape(3, 3).T
+        points = d.xpos[body] + foot.contact_points_in_foot_m @ d.xmat[body].reshape(3, 3).T
         assert np.allclose(points[:, 2], bottoms, atol=1e-12)
     # the pelvis is level, the feet parallel
     assert np.allclose(d.xmat[1].reshape(3, 3), np.eye(3), atol=1e-12)
@@ -263,10 +264,13 @@ def test_contacts_only_at_the_foot_spheres_and_floor(name):
     robot = load_robot(name)
     m = robot.mj_model
     spheres = set(np.concatenate(robot.mj_foot_geom_ids).tolist())
+    (floor,) = robot.mj_ground_geom_ids  # the world body's one geom, the plane "floor"
+    assert m.geom(int(floor)).name == "floor" and m.geom_bodyid[floor] == 0
+    assert robot.contact_points_per_foot == (4, 4) and robot.n_contact_points == 8
     for g in range(m.ngeom):
-        if g == robot.mj_floor_geom_id:
+        if g == floor:
             continue
-        with_floor = bool(m.geom_contype[g] & m.geom_conaffinity[robot.mj_floor_geom_id])
+        with_floor = bool(m.geom_contype[g] & m.geom_conaffinity[floor])
         visual = m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0
         assert with_floor or visual
         assert m.geom_conaffinity[g] == 0  # nothing collides with a body geom but the floor
@@ -342,7 +346,7 @@ def test_height_range_reachable_without_straight_knees(name):
 @pytest.mark.parametrize("name", ROBOTS)
 @pytest.mark.parametrize("height", ["z_min_m", "z0_m", "z_max_m"])
 def test_standing_torques_within_limits(name, height):
-    """Static stance: gravity carried by the 8 contact points, joint torques within limits."""
+    """Static stance: gravity carried by the contact points, joint torques within limits."""
     robot = load_robot(name)
     pm = robot.pin_model
     q = raised_posture(robot, getattr(robot.description, height))
@@ -351,15 +355,16 @@ def test_standing_torques_within_limits(name, height):
     pin.computeJointJacobians(pm, pd, q)
     pin.updateFramePlacements(pm, pd)
     jac_rows = []
-    for frame in (robot.left_foot_frame, robot.right_foot_frame):
+    for frame, foot in zip((robot.left_foot_frame, robot.right_foot_frame),
+                           robot.description.feet, strict=True):
         j6 = pin.getFrameJacobian(pm, pd, frame, pin.LOCAL_WORLD_ALIGNED)
         rot = pd.oMf[frame].rotation
-        for p in robot.description.contact_points_in_foot_m:
+        for p in foot.contact_points_in_foot_m:
             r = rot @ p
             jac_rows.append(j6[:3] - np.cross(r, j6[3:].T).T)  # J_point = J_lin - [r]x J_ang
     jc = np.vstack(jac_rows)  # (24, nv)
     forces = np.linalg.lstsq(jc[:, :6].T, g[:6], rcond=None)[0]
     assert np.allclose(jc[:, :6].T @ forces, g[:6], atol=1e-8)
-    assert np.all(forces.reshape(8, 3)[:, 2] > 0)  # every point pushes on the floor
+    assert np.all(forces.reshape(-1, 3)[:, 2] > 0)  # every point pushes on the floor
     tau = g[6:] - jc[:, 6:].T @ forces
     assert np.all(np.abs(tau) < 0.8 * robot.torque_limit_nm)

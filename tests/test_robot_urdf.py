@@ -111,7 +111,8 @@ def _conversion(desc):
         name=desc.name, yaml_path=desc.yaml_path, source=desc.urdf,
         foot_bodies=(desc.left_foot.body, desc.right_foot.body),
         sole_sites=(desc.left_foot.sole_site, desc.right_foot.sole_site),
-        contact_points_in_foot_m=tuple(map(tuple, desc.contact_points_in_foot_m.tolist())),
+        contact_points_in_foot_m=tuple(
+            tuple(map(tuple, f.contact_points_in_foot_m.tolist())) for f in desc.feet),
         push_body=desc.push_body, push_site=desc.push_site,
     )
 
@@ -222,15 +223,16 @@ def test_standing_torques_within_limits(name, height):
     pin.computeJointJacobians(pm, pd, q)
     pin.updateFramePlacements(pm, pd)
     rows = []
-    for frame in (robot.left_foot_frame, robot.right_foot_frame):
+    for frame, foot in zip((robot.left_foot_frame, robot.right_foot_frame),
+                           robot.description.feet, strict=True):
         j6 = pin.getFrameJacobian(pm, pd, frame, pin.LOCAL_WORLD_ALIGNED)
-        for p in robot.description.contact_points_in_foot_m:
+        for p in foot.contact_points_in_foot_m:
             r = pd.oMf[frame].rotation @ p
             rows.append(j6[:3] - np.cross(r, j6[3:].T).T)
     jc = np.vstack(rows)
     forces = np.linalg.lstsq(jc[:, :6].T, g[:6], rcond=None)[0]
     assert np.allclose(jc[:, :6].T @ forces, g[:6], atol=1e-8)
-    assert np.all(forces.reshape(8, 3)[:, 2] > 0)
+    assert np.all(forces.reshape(-1, 3)[:, 2] > 0)
     tau = g[6:] - jc[:, 6:].T @ forces
     assert np.all(np.abs(tau) < 0.8 * robot.torque_limit_nm)
 

@@ -180,11 +180,12 @@ def test_vectorized_contact_forces_equal_mj_contact_force():
     expected = np.zeros((8, 3))
     ft = np.zeros(6)
     slot = {int(g): k for k, g in enumerate(np.concatenate(robot.mj_foot_geom_ids))}
+    floor = mujoco.mj_name2id(robot.mj_model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
     for i in range(d.ncon):
         c = d.contact[i]
-        g = int(c.geom2) if int(c.geom1) == robot.mj_floor_geom_id else int(c.geom1)
+        g = int(c.geom2) if int(c.geom1) == floor else int(c.geom1)
         mujoco.mj_contactForce(robot.mj_model, d, i, ft)
         f = c.frame.reshape(3, 3).T @ ft[:3]
-        expected[slot[g]] += f if int(c.geom1) == robot.mj_floor_geom_id else -f
+        expected[slot[g]] += f if int(c.geom1) == floor else -f
     np.testing.assert_allclose(forces, expected, atol=1e-9)
     assert not other and np.abs(forces[:, :2]).max() > 1.0

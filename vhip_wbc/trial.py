@@ -117,7 +117,8 @@ class _Recorder:
         self.cop_measured = z((n, 2))
         self.cop_saturated = z(n, dtype=np.int64)
         self.polygon_margin = z(n)
-        self.polygon = z((n, 9, 2))  # support polygon per tick: up to 8 vertices, closed
+        npts = robot.n_contact_points
+        self.polygon = z((n, npts + 1, 2))  # support polygon per tick: ≤ P vertices, closed
         self.polygon_count = z(n, dtype=np.int64)
         self.ldot_desired = z((n, 3))
         self.hdot_achieved = z((n, 6))
@@ -131,9 +132,9 @@ class _Recorder:
         self.tau_clamped = z(n, dtype=np.int64)
         self.rho_min = z(n)
         self.friction_ratio = z(n)
-        self.qp_forces = z((n, 8, 3))
-        self.mj_forces = z((n, 8, 3))
-        self.contact_points = z((n, 8, 3))
+        self.qp_forces = z((n, npts, 3))
+        self.mj_forces = z((n, npts, 3))
+        self.contact_points = z((n, npts, 3))
         self.push_force = z((n, 3))
         self.push_point = z((n, 3))
 

@@ -103,6 +103,15 @@ class Params:
     z_max_m: float = 1.065
     z_min_m: float = 0.87
     pelvis_min_height_m: float = 0.6
+    # floor-contact spheres per foot (any count >= 3, same for both feet): positions on
+    # the sole as fractions of sole_half_m; default the corners FL, FR, BR, BL
+    contact_corners: tuple[tuple[float, float], ...] = ((1, 1), (1, -1), (-1, -1), (-1, 1))
+
+
+def contact_points_xy(p: Params) -> list[tuple[float, float]]:
+    """The contact points (x, y) in the foot frame (m), in ``contact_corners`` order."""
+    hx, hy = p.sole_half_m
+    return [(p.sole_forward_m + cx * hx, cy * hy) for cx, cy in p.contact_corners]
 
 
 def J(lo, hi, tau, damp, arm):
@@ -379,9 +388,9 @@ def build_mjcf(p: Params) -> str:  # noqa: C901 - a linear description of the ro
         w.inertial([foot])
         w.geom(f"{side}_foot_geom", foot, cls="visual", rgba="0.3 0.3 0.35 1")
         r = 0.005
-        for k, (cx, cy) in enumerate(((1, 1), (1, -1), (-1, -1), (-1, 1))):
+        for k, (x, y) in enumerate(contact_points_xy(p)):
             w.emit(f'<geom name="{side}_foot_contact_{k}" class="foot_contact" '
-                   f'pos="{_f((fx + cx * hx, cy * hy, -ha + r))}"/>')
+                   f'pos="{_f((x, y, -ha + r))}"/>')
         w.emit(f'<site name="{side}_sole" pos="{_f((fx, 0, -ha))}" size="0.01"/>')
         for _ in range(6):
             w.close_body()
@@ -488,8 +497,8 @@ mass_kg: {mass:.4f}                 # checked against the MJCF at load (toleranc
 feet:
   left:  {{body: left_foot,  sole_site: left_sole}}
   right: {{body: right_foot, sole_site: right_sole}}
-# The 4 floor-contact points in the foot body frame (sphere centre minus its radius along z),
-# same order for both feet: front-left, front-right, back-right, back-left.
+# The {n_contacts} floor-contact points in the foot body frame (sphere centre minus its radius along z),
+# same order for both feet: {contact_order}.
 contact_points_in_foot_m:
 {contacts}
 friction_mu: 0.8                    # the QP's friction coefficient (MuJoCo uses 1.0)
@@ -508,13 +517,16 @@ fall: {{pelvis_min_height_m: {pelvis_min}}}
 
 
 def yaml_text(p: Params, model: mujoco.MjModel, posture: dict[str, float]) -> str:
-    hx, hy = p.sole_half_m
-    fx, ha = p.sole_forward_m, p.ankle_height_m
-    rows = [(fx + cx * hx, cy * hy, -ha) for cx, cy in ((1, 1), (1, -1), (-1, -1), (-1, 1))]
+    ha = p.ankle_height_m
+    rows = [(x, y, -ha) for x, y in contact_points_xy(p)]
     contacts = "\n".join(f"  - [{x:.6g}, {y:.6g}, {z:.6g}]" for x, y, z in rows)
+    default_order = p.contact_corners == Params.__dataclass_fields__["contact_corners"].default
+    order = ("front-left, front-right, back-right, back-left" if default_order
+             else "as in contact_corners of the design tool")
     post = "\n".join(f"  {n}: {v:.9f}" for n, v in posture.items() if v != 0.0)
     return YAML_TEMPLATE.format(
         name=p.name, mass=float(sum(model.body_mass)), contacts=contacts, z0=p.z0_m,
+        n_contacts=len(rows), contact_order=order,
         width=2 * p.hip_half_width_m, posture=post, z_min=p.z_min_m, z_max=p.z_max_m,
         pelvis_min=p.pelvis_min_height_m,
     )

@@ -1,7 +1,9 @@
 """The momentum-based whole-body QP (thesis 2-2-4, Eq. 2-17) and inverse dynamics (Eq. 2-19).
 
-Decision variables ``x = [q̈_d (nv), ρ (8 points × 4 basis vectors)]`` in Pinocchio's
-velocity convention (base twist in the base frame). The equality constraint is the
+Decision variables ``x = [q̈_d (nv), ρ (P points × 4 basis vectors)]`` in Pinocchio's
+velocity convention (base twist in the base frame); P = ``robot.n_contact_points``, the
+feet's contact points foot by foot (any count ≥ 3 per foot, from the robot description),
+so foot i's ρ are the columns ``nv + 4 k`` for its points k. The equality constraint is the
 centroidal dynamics, Eq. (2-16)/(2-17)::
 
     A q̈_d + Ȧ q̇ = W_g + Q ρ        (6 rows, Pinocchio's [linear; angular] order)
@@ -86,7 +88,7 @@ class Kinematics:
 
     com_m: np.ndarray
     com_vel_mps: np.ndarray
-    contact_points_m: np.ndarray  # (8, 3): left foot's 4, then right foot's 4
+    contact_points_m: np.ndarray  # (P, 3): the left foot's points, then the right's
     foot_pos_m: np.ndarray  # (2, 3)
     foot_rot: np.ndarray  # (2, 3, 3)
 
@@ -95,7 +97,7 @@ class Kinematics:
 class WbcSolution:
     qdd: np.ndarray
     rho: np.ndarray
-    contact_forces_n: np.ndarray  # (8, 3) world-frame forces at the contact points
+    contact_forces_n: np.ndarray  # (P, 3) world-frame forces at the contact points
     tau_desired_nm: np.ndarray  # inverse dynamics before clamping (actuated joints)
     tau_nm: np.ndarray  # clamped, damping-compensated command
     tau_clamped: int  # number of joints at their limit
@@ -132,13 +134,19 @@ class WholeBodyController:
         self.model = robot.pin_model
         self.data = self.model.createData()
         nv = self.nv = robot.nv
-        self.n_points = 8
+        self.n_points = robot.n_contact_points
         self.n_rho = self.n_points * N_BASIS
         n = self.n = nv + self.n_rho
         self.mass = robot.total_mass_kg
-        self.contact_in_foot = np.asarray(robot.description.contact_points_in_foot_m, float)
+        self.point_slices = robot.contact_point_slices  # rows of foot i's points
+        self.rho_slices = tuple(slice(nv + N_BASIS * sl.start, nv + N_BASIS * sl.stop)
+                                for sl in self.point_slices)  # x columns of foot i's ρ
+        self.point_starts = np.array([sl.start for sl in self.point_slices])
+        self.contact_in_foot = tuple(
+            np.asarray(f.contact_points_in_foot_m, float) for f in robot.description.feet)
+        self.point_foot = np.asarray(robot.contact_point_foot, dtype=int)  # (P,)
         self.basis = friction_basis(params.friction_mu)  # (4, 3), world = foot-flat frame
-        self.basis_rows = np.tile(self.basis, (self.n_points, 1))  # (32, 3)
+        self.basis_rows = np.tile(self.basis, (self.n_points, 1))  # (4P, 3)
         self.feet = (robot.left_foot_frame, robot.right_foot_frame)
 
         # joint-task bookkeeping
@@ -284,7 +292,7 @@ class WholeBodyController:
             m = data.oMf[fid]
             feet_pos[i] = m.translation
             feet_rot[i] = m.rotation
-            pts[4 * i : 4 * i + 4] = m.translation + self.contact_in_foot @ m.rotation.T
+            pts[self.point_slices[i]] = m.translation + self.contact_in_foot[i] @ m.rotation.T
         com = data.com[0].copy()
         # CoM velocity from the centroidal momentum, l = (A v)_lin = m ċ (Eq. 2-15);
         # data.hg is not filled by computeCentroidalMapTimeVariation's Python binding.
@@ -306,8 +314,8 @@ class WholeBodyController:
         J, b = self.J, self.b
         com = kin.com_m
         # --- Q: contact-point basis vectors and their moments about the CoM
-        r = np.repeat(kin.contact_points_m - com, N_BASIS, axis=0)  # (32, 3)
-        lin = self.basis_rows  # (32, 3)
+        r = np.repeat(kin.contact_points_m - com, N_BASIS, axis=0)  # (4P, 3)
+        lin = self.basis_rows  # (4P, 3)
         Q = self._Q
         Q[:3] = lin.T
         Q[3] = r[:, 1] * lin[:, 2] - r[:, 2] * lin[:, 1]  # (r × β), per column
@@ -373,8 +381,7 @@ class WholeBodyController:
         g[:nv] -= self.jerk_w * self.qdd_prev
         g[nv:] -= self.rho_rate_w * self.rho_prev
         # contact switching: a foot out of contact gets ρ = 0
-        for i in range(2):
-            sl = slice(nv + 16 * i, nv + 16 * (i + 1))
+        for i, sl in enumerate(self.rho_slices):
             self.u_box[sl] = 1e10 if self.contact_active[i] else 0.0
             self.l_box[sl] = p.rho_min if self.contact_active[i] else 0.0
         t1 = time.perf_counter()
@@ -395,14 +402,14 @@ class WholeBodyController:
         # --- inverse dynamics, Eq. (2-19)
         forces = (rho.reshape(self.n_points, N_BASIS, 1) * self.basis[None]).sum(axis=1)
         tau_full = pin.rnea(model, data, q, v, qdd).copy()
-        r = kin.contact_points_m - np.repeat(kin.foot_pos_m, 4, axis=0)  # (8, 3) from foot origin
+        r = kin.contact_points_m - kin.foot_pos_m[self.point_foot]  # (P, 3) from foot origin
         wrench = np.empty((2, 6))
-        wrench[:, :3] = forces.reshape(2, 4, 3).sum(axis=1)
-        mom = np.empty((8, 3))
+        wrench[:, :3] = np.add.reduceat(forces, self.point_starts, axis=0)
+        mom = np.empty((self.n_points, 3))
         mom[:, 0] = r[:, 1] * forces[:, 2] - r[:, 2] * forces[:, 1]
         mom[:, 1] = r[:, 2] * forces[:, 0] - r[:, 0] * forces[:, 2]
         mom[:, 2] = r[:, 0] * forces[:, 1] - r[:, 1] * forces[:, 0]
-        wrench[:, 3:] = mom.reshape(2, 4, 3).sum(axis=1)
+        wrench[:, 3:] = np.add.reduceat(mom, self.point_starts, axis=0)
         tau_full -= self._J_left.T @ wrench[0] + self._J_right.T @ wrench[1]
         base_residual = float(abs(tau_full[:6]).max())
         tau_d = tau_full[6:]

@@ -13,7 +13,7 @@ robot's Pinocchio joint order):
 /com        position, velocity (N, 3) [m, m/s]
 /icp        position, reference (N, 2) [m], error (N,) [m] = |ξ − ξ_r|
 /cop        desired, unclamped, measured (N, 2) [m], saturated (N,) 1 on the edge
-/polygon    vertices (N, 9, 2) [m]: closed CCW support polygon (hull of the contact
+/polygon    vertices (N, P+1, 2) [m]: closed CCW support polygon (hull of the contact
             points of the feet in contact), padded by repeating the first vertex;
             n_vertices (N,); margin (N,) [m] ICP distance, + inside
 /momentum   ldot_desired, ldot_achieved, kdot_achieved (N, 3) [N, N·m]: l̇_d and the
@@ -22,7 +22,8 @@ robot's Pinocchio joint order):
             (N,) [m/s²], z_ref (N,) [m]
 /qp         status, iterations (N,), solve_time (N,) [s], base_residual (N,),
             rho_min (N,) smallest contact-basis weight
-/contact    qp_forces, mj_forces, points (N, 8, 3) [N, m]: per contact point;
+/contact    qp_forces, mj_forces, points (N, P, 3) [N, m]: per contact point (the
+            robot's P = n_contact_points, foot by foot);
             friction_ratio (N,): largest |f_t| / (μ f_n) in MuJoCo's contacts
 /push       force, point (N, 3) [N, m]: zero force outside the push window
 ==========  ========================================================================
@@ -62,7 +63,12 @@ __all__ = [
 ]
 
 DEFAULT_RUNS_DIR = Path("runs")
-POLYGON_MAX_POINTS = 9  # 8 contact points + the closing vertex
+
+
+def polygon_max_points(n_contact_points: int) -> int:
+    """Rows of a /polygon vertices array: every contact point + the closing vertex."""
+    return n_contact_points + 1
+
 
 #: The fields the replay and the plots read; a log without one of them is not a trial log.
 REQUIRED_FIELDS: dict[str, tuple[str, ...]] = {
@@ -125,21 +131,24 @@ def _plain(obj: Any) -> Any:
     return obj
 
 
-def polygon_columns(contact_points_m: np.ndarray, in_contact: np.ndarray | None = None
+def polygon_columns(contact_points_m: np.ndarray, in_contact: np.ndarray | None = None,
+                    points_per_foot: tuple[int, ...] | None = None,
                     ) -> tuple[np.ndarray, np.ndarray]:
     """Closed, padded support polygons of (N, P, 3) contact points: (N, P+1, 2), (N,).
 
     ``in_contact`` (N, n_feet), optional: which feet touch the floor (walking); the
-    points are split evenly over the feet in order (left foot's 4, then the right's).
+    points are the feet's in order, ``points_per_foot`` of each (the robot's
+    ``contact_points_per_foot``; default: split evenly over the feet).
     Without it, or on a tick with no foot in contact, every point counts.
     """
     n, p = contact_points_m.shape[:2]
-    verts = np.zeros((n, p + 1, 2))
+    verts = np.zeros((n, polygon_max_points(p), 2))
     counts = np.zeros(n, dtype=np.int64)
     mask = None
     if in_contact is not None:
         feet = np.asarray(in_contact).reshape(n, -1) != 0
-        mask = np.repeat(feet, p // feet.shape[1], axis=1)
+        per_foot = points_per_foot or (p // feet.shape[1],) * feet.shape[1]
+        mask = np.repeat(feet, per_foot, axis=1)
         mask[~mask.any(axis=1)] = True
     for i in range(n):
         pts = contact_points_m[i, :, :2] if mask is None else contact_points_m[i, mask[i], :2]
@@ -183,7 +192,8 @@ def recording_to_log(scenario: Any, robot: Any, rec: Any, result: dict[str, Any]
         verts, counts = g("polygon"), g("polygon_count")  # the controller's own polygons
     else:
         verts, counts = polygon_columns(
-            g("contact_points"), g("in_contact") if hasattr(rec, "in_contact") else None)
+            g("contact_points"), g("in_contact") if hasattr(rec, "in_contact") else None,
+            robot.contact_points_per_foot)
     channels = {
         "/state": {"qpos": g("qpos"), "qvel": g("qvel")},
         "/torque": {"desired": g("tau_desired"), "applied": g("tau_applied"),

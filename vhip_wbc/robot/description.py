@@ -3,8 +3,13 @@
 A robot lives in ``<ROBOTS_DIR>/<name>/`` with ``<name>.yaml`` (this description) and the
 MJCF it names, or (``urdf:`` instead of ``mjcf:``) an installed URDF that
 :mod:`vhip_wbc.robot.urdf_import` converts to a cached MJCF when the description loads.
-The description says which bodies are the feet, where the floor-contact points are, the
+The description says which bodies are the feet, where their floor-contact points are, the
 nominal standing posture and the CoM heights of the height laws.
+
+Contact points: each foot lists its own, ``feet.<side>.contact_points_in_foot_m`` (any
+count ≥ 3, not all on one line, in the foot body frame); the top-level
+``contact_points_in_foot_m`` is the shorthand for "the same points for both feet". The
+ground is every geom of MuJoCo's world body unless ``floor_geoms`` names the geoms.
 Everything is validated here; errors name the YAML file, the field and what is allowed.
 """
 
@@ -26,10 +31,18 @@ from vhip_wbc.robot.urdf_import import UrdfConversion, UrdfSource, converted_mjc
 
 @dataclass(frozen=True)
 class FootDescription:
-    """A foot: its MJCF body and the site at its sole centre."""
+    """A foot: its MJCF body, the site at its sole centre and its floor-contact points.
+
+    ``contact_points_in_foot_m`` (n ≥ 3, 3), read-only: the bottoms of the foot's contact
+    spheres (sphere centre minus its radius along z) in the foot body frame; their order
+    is the order of the foot's points in the QP (ρ, forces) and in the simulator.
+    ``contact_points_field`` names the YAML field they came from (for error messages).
+    """
 
     body: str
     sole_site: str
+    contact_points_in_foot_m: np.ndarray
+    contact_points_field: str = "contact_points_in_foot_m"
 
 
 @dataclass(frozen=True)
@@ -43,7 +56,6 @@ class RobotDescription:
     mass_kg: float
     left_foot: FootDescription
     right_foot: FootDescription
-    contact_points_in_foot_m: np.ndarray  # (4, 3), read-only, same order for both feet
     friction_mu: float
     pelvis_body: str
     chest_body: str
@@ -57,6 +69,15 @@ class RobotDescription:
     vertical_motion: Mapping[str, float]  # zdd_c, jerk_max, alpha, icp_error_min_m
     pelvis_min_height_m: float
     urdf: UrdfSource | None = None  # set when the MJCF was converted from a URDF
+    floor_geoms: tuple[str, ...] | None = None  # None: every geom of the world body
+
+    @property
+    def feet(self) -> tuple[FootDescription, FootDescription]:
+        """(left, right)."""
+        return (self.left_foot, self.right_foot)
+
+
+MIN_CONTACT_POINTS = 3
 
 
 VERTICAL_MOTION_KEYS = ("zdd_c", "jerk_max", "alpha", "icp_error_min_m")
@@ -160,25 +181,40 @@ def load_description(robot: str | Path) -> RobotDescription:
             raise r.error("mjcf", f"MJCF file not found: {mjcf_path}")
 
     feet_table = r.table(raw, "feet")
+    shared = None
+    if "contact_points_in_foot_m" in raw:
+        shared = _contact_points(r, raw["contact_points_in_foot_m"], "contact_points_in_foot_m")
     feet = {}
     for side in ("left", "right"):
+        prefix = f"feet.{side}."
         foot = r.table(feet_table, side, "feet.")
+        if shared is not None and "contact_points_in_foot_m" in foot:
+            raise r.error(f"{prefix}contact_points_in_foot_m",
+                          "give the points per foot or the top-level contact_points_in_foot_m "
+                          "for both feet, not both")
+        if shared is None and "contact_points_in_foot_m" not in foot:
+            raise r.error(f"{prefix}contact_points_in_foot_m",
+                          "missing required field (a list of [x, y, z] points in the foot "
+                          "frame, m; or the top-level contact_points_in_foot_m for both feet)")
+        points_field = "contact_points_in_foot_m" if shared is not None \
+            else f"{prefix}contact_points_in_foot_m"
+        points = shared if shared is not None else _contact_points(
+            r, foot["contact_points_in_foot_m"], points_field)
         feet[side] = FootDescription(
-            body=r.string(foot, "body", f"feet.{side}."),
-            sole_site=r.string(foot, "sole_site", f"feet.{side}."),
+            body=r.string(foot, "body", prefix),
+            sole_site=r.string(foot, "sole_site", prefix),
+            contact_points_in_foot_m=points,
+            contact_points_field=points_field,
         )
 
-    points_raw = r.get(raw, "contact_points_in_foot_m")
-    try:
-        points = np.array(points_raw, dtype=float)
-    except (TypeError, ValueError):
-        points = np.zeros(0)
-    if points.shape != (4, 3) or not np.all(np.isfinite(points)):
-        raise r.error(
-            "contact_points_in_foot_m",
-            f"expected 4 rows of 3 finite numbers [x, y, z] (m), got {points_raw!r}",
-        )
-    points.setflags(write=False)
+    floor_geoms = None
+    if "floor_geoms" in raw:
+        floor_raw = raw["floor_geoms"]
+        if (not isinstance(floor_raw, list) or not floor_raw
+                or not all(isinstance(g, str) and g for g in floor_raw)):
+            raise r.error("floor_geoms", f"expected a non-empty list of MJCF geom names, "
+                          f"got {floor_raw!r}")
+        floor_geoms = tuple(floor_raw)
 
     friction_mu = r.number(raw, "friction_mu")
     if friction_mu > 2.0:
@@ -227,7 +263,9 @@ def load_description(robot: str | Path) -> RobotDescription:
             source=urdf,
             foot_bodies=(feet["left"].body, feet["right"].body),
             sole_sites=(feet["left"].sole_site, feet["right"].sole_site),
-            contact_points_in_foot_m=tuple(tuple(float(x) for x in p) for p in points),
+            contact_points_in_foot_m=tuple(
+                tuple(tuple(float(x) for x in p) for p in feet[side].contact_points_in_foot_m)
+                for side in ("left", "right")),
             push_body=r.string(push, "body", "push."),
             push_site=r.string(push, "site", "push."),
         ))
@@ -240,7 +278,6 @@ def load_description(robot: str | Path) -> RobotDescription:
         mass_kg=r.number(raw, "mass_kg"),
         left_foot=feet["left"],
         right_foot=feet["right"],
-        contact_points_in_foot_m=points,
         friction_mu=friction_mu,
         pelvis_body=r.string(raw, "pelvis_body"),
         chest_body=r.string(raw, "chest_body"),
@@ -254,7 +291,28 @@ def load_description(robot: str | Path) -> RobotDescription:
         vertical_motion=MappingProxyType(vertical_motion),
         pelvis_min_height_m=pelvis_min,
         urdf=urdf,
+        floor_geoms=floor_geoms,
     )
+
+
+def _contact_points(r: _Reader, value: Any, field: str) -> np.ndarray:
+    """A read-only (n, 3) array of ≥ 3 distinct contact points not all on one line (m)."""
+    allowed = (f"expected a list of at least {MIN_CONTACT_POINTS} distinct [x, y, z] points "
+               f"(m, foot frame) not all on one line in x-y")
+    try:
+        points = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        points = np.zeros(0)
+    if (points.ndim != 2 or points.shape[1] != 3 or len(points) < MIN_CONTACT_POINTS
+            or not np.all(np.isfinite(points))):
+        raise r.error(field, f"{allowed}, got {value!r}")
+    xy = points[:, :2] - points[:, :2].mean(axis=0)
+    gaps = np.linalg.norm(points[:, None] - points[None], axis=2)
+    np.fill_diagonal(gaps, np.inf)
+    if gaps.min() < 1e-6 or np.linalg.matrix_rank(xy, tol=1e-6) < 2:
+        raise r.error(field, f"{allowed}, got {value!r}")
+    points.setflags(write=False)
+    return points
 
 
 def _urdf_source(r: _Reader, raw: Mapping[str, Any]) -> UrdfSource:

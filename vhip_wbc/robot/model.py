@@ -25,10 +25,15 @@ import numpy as np
 import pinocchio as pin
 
 from vhip_wbc.exceptions import RobotError
-from vhip_wbc.robot.description import RobotDescription, load_description, resolve_yaml_path
+from vhip_wbc.robot.description import (
+    FootDescription,
+    RobotDescription,
+    load_description,
+    resolve_yaml_path,
+)
 
 MASS_TOLERANCE = 0.005  # relative, yaml mass_kg vs MJCF total mass
-FLOOR_GEOM = "floor"
+WORLD_BODY = 0  # MuJoCo's world body: its geoms are the ground unless floor_geoms names them
 STANDING_PENETRATION_M = 1e-5  # contact spheres into the floor in standing_state()
 
 
@@ -50,6 +55,13 @@ class RobotModel:
     Built once per process per robot by :func:`load_robot`; all attributes are plain and
     constant (index arrays are read-only). Joint ``k`` is ``joint_names[k]``, Pinocchio
     ``q[7 + k]`` / ``v[6 + k]``.
+
+    Contact points are ordered foot by foot (the left foot's, then the right's, each in
+    its description's order): point ``k`` of foot ``i`` is row
+    ``contact_point_slices[i].start + k`` of every (P, ...) contact array (QP forces,
+    kinematics, simulator read-out); ``contact_point_foot[j]`` is the foot of row ``j``.
+    ``mj_ground_geom_ids`` are the geoms the feet stand on: those named by the
+    description's ``floor_geoms``, else every geom of the world body.
     """
 
     description: RobotDescription
@@ -74,7 +86,11 @@ class RobotModel:
     spine_v_index: np.ndarray
     mj_foot_body_ids: tuple[int, int]
     mj_foot_geom_ids: tuple[np.ndarray, np.ndarray]
-    mj_floor_geom_id: int
+    mj_ground_geom_ids: np.ndarray
+    contact_points_per_foot: tuple[int, ...]
+    n_contact_points: int
+    contact_point_slices: tuple[slice, slice]
+    contact_point_foot: np.ndarray
     mj_push_site_id: int
 
     def __init__(self, description: RobotDescription):
@@ -191,13 +207,15 @@ class RobotModel:
             body = self._mj_id(mujoco.mjtObj.mjOBJ_BODY, foot.body, f"feet.{side}.body")
             self._mj_id(mujoco.mjtObj.mjOBJ_SITE, foot.sole_site, f"feet.{side}.sole_site")
             bodies.append(body)
-            geoms.append(_ro(self._contact_geoms(body, side)))
+            geoms.append(_ro(self._contact_geoms(body, side, foot)))
         self.mj_foot_body_ids = (bodies[0], bodies[1])
         self.mj_foot_geom_ids = (geoms[0], geoms[1])
-        self.mj_floor_geom_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, FLOOR_GEOM)
-        if self.mj_floor_geom_id < 0:
-            raise RobotError(f"no floor geom named {FLOOR_GEOM!r}", source=mjcf,
-                             field="worldbody")
+        counts = (len(geoms[0]), len(geoms[1]))
+        self.contact_points_per_foot = counts
+        self.n_contact_points = sum(counts)
+        self.contact_point_slices = (slice(0, counts[0]), slice(counts[0], sum(counts)))
+        self.contact_point_foot = _ro(np.repeat(np.arange(2), counts))
+        self.mj_ground_geom_ids = _ro(self._ground_geoms(np.concatenate(geoms)))
 
         # nominal posture
         for name, angle in description.nominal_posture_rad.items():
@@ -228,9 +246,10 @@ class RobotModel:
                              source=str(self.description.yaml_path), field=field)
         return int(fid)
 
-    def _contact_geoms(self, body: int, side: str) -> np.ndarray:
+    def _contact_geoms(self, body: int, side: str, foot: FootDescription) -> np.ndarray:
+        """The foot's colliding spheres, one per contact point, in the points' order."""
         m = self.mj_model
-        field = "contact_points_in_foot_m"
+        field, contact_points = foot.contact_points_field, foot.contact_points_in_foot_m
         spheres = [
             g for g in range(m.ngeom)
             if m.geom_bodyid[g] == body and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE
@@ -238,7 +257,7 @@ class RobotModel:
         ]
         points = [m.geom_pos[g] - np.array([0.0, 0.0, m.geom_size[g, 0]]) for g in spheres]
         order = []
-        for row in self.description.contact_points_in_foot_m:
+        for row in contact_points:
             dist = [np.linalg.norm(p - row) for p in points]
             if not dist or min(dist) > 1e-6:
                 raise RobotError(
@@ -246,11 +265,31 @@ class RobotModel:
                     source=str(self.description.yaml_path), field=field,
                 )
             order.append(spheres[int(np.argmin(dist))])
-        if len(set(order)) != 4 or len(spheres) != 4:
-            raise RobotError(f"the {side} foot must have exactly 4 colliding spheres, one per "
-                             f"contact point (found {len(spheres)})",
+        n = len(contact_points)
+        if len(set(order)) != n or len(spheres) != n:
+            raise RobotError(f"the {side} foot must have exactly {n} colliding spheres, one "
+                             f"per contact point (found {len(spheres)})",
                              source=str(self.description.yaml_path), field=field)
         return np.array(order, dtype=int)
+
+    def _ground_geoms(self, foot_geoms: np.ndarray) -> np.ndarray:
+        """Ids of the ground geoms: the description's ``floor_geoms``, else the world's."""
+        m, desc = self.mj_model, self.description
+        source = str(desc.yaml_path)
+        if desc.floor_geoms is None:
+            ground = np.flatnonzero(m.geom_bodyid == WORLD_BODY)
+            if ground.size == 0:
+                raise RobotError("the MJCF's world body has no geom to stand on; add one or "
+                                 "name the ground geoms in floor_geoms", source=source,
+                                 field="floor_geoms")
+            return ground
+        ids = [self._mj_id(mujoco.mjtObj.mjOBJ_GEOM, g, "floor_geoms") for g in desc.floor_geoms]
+        feet = set(foot_geoms.tolist())
+        for g, name in zip(ids, desc.floor_geoms, strict=True):
+            if g in feet:
+                raise RobotError(f"geom {name!r} is a foot contact sphere, not ground",
+                                 source=source, field="floor_geoms")
+        return np.array(sorted(set(ids)), dtype=int)
 
     # ------------------------------------------------------------------ conversions
     def q_pin(self, qpos_mj: np.ndarray) -> np.ndarray:
@@ -293,8 +332,8 @@ class RobotModel:
         """MuJoCo (qpos, qvel) standing still in the nominal posture.
 
         Pelvis orientation identity, feet flat with the contact spheres
-        ``STANDING_PENETRATION_M`` (0.01 mm) into the floor, so that MuJoCo reports all 8
-        contacts from the first step; the midpoint of the two sole centres at the world
+        ``STANDING_PENETRATION_M`` (0.01 mm) into the floor, so that MuJoCo reports every
+        foot contact from the first step; the midpoint of the two sole centres at the world
         origin (x, y); zero velocity.
         """
         m, d = self.mj_model, self._mj_data

@@ -13,12 +13,13 @@ The conversion mirrors the conventions of the built-in robots (robots/valkyrie_s
    then merged into their parents by MuJoCo's ``fusestatic``, with mass and inertia);
 2. MuJoCo imports the URDF (inertials kept as written, visual geoms discarded, static
    links fused) and the root link gets the free joint ``floating_base``;
-3. every foot collision geom is removed and four 5 mm spheres (``contype=1``,
-   friction 1.0) are placed so that their bottoms are the description's
-   ``contact_points_in_foot_m``; a site at the mean of the 4 points marks the sole
+3. every foot collision geom is removed and one 5 mm sphere (``contype=1``, friction
+   1.0) per contact point of the foot (any count ≥ 3) is placed so that its bottom is
+   the point (``feet.<side>.contact_points_in_foot_m``, or the shared
+   ``contact_points_in_foot_m``); a site at the mean of the foot's points marks the sole
    centre; every other collision geom gets ``contype=2 conaffinity=0`` (it touches the
-   floor only: no self-collision); the floor plane ``floor`` has ``contype=0
-   conaffinity=3``;
+   floor only: no self-collision); the floor plane ``floor`` (a geom of the world body:
+   the ground) has ``contype=0 conaffinity=3``;
 4. one gear-1 motor per remaining joint, ``ctrlrange`` ± the URDF effort limit; the
    push site on the push body; ``timestep=0.001``, ``implicitfast``, g = 9.81 m/s²;
    ``inertiafromgeom=false`` so that MuJoCo and Pinocchio read the same inertials.
@@ -86,7 +87,8 @@ class UrdfConversion:
     source: UrdfSource
     foot_bodies: tuple[str, str]  # left, right
     sole_sites: tuple[str, str]
-    contact_points_in_foot_m: tuple[tuple[float, float, float], ...]  # 4 points
+    # (left, right): each foot's contact points (≥ 3) in its body frame, m
+    contact_points_in_foot_m: tuple[tuple[tuple[float, float, float], ...], ...]
     push_body: str
     push_site: str
 
@@ -259,8 +261,8 @@ def build_mjcf(conv: UrdfConversion, urdf_text: str, path: Path) -> str:
         else:
             geom.contype, geom.conaffinity = 2, 0
             geom.rgba = [0.75, 0.75, 0.8, 1.0]
-    points = np.array(conv.contact_points_in_foot_m, dtype=float)
-    for side, foot in zip(("left", "right"), feet, strict=True):
+    foot_points = [np.array(p, dtype=float) for p in conv.contact_points_in_foot_m]
+    for side, foot, points in zip(("left", "right"), feet, foot_points, strict=True):
         for i, point in enumerate(points):
             foot.add_geom(
                 name=f"{side}_contact_{i}", type=mujoco.mjtGeom.mjGEOM_SPHERE,
@@ -269,7 +271,7 @@ def build_mjcf(conv: UrdfConversion, urdf_text: str, path: Path) -> str:
                 contype=1, conaffinity=0, friction=list(CONTACT_FRICTION),
                 rgba=[0.9, 0.2, 0.2, 1.0],
             )
-    for site, foot in zip(conv.sole_sites, feet, strict=True):
+    for site, foot, points in zip(conv.sole_sites, feet, foot_points, strict=True):
         foot.add_site(name=site, pos=points.mean(axis=0), size=[0.01, 0.0, 0.0])
     push_body.add_site(name=conv.push_site, pos=list(conv.source.push_site_in_body_m),
                        size=[0.02, 0.0, 0.0])

@@ -3,7 +3,7 @@
 A trial *falls* at the first control tick where any of these holds:
 
 * ``pelvis_low``: the pelvis origin is below the robot's ``fall.pelvis_min_height_m``;
-* ``body_contact``: a geom other than the 8 foot contact spheres touches the floor
+* ``body_contact``: a geom other than the feet's contact spheres touches the ground
   (knee, hand, pelvis, ...);
 * ``foot_tipped``: a foot's sole normal is tilted more than ``foot_tilt_max_rad`` (15°)
   from vertical: the foot rotates about an edge instead of standing flat;

@@ -1,5 +1,8 @@
 """MuJoCo side of a trial: physics steps, the push, contact forces, floor contacts.
 
+The ground is the robot's ``mj_ground_geom_ids`` (the description's ``floor_geoms``, else
+every geom of MuJoCo's world body): a contact counts when one of its geoms is ground.
+
 Physics runs at ``physics_dt_s`` (default 1 ms, implicitfast): the feet touch the floor
 through 5 mm spheres with MuJoCo's default contact softness (solref time constant
 0.02 s), which needs a step of at most a tenth of that time constant to stay stiff and
@@ -36,13 +39,16 @@ class Simulator:
         self.push_force_world = np.zeros(3)
         self._push_applied = False  # whether xfrc_applied holds a push to clear
         foot_geoms = np.concatenate(robot.mj_foot_geom_ids)
-        floor = robot.mj_floor_geom_id
+        ground = np.asarray(robot.mj_ground_geom_ids, dtype=int)
         if geom_id is not None:
             foot_geoms = np.array([geom_id(g) for g in foot_geoms], dtype=int)
-            floor = geom_id(floor)
-        self._slot_of_geom = np.full(self.model.ngeom, -1, dtype=int)  # geom -> sphere 0..7
+            ground = np.array([geom_id(g) for g in ground], dtype=int)
+        self.n_points = robot.n_contact_points
+        self._slot_of_geom = np.full(self.model.ngeom, -1, dtype=int)  # geom -> point 0..P-1
         self._slot_of_geom[foot_geoms] = np.arange(len(foot_geoms))
-        self.floor = floor
+        self._is_ground = np.zeros(self.model.ngeom, dtype=bool)
+        self._is_ground[ground] = True
+        self.ground_geoms = ground
         self._ft = np.zeros(6)
         self._pyramid_rows = np.arange(4)
         self._torque = np.zeros(3)
@@ -86,24 +92,25 @@ class Simulator:
                 h.after_step(self.model, self.data)
 
     def contacts(self) -> tuple[np.ndarray, np.ndarray, bool, float]:
-        """Floor contact forces on the 8 foot spheres (world, N), their positions, whether
-        any other geom touches the floor, and the worst friction-cone ratio |f_t|/(μ f_n).
+        """Ground contact forces on the P foot spheres (world, N; (P, 3) in the robot's
+        contact-point order), their positions ((P, 3), NaN without contact), whether any
+        other geom touches the ground, and the worst friction-cone ratio |f_t|/(μ f_n).
 
         Vectorized over contacts; for MuJoCo's pyramidal cone with condim 3 the contact-frame
         force is decoded from the 4 pyramid-edge multipliers as ``mj_contactForce`` does
         (f_n = Σ f_k, f_t,j = μ_j (f_2j − f_2j+1)); other cones go through ``mj_contactForce``.
         """
         m, d = self.model, self.data
-        forces = np.zeros((8, 3))
-        points = np.full((8, 3), np.nan)
+        forces = np.zeros((self.n_points, 3))
+        points = np.full((self.n_points, 3), np.nan)
         ncon = d.ncon
         if ncon == 0:
             return forces, points, False, 0.0
         con = d.contact
         geom = con.geom[:ncon]
         efc_address = con.efc_address[:ncon]  # this accessor is slow (~13 µs): read once
-        floor_first = geom[:, 0] == self.floor
-        on_floor = floor_first | (geom[:, 1] == self.floor)
+        floor_first = self._is_ground[geom[:, 0]]
+        on_floor = floor_first | self._is_ground[geom[:, 1]]
         slot = self._slot_of_geom[np.where(floor_first, geom[:, 1], geom[:, 0])]
         body_contact = bool(np.any(on_floor & (slot < 0) & (con.dist[:ncon] < 0.0)))
         idx = np.flatnonzero(on_floor & (slot >= 0) & (efc_address >= 0))

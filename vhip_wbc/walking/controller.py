@@ -113,6 +113,8 @@ class WalkingController:
         wbc_params: WbcParams | None = None,
     ):
         self.robot = robot
+        self._point_starts = np.array([sl.start for sl in robot.contact_point_slices])
+        self._point_foot = np.asarray(robot.contact_point_foot, dtype=int)
         self.spec = controller
         self.walk = walking
         self.dt = dt_s
@@ -131,7 +133,10 @@ class WalkingController:
             initial_transfer_s=walking.INITIAL_TRANSFER_S,
             final_transfer_s=walking.FINAL_TRANSFER_S,
         )
-        self.sole_offset_xy = np.asarray(robot.description.contact_points_in_foot_m, float)[:, :2].mean(axis=0)
+        # mean of the two feet's contact-point centres, in the foot frame (feet kept level)
+        self.sole_offset_xy = 0.5 * sum(
+            np.asarray(f.contact_points_in_foot_m, float)[:, :2].mean(axis=0) for f in robot.description.feet
+        )
         self.height_params = WalkingHeightParams.for_walking(
             robot, controller, walking, self.z_walk, source
         )
@@ -251,7 +256,7 @@ class WalkingController:
         """Contact switching: which foot is stance, the swing target, touchdown."""
         plan, tm, wbc = self.plan, self.timing, self.wbc
         assert plan is not None
-        lowest = kin.contact_points_m[:, 2].reshape(2, 4).min(axis=1)
+        lowest = np.minimum.reduceat(kin.contact_points_m[:, 2], self._point_starts)
         swinging = -1
         if phase == WalkPhase.SINGLE:
             swinging = plan.swing_side(k)
@@ -322,9 +327,8 @@ class WalkingController:
         phase, k = self.timing.phase_at(t_s)
         self._update_contacts(t_s, phase, k, kin)
         self._record_footstep_error(t_s, kin)
-        pts = kin.contact_points_m.reshape(2, 4, 3)
-        on = [i for i in (LEFT, RIGHT) if self.in_contact[i]]
-        polygon = SupportPolygon.from_points(pts[on, :, :2].reshape(-1, 2))
+        on = np.asarray(self.in_contact)[self._point_foot]  # rows of the feet in contact
+        polygon = SupportPolygon.from_points(kin.contact_points_m[on, :2])
         c, cd = kin.com_m, kin.com_vel_mps
         xi = icp(c[:2], cd[:2], float(c[2]))
         assert self.icp_plan is not None

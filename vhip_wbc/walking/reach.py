@@ -91,7 +91,7 @@ def leg_geometry(robot: RobotModel) -> LegGeometry:
     knee_pos = data.oMi[knee].translation
     length = float(np.linalg.norm(knee_pos - hip_pos) + np.linalg.norm(ankle_pos - knee_pos))
     sole_z = float(
-        np.min(ankle_pos[2] + np.asarray(robot.description.contact_points_in_foot_m)[:, 2])
+        np.min(ankle_pos[2] + np.asarray(robot.description.left_foot.contact_points_in_foot_m)[:, 2])
     )
     return LegGeometry(
         leg_length_m=length,
