@@ -346,3 +346,41 @@ def test_missing_body_lists_the_bodies(tmp_path, private_cache):
     with pytest.raises(RobotError, match=r"feet\.right\.body: the converted URDF has no body "
                                          r"'leg_right_7_link'; bodies: \[.*'leg_right_6_link'"):
         load_description(folder)
+
+
+def test_per_foot_contact_points_of_any_count(tmp_path, private_cache):
+    """A URDF robot whose feet list their own points (5 left, 3 right): the converter
+    puts one sphere per point and the sole site at each foot's mean; the QP holds the
+    robot on the 8 points with the floating-base rows closed."""
+    from vhip_wbc.control.wbc import WbcParams, WholeBodyController
+
+    left = [[0.12, 0.03, -0.035], [0.12, 0.0, -0.035], [0.12, -0.03, -0.035],
+            [-0.05, -0.025, -0.035], [-0.05, 0.025, -0.035]]
+    right = [[0.12, 0.03, -0.035], [0.12, -0.03, -0.035], [-0.05, 0.0, -0.035]]
+
+    def edit(d):
+        del d["contact_points_in_foot_m"]
+        d["feet"]["left"]["contact_points_in_foot_m"] = left
+        d["feet"]["right"]["contact_points_in_foot_m"] = right
+
+    folder = copy_robot(tmp_path, "g1")
+    robot = load_robot(edit_yaml(folder, edit))
+    assert robot.contact_points_per_foot == (5, 3) and robot.n_contact_points == 8
+    m, desc = robot.mj_model, robot.description
+    for geoms, foot, points in zip(robot.mj_foot_geom_ids, desc.feet, (left, right), strict=True):
+        bottoms = m.geom_pos[geoms] - np.array([0.0, 0.0, 0.005])
+        np.testing.assert_allclose(bottoms, points, atol=URDF_TOL)
+        sole = m.site_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, foot.sole_site)]
+        np.testing.assert_allclose(sole, np.mean(points, axis=0), atol=URDF_TOL)  # 6 digits
+    wbc = WholeBodyController(robot, WbcParams(friction_mu=desc.friction_mu), 0.002)
+    qpos, qvel = robot.standing_state()
+    q, v = robot.q_pin(qpos), robot.v_pin(qpos, qvel)
+    wbc.set_references_from_state(q)
+    for _ in range(20):
+        wbc.update_kinematics(q, v)
+        sol = wbc.solve(np.zeros(3))
+    assert sol.status == 0 and sol.base_residual < 1e-4
+    assert sol.contact_forces_n.shape == (8, 3)
+    weight = robot.total_mass_kg * 9.81
+    total = sol.contact_forces_n.sum(axis=0)
+    np.testing.assert_allclose(total, [0.0, 0.0, weight], atol=1e-3 * weight)
