@@ -188,6 +188,32 @@ def test_uneven_feet_and_named_ground_stand(uneven_yaml):
     np.testing.assert_allclose(points[:, :2], kin.contact_points_m[:, :2], atol=1e-4)
 
 
+def test_uneven_feet_walk_three_steps(uneven_yaml, tmp_path):
+    """Walking swaps the feet's ρ blocks (6 and 4 points): 3 steps land within 1 cm, and
+    in single support the logged support polygon is the stance foot's points only."""
+    robot = load_robot(uneven_yaml)
+    scenario = parse_scenario({"robot": str(uneven_yaml), "motion": "walking",
+                               "walking": {"steps": 3}}, source="<test>")
+    result = run_trial(scenario, out_dir=tmp_path, log=True, log_name="walk")
+    assert result.recovered and result.steps_completed == 3
+    assert result.max_footstep_error_m < 0.01
+    assert result.max_base_residual < 1e-4
+    log = read_trial_recording(tmp_path / "walk.mcap")
+    points = log.channels["/contact"]["points"][:, :, :2]
+    verts = log.channels["/polygon"]["vertices"]
+    n_verts = log.channels["/polygon"]["n_vertices"]
+    assert verts.shape[1] == 11
+    in_contact = log.channels["/walking"]["in_contact"]
+    single = np.flatnonzero(in_contact.sum(axis=1) == 1)
+    assert single.size > 100
+    for i in single[::10]:
+        stance = robot.contact_point_slices[int(np.argmax(in_contact[i]))]
+        own = points[i, stance]
+        assert n_verts[i] <= len(own)
+        gaps = np.linalg.norm(verts[i, : n_verts[i], None] - own[None], axis=2).min(axis=1)
+        assert gaps.max() < 1e-12  # every vertex is one of the stance foot's points
+
+
 def test_body_touching_the_renamed_ground_is_a_fall(six_point_yaml):
     """The fall check uses the ground set: a shin through the ``ground`` plane counts."""
     robot = load_robot(six_point_yaml)

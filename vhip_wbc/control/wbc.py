@@ -2,9 +2,10 @@
 
 Decision variables ``x = [q̈_d (nv), ρ (P points × 4 basis vectors)]`` in Pinocchio's
 velocity convention (base twist in the base frame); P = ``robot.n_contact_points``, the
-feet's contact points foot by foot (any count ≥ 3 per foot, from the robot description),
-so foot i's ρ are the columns ``nv + 4 k`` for its points k. The equality constraint is the
-centroidal dynamics, Eq. (2-16)/(2-17)::
+feet's contact points foot by foot (any count ≥ 3 per foot, from the robot description):
+point j's four ρ are ``x[nv + 4 j : nv + 4 j + 4]``, a foot's ρ one contiguous block
+(zeroed by the box bounds while it swings). The equality constraint is the centroidal
+dynamics, Eq. (2-16)/(2-17)::
 
     A q̈_d + Ȧ q̇ = W_g + Q ρ        (6 rows, Pinocchio's [linear; angular] order)
 

@@ -48,7 +48,6 @@ class Simulator:
         self._slot_of_geom[foot_geoms] = np.arange(len(foot_geoms))
         self._is_ground = np.zeros(self.model.ngeom, dtype=bool)
         self._is_ground[ground] = True
-        self.ground_geoms = ground
         self._ft = np.zeros(6)
         self._pyramid_rows = np.arange(4)
         self._torque = np.zeros(3)
@@ -109,11 +108,11 @@ class Simulator:
         con = d.contact
         geom = con.geom[:ncon]
         efc_address = con.efc_address[:ncon]  # this accessor is slow (~13 µs): read once
-        floor_first = self._is_ground[geom[:, 0]]
-        on_floor = floor_first | self._is_ground[geom[:, 1]]
-        slot = self._slot_of_geom[np.where(floor_first, geom[:, 1], geom[:, 0])]
-        body_contact = bool(np.any(on_floor & (slot < 0) & (con.dist[:ncon] < 0.0)))
-        idx = np.flatnonzero(on_floor & (slot >= 0) & (efc_address >= 0))
+        ground_first = self._is_ground[geom[:, 0]]
+        on_ground = ground_first | self._is_ground[geom[:, 1]]
+        slot = self._slot_of_geom[np.where(ground_first, geom[:, 1], geom[:, 0])]
+        body_contact = bool(np.any(on_ground & (slot < 0) & (con.dist[:ncon] < 0.0)))
+        idx = np.flatnonzero(on_ground & (slot >= 0) & (efc_address >= 0))
         if idx.size == 0:
             return forces, points, body_contact, 0.0
         friction = con.friction[idx]
@@ -129,7 +128,7 @@ class Simulator:
                 f_local[k] = self._ft[:3]
         frames = con.frame[idx].reshape(-1, 3, 3)  # rows: normal, tangent 1, tangent 2
         f_world = np.einsum("kij,ki->kj", frames, f_local)  # force on geom2 from geom1
-        f_world[~floor_first[idx]] *= -1.0
+        f_world[~ground_first[idx]] *= -1.0
         np.add.at(forces, slot[idx], f_world)
         points[slot[idx]] = con.pos[idx]
         fn = f_local[:, 0]
