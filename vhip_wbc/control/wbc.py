@@ -142,7 +142,6 @@ class WholeBodyController:
         self.point_slices = robot.contact_point_slices  # rows of foot i's points
         self.rho_slices = tuple(slice(nv + N_BASIS * sl.start, nv + N_BASIS * sl.stop)
                                 for sl in self.point_slices)  # x columns of foot i's ρ
-        self.point_starts = np.array([sl.start for sl in self.point_slices])
         self.contact_in_foot = tuple(
             np.asarray(f.contact_points_in_foot_m, float) for f in robot.description.feet)
         self.point_foot = np.asarray(robot.contact_point_foot, dtype=int)  # (P,)
@@ -405,12 +404,13 @@ class WholeBodyController:
         tau_full = pin.rnea(model, data, q, v, qdd).copy()
         r = kin.contact_points_m - kin.foot_pos_m[self.point_foot]  # (P, 3) from foot origin
         wrench = np.empty((2, 6))
-        wrench[:, :3] = np.add.reduceat(forces, self.point_starts, axis=0)
         mom = np.empty((self.n_points, 3))
         mom[:, 0] = r[:, 1] * forces[:, 2] - r[:, 2] * forces[:, 1]
         mom[:, 1] = r[:, 2] * forces[:, 0] - r[:, 0] * forces[:, 2]
         mom[:, 2] = r[:, 0] * forces[:, 1] - r[:, 1] * forces[:, 0]
-        wrench[:, 3:] = np.add.reduceat(mom, self.point_starts, axis=0)
+        for i, sl in enumerate(self.point_slices):  # sequential sums (np.add.reduceat is not)
+            wrench[i, :3] = forces[sl].sum(axis=0)
+            wrench[i, 3:] = mom[sl].sum(axis=0)
         tau_full -= self._J_left.T @ wrench[0] + self._J_right.T @ wrench[1]
         base_residual = float(abs(tau_full[:6]).max())
         tau_d = tau_full[6:]
