@@ -111,7 +111,8 @@ def _conversion(desc):
         name=desc.name, yaml_path=desc.yaml_path, source=desc.urdf,
         foot_bodies=(desc.left_foot.body, desc.right_foot.body),
         sole_sites=(desc.left_foot.sole_site, desc.right_foot.sole_site),
-        contact_points_in_foot_m=tuple(map(tuple, desc.contact_points_in_foot_m.tolist())),
+        contact_points_in_foot_m=tuple(
+            tuple(map(tuple, f.contact_points_in_foot_m.tolist())) for f in desc.feet),
         push_body=desc.push_body, push_site=desc.push_site,
     )
 
@@ -222,15 +223,16 @@ def test_standing_torques_within_limits(name, height):
     pin.computeJointJacobians(pm, pd, q)
     pin.updateFramePlacements(pm, pd)
     rows = []
-    for frame in (robot.left_foot_frame, robot.right_foot_frame):
+    for frame, foot in zip((robot.left_foot_frame, robot.right_foot_frame),
+                           robot.description.feet, strict=True):
         j6 = pin.getFrameJacobian(pm, pd, frame, pin.LOCAL_WORLD_ALIGNED)
-        for p in robot.description.contact_points_in_foot_m:
+        for p in foot.contact_points_in_foot_m:
             r = pd.oMf[frame].rotation @ p
             rows.append(j6[:3] - np.cross(r, j6[3:].T).T)
     jc = np.vstack(rows)
     forces = np.linalg.lstsq(jc[:, :6].T, g[:6], rcond=None)[0]
     assert np.allclose(jc[:, :6].T @ forces, g[:6], atol=1e-8)
-    assert np.all(forces.reshape(8, 3)[:, 2] > 0)
+    assert np.all(forces.reshape(-1, 3)[:, 2] > 0)
     tau = g[6:] - jc[:, 6:].T @ forces
     assert np.all(np.abs(tau) < 0.8 * robot.torque_limit_nm)
 
@@ -344,3 +346,41 @@ def test_missing_body_lists_the_bodies(tmp_path, private_cache):
     with pytest.raises(RobotError, match=r"feet\.right\.body: the converted URDF has no body "
                                          r"'leg_right_7_link'; bodies: \[.*'leg_right_6_link'"):
         load_description(folder)
+
+
+def test_per_foot_contact_points_of_any_count(tmp_path, private_cache):
+    """A URDF robot whose feet list their own points (5 left, 3 right): the converter
+    puts one sphere per point and the sole site at each foot's mean; the QP holds the
+    robot on the 8 points with the floating-base rows closed."""
+    from vhip_wbc.control.wbc import WbcParams, WholeBodyController
+
+    left = [[0.12, 0.03, -0.035], [0.12, 0.0, -0.035], [0.12, -0.03, -0.035],
+            [-0.05, -0.025, -0.035], [-0.05, 0.025, -0.035]]
+    right = [[0.12, 0.03, -0.035], [0.12, -0.03, -0.035], [-0.05, 0.0, -0.035]]
+
+    def edit(d):
+        del d["contact_points_in_foot_m"]
+        d["feet"]["left"]["contact_points_in_foot_m"] = left
+        d["feet"]["right"]["contact_points_in_foot_m"] = right
+
+    folder = copy_robot(tmp_path, "g1")
+    robot = load_robot(edit_yaml(folder, edit))
+    assert robot.contact_points_per_foot == (5, 3) and robot.n_contact_points == 8
+    m, desc = robot.mj_model, robot.description
+    for geoms, foot, points in zip(robot.mj_foot_geom_ids, desc.feet, (left, right), strict=True):
+        bottoms = m.geom_pos[geoms] - np.array([0.0, 0.0, 0.005])
+        np.testing.assert_allclose(bottoms, points, atol=URDF_TOL)
+        sole = m.site_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, foot.sole_site)]
+        np.testing.assert_allclose(sole, np.mean(points, axis=0), atol=URDF_TOL)  # 6 digits
+    wbc = WholeBodyController(robot, WbcParams(friction_mu=desc.friction_mu), 0.002)
+    qpos, qvel = robot.standing_state()
+    q, v = robot.q_pin(qpos), robot.v_pin(qpos, qvel)
+    wbc.set_references_from_state(q)
+    for _ in range(20):
+        wbc.update_kinematics(q, v)
+        sol = wbc.solve(np.zeros(3))
+    assert sol.status == 0 and sol.base_residual < 1e-4
+    assert sol.contact_forces_n.shape == (8, 3)
+    weight = robot.total_mass_kg * 9.81
+    total = sol.contact_forces_n.sum(axis=0)
+    np.testing.assert_allclose(total, [0.0, 0.0, weight], atol=1e-3 * weight)

@@ -60,11 +60,12 @@ EARLY_STOP_HOLD_S = 0.25
 #: a foot is *loaded* (its contact points count for the support polygon, and, walking,
 #: its slip is measured from where it was loaded) above this share of the weight
 FOOT_LOADED_SHARE = 0.01
-#: MuJoCo warnings that make a simulation meaningless
-_DIVERGENCE_WARNINGS = (
+#: MuJoCo warnings that make a simulation meaningless (bad accelerations / velocities /
+#: positions / controls, full contact or constraint buffers)
+_DIVERGENCE_WARNINGS = np.array([int(w) for w in (
     mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQPOS,
     mujoco.mjtWarning.mjWARN_BADCTRL, mujoco.mjtWarning.mjWARN_CONTACTFULL, mujoco.mjtWarning.mjWARN_CNSTRFULL,
-)
+)])
 
 
 @dataclass(frozen=True)
@@ -235,9 +236,10 @@ def _failure(exc: BaseException, t_s: float) -> dict[str, Any]:
 
 
 def _diverged(d: mujoco.MjData, t_before: float) -> str | None:
-    for w in _DIVERGENCE_WARNINGS:
-        if d.warning[w].number:
-            return f"MuJoCo warning {mujoco.mjtWarning(w).name} at t = {d.time:.4f} s"
+    counts = d.warning.number[_DIVERGENCE_WARNINGS]
+    if counts.any():
+        w = int(_DIVERGENCE_WARNINGS[np.flatnonzero(counts)[0]])
+        return f"MuJoCo warning {mujoco.mjtWarning(w).name} at t = {d.time:.4f} s"
     if d.time < t_before:
         return f"MuJoCo reset the simulation (time went back from {t_before:.4f} s)"
     if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):

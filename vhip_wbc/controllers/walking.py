@@ -96,6 +96,8 @@ class WalkingController:
         wbc_params: WbcParams | None = None,
     ):
         self.robot = robot
+        self._point_starts = np.array([sl.start for sl in robot.contact_point_slices])
+        self._point_foot = np.asarray(robot.contact_point_foot, dtype=int)
         self.spec = params
         self.vertical_motion = vertical_motion
         self.walk = walking
@@ -107,7 +109,10 @@ class WalkingController:
         self.z_walk = walking_height(robot, walking, source)
         self.wbc = WholeBodyController(robot, wbc_params or WbcParams(friction_mu=robot.description.friction_mu), dt_s)
         self.timing = WalkingTiming(walking)
-        self.sole_offset_xy = np.asarray(robot.description.contact_points_in_foot_m, float)[:, :2].mean(axis=0)
+        # mean of the two feet's contact-point centres, in the foot frame (feet kept level)
+        self.sole_offset_xy = 0.5 * sum(
+            np.asarray(f.contact_points_in_foot_m, float)[:, :2].mean(axis=0) for f in robot.description.feet
+        )
         self.height_params = walking_height_params(robot, params, walking, self.z_walk, source)
         self.height_law = WalkingHeightLaw(self.height_params, dt_s, vertical_motion=vertical_motion)
         self.cmp_heel_toe_xy = (np.array([CMP_HEEL_M, 0.0]), np.array([CMP_TOE_M, 0.0]))
@@ -219,7 +224,7 @@ class WalkingController:
         """Contact switching: which foot is stance, the swing target, touchdown."""
         plan, tm, wbc = self.plan, self.timing, self.wbc
         assert plan is not None
-        lowest = kin.contact_points_m[:, 2].reshape(2, 4).min(axis=1)
+        lowest = np.minimum.reduceat(kin.contact_points_m[:, 2], self._point_starts)
         swinging = -1
         if phase == WalkPhase.SINGLE:
             swinging = plan.swing_side(k)
@@ -290,9 +295,8 @@ class WalkingController:
         phase, k = self.timing.phase_at(t_s)
         self._update_contacts(t_s, phase, k, kin)
         self._record_footstep_error(t_s, kin)
-        pts = kin.contact_points_m.reshape(2, 4, 3)
-        on = [i for i in (LEFT, RIGHT) if self.in_contact[i]]
-        polygon = SupportPolygon.from_points(pts[on, :, :2].reshape(-1, 2))
+        on = np.asarray(self.in_contact)[self._point_foot]  # rows of the feet in contact
+        polygon = SupportPolygon.from_points(kin.contact_points_m[on, :2])
         c, cd = kin.com_m, kin.com_vel_mps
         xi = icp(c[:2], cd[:2], float(c[2]))
         assert self.icp_plan is not None

@@ -43,7 +43,9 @@ def write_atomic(path: Path, text: str) -> None:
 
 
 def pair_slug(direction_deg: float, controller: str) -> str:
-    return f"{controller}/d{direction_deg:06.2f}"
+    """Folder of a pair's files: a plug-in's ``pkg.mod:factory`` becomes ``pkg.mod_factory``."""
+    safe = "".join(ch if ch.isalnum() or ch in "._-" else "_" for ch in controller)
+    return f"{safe}/d{direction_deg:06.2f}"
 
 
 @dataclass(frozen=True)

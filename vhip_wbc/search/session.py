@@ -9,9 +9,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from vhip_wbc.exceptions import InputError, SearchInputError
+from vhip_wbc.recording.polar import plot_polar
 from vhip_wbc.search.bisection import Bracket
 from vhip_wbc.search.executors import EXECUTORS, make_executor, resolve_callable
-from vhip_wbc.search.polar import plot_polar
 from vhip_wbc.search.results import (
     gains_csv,
     gains_markdown,

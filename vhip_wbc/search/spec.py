@@ -119,7 +119,25 @@ def trial_mapping(base: dict, direction_deg: float, controller: str,
         push.pop("force_n", None)
     ctrl = mapping.get("controller")
     if isinstance(ctrl, dict):
-        ctrl["type"] = controller
+        if not _same_parameters(ctrl.get("type", "default"), controller):
+            ctrl = {}  # the scenario's parameters are another controller's: use the defaults
+        mapping["controller"] = {**ctrl, "type": controller}
     else:
         mapping["controller"] = {"type": controller}
     return mapping
+
+
+def _same_parameters(a: str, b: str) -> bool:
+    """Whether controllers ``a`` and ``b`` take the same parameters (the thesis's two do):
+    then the scenario's ``controller:`` keys apply to both."""
+    if a == b:
+        return True
+    from vhip_wbc.exceptions import InputError
+    from vhip_wbc.registry import resolve_controller
+
+    try:
+        ta = getattr(resolve_controller(a), "params_type", None)
+        tb = getattr(resolve_controller(b), "params_type", None)
+    except InputError:
+        return True  # reported, naming the field, when the scenario variant is validated
+    return ta is not None and ta is tb

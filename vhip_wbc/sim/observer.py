@@ -22,14 +22,9 @@ class Observer:
         self.model = robot.pin_model
         self.data = self.model.createData()
         self.feet = (robot.left_foot_frame, robot.right_foot_frame)
-        counts = robot.contact_points_per_foot
-        self.points_per_foot = tuple(int(c) for c in counts)
-        self.slices = []
-        start = 0
-        for c in self.points_per_foot:
-            self.slices.append(slice(start, start + c))
-            start += c
-        self.offsets = [np.asarray(o, dtype=float) for o in robot.contact_points_in_feet_m]
+        self.slices = tuple(robot.contact_point_slices)
+        self.offsets = [np.asarray(f.contact_points_in_foot_m, dtype=float) for f in robot.description.feet]
+        start = robot.n_contact_points
         n = len(self.feet)
         self.com_m = np.zeros(3)
         self.com_vel_mps = np.zeros(3)
@@ -39,8 +34,7 @@ class Observer:
 
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         model, data = self.model, self.data
-        pin.forwardKinematics(model, data, q, v)
-        pin.centerOfMass(model, data, q, v, False)
+        pin.centerOfMass(model, data, q, v, False)  # also the joints' placements (forward pass)
         self.com_m[:] = data.com[0]
         self.com_vel_mps[:] = data.vcom[0]
         for i, fid in enumerate(self.feet):
