@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from vhip_wbc.exceptions import ScenarioError
-from vhip_wbc.scenario import parse_scenario
 from vhip_wbc.pendulum.rope import dead_point_speed_mps, drop_height_m, time_to_reach_s
+from vhip_wbc.scenario import parse_scenario
 
 
 def _mapping(**push):

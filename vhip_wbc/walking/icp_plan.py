@@ -29,7 +29,6 @@ import numpy as np
 from vhip_wbc.constants import GRAVITY_MPS2
 
 
-
 @dataclass(frozen=True)
 class CmpSegment:
     """CMP moving linearly from ``cmp_start`` to ``cmp_end`` over [t_start, t_start + duration]."""
