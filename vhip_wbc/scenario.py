@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -353,6 +354,26 @@ def _parse_initial(r: _Reader) -> InitialStateSpec:
                             com_offset_m=offset, com_height_m=height)
 
 
+#: Upper bounds of a push and why: beyond them MuJoCo's state blows up (it resets the
+#: simulation and a "recovered" trial would be meaningless) and no humanoid recovers.
+PUSH_LIMITS = {
+    "normalized_impulse": (10.0, "m/s; 10 m/s sets the whole robot moving at 36 km/h, "
+                                 "far beyond any recoverable push (thesis: 0.27-0.5 m/s)"),
+    "impulse_ns": (2000.0, "N s; 10 m/s on a 200 kg humanoid, far beyond any "
+                           "recoverable push (thesis: 34.5-37.6 N s on 127.3 kg)"),
+    "force_n": (20000.0, "N; 2 tonnes-force; thesis pushes are a few hundred N"),
+}
+
+
+def _push_magnitude(r: _Reader, key: str) -> float | None:
+    hi, why = PUSH_LIMITS[key]
+    v = r.mapping.get(key)
+    if isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) \
+            and not 0.0 <= v <= hi:
+        raise r.error(key, f"expected a number in [0, {hi:g}] ({why}), got {v!r}")
+    return r.number(key, lo=0.0, hi=hi)
+
+
 def _parse_push(r: _Reader, walking: WalkingSpec | None = None) -> PushSpec:
     if r.mapping.get("kind") == "ball":
         return _parse_ball_push(r, walking)
@@ -385,10 +406,7 @@ def _parse_push(r: _Reader, walking: WalkingSpec | None = None) -> PushSpec:
         start = walking.single_start_s(step) + fraction * walking.single_support_s
     kind = r.choice("kind", ("force", "ball"), default="force")
     del kind
-    given = {
-        k: r.number(k, lo=0.0)
-        for k in ("normalized_impulse", "impulse_ns", "force_n")
-    }
+    given = {k: _push_magnitude(r, k) for k in PUSH_LIMITS}
     present = [k for k, v in given.items() if v is not None]
     if len(present) != 1:
         raise ScenarioError(
@@ -397,6 +415,12 @@ def _parse_push(r: _Reader, walking: WalkingSpec | None = None) -> PushSpec:
             source=r.source,
             field=r.prefix,
         )
+    force = given["force_n"]
+    if force is not None and force * duration > PUSH_LIMITS["impulse_ns"][0]:
+        raise r.error("force_n", f"{force:g} N for {duration:g} s is an impulse of "
+                                 f"{force * duration:g} N s; allowed up to "
+                                 f"{PUSH_LIMITS['impulse_ns'][0]:g} N s ("
+                                 f"{PUSH_LIMITS['impulse_ns'][1]})")
     r.finish()
     return PushSpec(direction_deg=direction, duration_s=duration, start_s=start, step=step,
                     support_fraction=fraction, **given)
@@ -515,6 +539,128 @@ def parse_scenario(mapping: Mapping[str, Any], source: str = "<scenario>") -> Sc
     )
 
 
+# ---------------------------------------------------------------------------------------
+# YAML reading: bounded, strict, YAML 1.2 numbers
+
+#: limits checked on the composed node graph, before anything is constructed or hashed
+MAX_YAML_BYTES = 1_000_000
+MAX_YAML_DEPTH = 32
+MAX_YAML_VALUES = 100_000  # scalars + collections after expanding aliases
+
+_YAML12_FLOAT = re.compile(
+    r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$")
+
+
+class ScenarioYamlLoader(yaml.SafeLoader):
+    """PyYAML's SafeLoader with YAML 1.2 exponent floats (``1e9``, ``2e-1``: strings in
+    YAML 1.1) and duplicate mapping keys rejected (PyYAML silently keeps the last)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue
+            key = self.construct_object(key_node, deep=True)
+            try:
+                first = seen.get(key)
+            except TypeError:  # an unhashable key: SafeLoader reports it below
+                continue
+            if first is not None:
+                raise _YamlDuplicateKey(key, key_node.start_mark.line + 1, first)
+            seen[key] = key_node.start_mark.line + 1
+        return super().construct_mapping(node, deep=deep)
+
+
+ScenarioYamlLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", _YAML12_FLOAT, list("-+0123456789."))
+
+
+class _YamlDuplicateKey(Exception):
+    def __init__(self, key: Any, line: int, first: int):
+        super().__init__(key, line, first)
+        self.key, self.line, self.first = key, line, first
+
+
+def _check_node_graph(node: yaml.Node | None, source: str) -> None:
+    """Depth and expanded size (aliases counted every time they are used) within limits."""
+    if node is None:
+        return
+    sizes: dict[int, int] = {}
+    stack: list[tuple[yaml.Node, int, bool]] = [(node, 1, False)]
+    while stack:  # iterative post-order: no recursion however deep the document
+        n, depth, done = stack.pop()
+        if depth > MAX_YAML_DEPTH:
+            raise ScenarioError(f"nested deeper than {MAX_YAML_DEPTH} levels",
+                                source=source, field=f"line {n.start_mark.line + 1}")
+        if id(n) in sizes:
+            continue
+        if isinstance(n, yaml.ScalarNode):
+            sizes[id(n)] = 1
+            continue
+        children = ([c for kv in n.value for c in kv] if isinstance(n, yaml.MappingNode)
+                    else list(n.value))
+        if done:
+            total = 1 + sum(sizes[id(c)] for c in children)
+            if total > MAX_YAML_VALUES:
+                raise ScenarioError(
+                    f"expands to more than {MAX_YAML_VALUES} values (YAML aliases?); a "
+                    "scenario is a few dozen", source=source,
+                    field=f"line {n.start_mark.line + 1}")
+            sizes[id(n)] = total
+            continue
+        stack.append((n, depth, True))
+        stack.extend((c, depth + 1, False) for c in children if id(c) not in sizes)
+
+
+def load_yaml_text(text: str, source: str, *, field: str | None = None) -> Any:
+    """Parse YAML with :class:`ScenarioYamlLoader` within the size limits (ScenarioError)."""
+    if len(text) > MAX_YAML_BYTES:
+        raise ScenarioError(f"larger than {MAX_YAML_BYTES} bytes", source=source, field=field)
+    loader = ScenarioYamlLoader(text)
+    try:
+        node = loader.get_single_node()
+        _check_node_graph(node, source)
+        return None if node is None else loader.construct_document(node)
+    except _YamlDuplicateKey as exc:
+        raise ScenarioError(
+            f"duplicate key {exc.key!r} at line {exc.line} (first at line {exc.first})",
+            source=source, field=field) from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}: " if mark is not None else ""
+        problem = getattr(exc, "problem", None) or exc.__class__.__name__
+        raise ScenarioError(f"malformed YAML ({where}{problem})", source=source,
+                            field=field) from None
+    except RecursionError:
+        raise ScenarioError(f"nested deeper than {MAX_YAML_DEPTH} levels", source=source,
+                            field=field) from None
+    finally:
+        loader.dispose()
+
+
+def read_yaml_file(path: str | Path) -> Any:
+    """A YAML file's content (ScenarioError if unreadable, not UTF-8 text or malformed)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ScenarioError("no such file", source=str(path))
+    try:
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(f"cannot read ({exc.strerror})", source=str(path)) from None
+    if len(raw) > MAX_YAML_BYTES:
+        raise ScenarioError(f"larger than {MAX_YAML_BYTES} bytes; not a scenario",
+                            source=str(path))
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"not UTF-8 text (byte {exc.start}); expected a YAML scenario",
+                            source=str(path)) from None
+    if "\x00" in text:
+        raise ScenarioError("binary file (NUL bytes); expected a YAML scenario",
+                            source=str(path))
+    return load_yaml_text(text, str(path))
+
+
 def apply_overrides(mapping: dict[str, Any], overrides: Iterable[str], source: str) -> dict:
     """Apply ``a.b=value`` overrides (value parsed as YAML) to a copy of ``mapping``."""
     out = copy.deepcopy(mapping)
@@ -522,13 +668,12 @@ def apply_overrides(mapping: dict[str, Any], overrides: Iterable[str], source: s
         if "=" not in item:
             raise ScenarioError(f"expected KEY.PATH=VALUE, got {item!r}", source="--set")
         path, _, text = item.partition("=")
-        keys = [k for k in path.strip().split(".") if k]
-        if not keys:
-            raise ScenarioError(f"empty key in {item!r}", source="--set")
-        try:
-            value = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise ScenarioError(f"value is not YAML: {exc}", source="--set", field=path) from None
+        keys = path.strip().split(".")
+        if not all(keys):
+            raise ScenarioError(f"empty key segment in {path.strip()!r}; expected names "
+                                "joined by single dots, e.g. push.direction_deg=90",
+                                source="--set")
+        value = load_yaml_text(text, "--set", field=path)
         node = out
         for k in keys[:-1]:
             nxt = node.get(k)
@@ -547,16 +692,7 @@ def apply_overrides(mapping: dict[str, Any], overrides: Iterable[str], source: s
 
 def read_scenario_mapping(path: str | Path) -> dict[str, Any]:
     """Read a scenario YAML file into a plain mapping (ScenarioError if missing/malformed)."""
-    p = Path(path)
-    if not p.is_file():
-        raise ScenarioError("no such file", source=str(path))
-    try:
-        data = yaml.safe_load(p.read_text())
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else "YAML"
-        raise ScenarioError(f"malformed YAML ({exc.__class__.__name__})", source=str(path),
-                            field=where) from None
+    data = read_yaml_file(path)
     if not isinstance(data, dict):
         raise ScenarioError("expected a mapping at the top level", source=str(path))
     return data

@@ -20,7 +20,8 @@ File layout:
 * chunks of ~1 MB compressed with zstd (fast level -1: the float payload hardly
   compresses, the framing does), with message indexes and a summary section.
 
-Atomicity: the file is written to ``path.with_suffix(".mcap.tmp")`` in the same folder,
+Atomicity: the file is written to a unique temporary name in the same folder
+(:func:`vhip_wbc.outputs.temp_path`, ``.<name>.<random>.vhiptmp``),
 fsynced and renamed over ``path`` with :func:`os.replace`; on any exception the
 temporary file is removed and an existing file at ``path`` is left untouched, so a
 crash never leaves a truncated log under the final name.
@@ -233,8 +234,9 @@ def write_trial_log(path: Path, log: TrialLog) -> Path:
             )
         )
 
-    tmp = path.with_suffix(".mcap.tmp")
-    try:
+    from vhip_wbc.outputs import temp_path
+
+    with temp_path(path) as tmp:  # a unique name: concurrent writers never share it
         with open(tmp, "wb") as stream:
             _write_mcap(
                 stream,
@@ -254,10 +256,6 @@ def write_trial_log(path: Path, log: TrialLog) -> Path:
             )
             stream.flush()
             os.fsync(stream.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
     return path
 
 

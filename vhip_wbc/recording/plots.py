@@ -92,10 +92,13 @@ def _push_time(t: PlotTrial) -> float:
 def _save(fig: plt.Figure, path: Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=DPI)
-    plt.close(fig)
-    tmp.replace(path)
+    from vhip_wbc.outputs import temp_path
+
+    try:
+        with temp_path(path) as tmp:  # a unique name in the same folder
+            fig.savefig(tmp, dpi=DPI, format="png")
+    finally:
+        plt.close(fig)
     return path
 
 

@@ -405,11 +405,12 @@ def save_replay(paths: Sequence[Path], out: Path) -> Path:
     rec, blueprint = build_replay(trials, recording_id=_recording_id(trials))
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp")
-    rec.save(tmp, default_blueprint=blueprint)
-    rec.flush()
-    rec.disconnect()
-    tmp.replace(out)
+    from vhip_wbc.outputs import temp_path
+
+    with temp_path(out) as tmp:  # a unique name in the same folder
+        rec.save(tmp, default_blueprint=blueprint)
+        rec.flush()
+        rec.disconnect()
     return out
 
 

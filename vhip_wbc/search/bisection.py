@@ -41,6 +41,12 @@ from vhip_wbc.exceptions import SearchInputError
 #: is not split once more because of rounding (m/s).
 _WIDTH_EPS = 1e-12
 
+#: Bracket limits (m/s) and why: a trial's impulse above 10 m/s (the whole robot at
+#: 36 km/h) is rejected by scenario validation anyway, and a resolution below 1e-4 m/s
+#: (0.013 N s on 127.3 kg) is far below what a simulated trial resolves.
+MAX_IMPULSE_LIMIT = 10.0
+RESOLUTION_RANGE = (1e-4, 1.0)
+
 
 def impulse_key(normalized_impulse: float) -> float:
     """The impulse rounded to 1e-12 m/s: how trials are matched across runs."""
@@ -60,15 +66,29 @@ class Bracket:
 
     def __post_init__(self) -> None:
         def finite(name: str, value: float) -> None:
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not math.isfinite(value):
                 raise SearchInputError(f"expected a finite number, got {value!r}", field=name)
 
         for name in ("resolution", "min_normalized_impulse", "max_normalized_impulse",
                      "cap_normalized_impulse"):
             finite(name, getattr(self, name))
+        lo_res, hi_res = RESOLUTION_RANGE
         if self.resolution <= 0:
             raise SearchInputError(f"must be > 0 m/s, got {self.resolution:g}",
                                    field="resolution")
+        if not lo_res <= self.resolution <= hi_res:
+            raise SearchInputError(
+                f"expected a number in [{lo_res:g}, {hi_res:g}] m/s (below 1e-4 m/s = "
+                f"0.013 N s on 127.3 kg a simulated trial cannot tell the difference), got "
+                f"{self.resolution:g}", field="resolution")
+        for name, option in (("max_normalized_impulse", "max_impulse"),
+                             ("cap_normalized_impulse", "impulse_cap")):
+            if getattr(self, name) > MAX_IMPULSE_LIMIT:
+                raise SearchInputError(
+                    f"expected at most {MAX_IMPULSE_LIMIT:g} m/s (10 m/s sets the whole robot "
+                    f"moving at 36 km/h, far beyond any recoverable push; thesis: 0.27-0.5 "
+                    f"m/s), got {getattr(self, name):g}", field=option)
         if self.min_normalized_impulse < 0:
             raise SearchInputError(f"must be >= 0 m/s, got {self.min_normalized_impulse:g}",
                                    field="min_impulse")
@@ -101,13 +121,25 @@ class Bracket:
 
     @classmethod
     def from_dict(cls, data: dict) -> Bracket:
+        """From a stored description (search.json, a baseline); strictly typed: a string
+        where a number belongs is an error, not converted."""
+        if not isinstance(data, dict):
+            raise SearchInputError(f"expected an object, got {data!r}", field="bracket")
+        if not isinstance(data.get("verify_lower", False), bool):
+            raise SearchInputError("expected true or false", field="bracket.verify_lower")
+        if "resolution" not in data:
+            raise SearchInputError("missing", field="bracket.resolution")
+        rechecks = data.get("rechecks", 2)
+        if isinstance(rechecks, bool) or not isinstance(rechecks, int):
+            raise SearchInputError(f"expected an integer, got {rechecks!r}",
+                                   field="bracket.rechecks")
         return cls(
-            resolution=float(data["resolution"]),
-            min_normalized_impulse=float(data.get("min_normalized_impulse", 0.0)),
-            max_normalized_impulse=float(data.get("max_normalized_impulse", 1.0)),
-            cap_normalized_impulse=float(data.get("cap_normalized_impulse", 4.0)),
-            verify_lower=bool(data.get("verify_lower", False)),
-            rechecks=int(data.get("rechecks", 2)),
+            resolution=data["resolution"],
+            min_normalized_impulse=data.get("min_normalized_impulse", 0.0),
+            max_normalized_impulse=data.get("max_normalized_impulse", 1.0),
+            cap_normalized_impulse=data.get("cap_normalized_impulse", 4.0),
+            verify_lower=data.get("verify_lower", False),
+            rechecks=rechecks,
         )
 
 

@@ -126,7 +126,16 @@ class LocalPoolExecutor(Executor):
         return out
 
     def close(self, *, cancel: bool = False) -> None:
-        self._pool.shutdown(wait=not cancel, cancel_futures=cancel)
+        if cancel:  # interrupted (Ctrl-C, SIGTERM): stop running trials too, orphan nothing
+            processes = list(getattr(self._pool, "_processes", {}).values())
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            for proc in processes:
+                if proc.is_alive():
+                    proc.terminate()
+            for proc in processes:
+                proc.join(timeout=5.0)
+            return
+        self._pool.shutdown(wait=True)
 
 
 class RayExecutor(Executor):

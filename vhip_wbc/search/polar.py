@@ -45,8 +45,11 @@ def plot_polar(records: list[dict], path: Path, *, title: str = "") -> Path:
     ax.legend(loc="lower right", bbox_to_anchor=(1.12, -0.08), fontsize=8)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    tmp.replace(path)
+    from vhip_wbc.outputs import temp_path
+
+    try:
+        with temp_path(path) as tmp:  # a unique name in the same folder
+            fig.savefig(tmp, dpi=120, format="png")
+    finally:
+        plt.close(fig)
     return path

@@ -20,10 +20,21 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from vhip_wbc.outputs import remove_empty_dirs
+from vhip_wbc.outputs import write_atomic as _write_atomic
 from vhip_wbc.search.bisection import Bisection, BisectionOutcome, impulse_key
 from vhip_wbc.search.executors import Executor, TrialTask
 from vhip_wbc.search.spec import SearchSpec, trial_mapping
-from vhip_wbc.search.store import TrialRecord, TrialStore, index_records, read_records, trial_key
+from vhip_wbc.search.store import (
+    TrialRecord,
+    TrialStore,
+    index_records,
+    read_records,
+    relative_log_path,
+    resolve_log_path,
+    store_fingerprint,
+    trial_key,
+)
 
 TRIALS_FILE = "trials.jsonl"
 SPEC_FILE = "search.json"
@@ -32,14 +43,8 @@ Pair = tuple[float, str]
 
 
 def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file, fsync and rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    """Write ``text`` to ``path`` via a unique temporary file, fsync and rename."""
+    _write_atomic(path, text)
 
 
 def pair_slug(direction_deg: float, controller: str) -> str:
@@ -159,6 +164,8 @@ def run_search(
     """
     started = time.monotonic()
     progress = progress or Progress(False)
+    fingerprint = store_fingerprint(spec.scenario_digest, spec.trial_fn)
+    work_dir = out_dir.absolute()  # trials write here (workers may run elsewhere: Ray)
     previous = index_records(load_previous(out_dir))
     pairs = [(d, c) for d in spec.directions_deg for c in spec.controllers]
     states = {p: _PairState(p, Bisection(spec.bracket)) for p in pairs}
@@ -205,9 +212,9 @@ def run_search(
     def accept(state: _PairState, record: TrialRecord) -> None:
         impulse = impulse_key(record.normalized_impulse)
         state.records[impulse] = record
-        mcap = record.result.get("mcap")
-        if mcap:
-            state.logs[impulse] = Path(mcap)
+        log = resolve_log_path(record.result.get("mcap"), out_dir)
+        if log is not None:  # only ever a file inside out_dir (see store.resolve_log_path)
+            state.logs[impulse] = log
         state.bisection.record(impulse, record.recovered)
         tidy(state)
 
@@ -240,7 +247,7 @@ def run_search(
                     if impulse in state.in_flight:
                         continue
                     d, c = pair
-                    trial_dir = out_dir / "trials" / pair_slug(d, c) / f"i{impulse:.6f}"
+                    trial_dir = work_dir / "trials" / pair_slug(d, c) / f"i{impulse:.6f}"
                     task = TrialTask(
                         trial_fn=spec.trial_fn,
                         mapping=trial_mapping(base_mapping, d, c, impulse),
@@ -257,9 +264,13 @@ def run_search(
                 in_flight -= 1
                 state = states[pair]
                 state.in_flight.discard(impulse)
+                result = dict(result)
+                if "mcap" in result:  # stored relative to out_dir: the folder can move
+                    result["mcap"] = relative_log_path(result["mcap"], out_dir)
                 record = TrialRecord(direction_deg=pair[0], controller=pair[1],
                                      normalized_impulse=impulse,
-                                     recovered=bool(result["recovered"]), result=result)
+                                     recovered=bool(result["recovered"]), result=result,
+                                     fingerprint=fingerprint)
                 store.append(record)  # durable before the bisection moves on
                 run += 1
                 if on_trial is not None:
@@ -276,6 +287,7 @@ def run_search(
     for pair in pairs:
         state = states[pair]
         results.append(_pair_result(state, finish_logs(state)))
+    remove_empty_dirs(out_dir / "trials")  # per-pair folders are empty once logs moved
     progress.update(run, reused, 0, len(pairs), len(pairs), final=True)
     return SearchReport(spec=spec, pairs=tuple(results), trials_run=run, trials_reused=reused,
                         wall_s=time.monotonic() - started)

@@ -1,5 +1,9 @@
 """A search from validated inputs to files: everything is checked before ``--out`` is
-touched, then the search runs and its outputs are written (atomically, each file)."""
+touched, then the search runs and its outputs are written (atomically, each file).
+
+:func:`execute` holds ``--out``'s :class:`~vhip_wbc.outputs.FolderLock` from before its
+first write to after its last, and re-checks the store under the lock (another process
+may have written between :func:`prepare` and the lock)."""
 
 from __future__ import annotations
 
@@ -9,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from vhip_wbc.exceptions import InputError, SearchInputError
+from vhip_wbc.outputs import FolderLock, check_output_dir, remove_stale_temps
 from vhip_wbc.search.bisection import Bracket
 from vhip_wbc.search.executors import EXECUTORS, make_executor, resolve_callable
 from vhip_wbc.search.polar import plot_polar
@@ -29,6 +34,7 @@ from vhip_wbc.search.runner import (
     write_atomic,
 )
 from vhip_wbc.search.spec import SearchSpec, scenario_digest, trial_mapping, trial_overrides
+from vhip_wbc.search.store import check_fingerprints, store_fingerprint
 
 OUTPUT_FILES = ("results.json", "results.csv", "gains.csv", "gains.md", "polar.png")
 
@@ -98,44 +104,52 @@ def prepare(req: SearchRequest) -> PreparedSearch:
         bracket=req.bracket,
         trial_fn=req.trial_fn,
     )
-    out = req.out_dir
-    if out.exists() and not out.is_dir():
-        raise SearchInputError("exists and is not a directory", source=str(out))
-    previous = 0
+    check_output_dir(req.out_dir)
+    previous = check_store(req.out_dir, spec, resume=req.resume)
+    return PreparedSearch(request=req, spec=spec, base_mapping=mapping,
+                          previous_trials=previous)
+
+
+def check_store(out: Path, spec: SearchSpec, *, resume: bool) -> int:
+    """What ``out`` holds may be continued by ``spec``; the number of stored trials."""
     has_search = (out / TRIALS_FILE).exists() or spec_path(out).exists()
-    if has_search and not req.resume:
+    if has_search and not resume:
         raise SearchInputError(
             "already holds a search; pass --resume to continue it or choose another --out",
             source=str(out))
-    if has_search:
-        try:
-            old = read_spec(out)
-        except (ValueError, KeyError, TypeError, InputError) as exc:
-            raise SearchInputError(f"unreadable search description ({exc})",
-                                   source=str(spec_path(out))) from None
-        if old is not None:
-            diff = old.differences(spec)
-            if diff:
-                raise SearchInputError(
-                    "cannot resume: this search differs from the one recorded there in "
-                    + ", ".join(diff), source=str(out))
-        previous = len(load_previous(out))  # raises on a corrupt record
-    return PreparedSearch(request=req, spec=spec, base_mapping=mapping,
-                          previous_trials=previous)
+    if not has_search:
+        return 0
+    try:
+        old = read_spec(out)
+    except (ValueError, KeyError, TypeError, RecursionError, InputError) as exc:
+        raise SearchInputError(f"unreadable search description ({exc})",
+                               source=str(spec_path(out))) from None
+    if old is not None:
+        diff = old.differences(spec)
+        if diff:
+            raise SearchInputError(
+                "cannot resume: this search differs from the one recorded there in "
+                + ", ".join(diff), source=str(out))
+    records = load_previous(out)  # raises on a corrupt record
+    check_fingerprints(records, store_fingerprint(spec.scenario_digest, spec.trial_fn),
+                       out / TRIALS_FILE, legacy_ok=old is not None)
+    return len(records)
 
 
 def execute(prep: PreparedSearch, *, progress: bool = True) -> tuple[SearchReport, dict]:
     """Run the prepared search and write its outputs into ``--out``."""
     req = prep.request
     out = req.out_dir
-    out.mkdir(parents=True, exist_ok=True)
-    write_atomic(spec_path(out), json.dumps(prep.spec.to_dict(), indent=2) + "\n")
-    executor = make_executor(req.executor, req.workers, req.ray_address)
-    report = run_search(prep.spec, prep.base_mapping, out, executor,
-                        source=str(req.scenario_path), boundary_logs=req.boundary_logs,
-                        progress=Progress(progress))
-    doc = results_document(report)
-    write_outputs(out, doc)
+    with FolderLock(out, what="search folder"):
+        check_store(out, prep.spec, resume=req.resume)  # again, now that it is ours
+        remove_stale_temps(out)  # left by a writer that was killed
+        write_atomic(spec_path(out), json.dumps(prep.spec.to_dict(), indent=2) + "\n")
+        executor = make_executor(req.executor, req.workers, req.ray_address)
+        report = run_search(prep.spec, prep.base_mapping, out, executor,
+                            source=str(req.scenario_path), boundary_logs=req.boundary_logs,
+                            progress=Progress(progress))
+        doc = results_document(report)
+        write_outputs(out, doc)
     return report, doc
 
 

@@ -8,8 +8,6 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
 from vhip_wbc.exceptions import SearchInputError
 from vhip_wbc.search.bisection import Bracket
 
@@ -23,13 +21,9 @@ def scenario_digest(path: Path, overrides: tuple[str, ...]) -> str:
     the raw file, not on the validated mapping, so that new defaults in the code do not
     look like a different scenario (they are what a regression check must catch).
     """
-    try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise SearchInputError(f"cannot read scenario ({exc.strerror})", source=str(path)) \
-            from None
-    except yaml.YAMLError as exc:
-        raise SearchInputError(f"not valid YAML ({exc})", source=str(path)) from None
+    from vhip_wbc.scenario import read_yaml_file
+
+    raw = read_yaml_file(path)  # size-bounded (no alias bomb reaches json.dumps below)
     text = json.dumps({"scenario": raw, "overrides": list(overrides)}, sort_keys=True,
                       default=str)
     return hashlib.sha256(text.encode()).hexdigest()

@@ -5,6 +5,14 @@ search killed at any instant loses at most the trials that were still running. T
 of a trial is keyed by ``(direction_deg, controller, normalized_impulse)``; on ``--resume``
 the bisections replay these outcomes instead of re-running them.
 
+Every record carries the search's ``fingerprint`` (:func:`store_fingerprint`: the
+scenario digest, overrides included, and the trial function): a store is only ever
+resumed by the search that made it, even without ``search.json``. Log paths in a record
+(``result.mcap``) are relative to the folder holding ``trials.jsonl``, so a search
+folder can be moved, copied or named relatively and still finds its own logs; a path
+that points outside the folder is never touched. A key already in the store is never
+appended twice (one writer per folder is enforced by :class:`vhip_wbc.outputs.FolderLock`).
+
 A kill can cut the last line short. Reading ignores such an unterminated tail, and
 :meth:`TrialStore.open_for_append` truncates it (it was never a finished trial) before
 appending, so the file stays one valid JSON object per line.
@@ -12,7 +20,9 @@ appending, so the file stays one valid JSON object per line.
 
 from __future__ import annotations
 
+import hashlib
 import json
+import math
 import os
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -24,6 +34,14 @@ from vhip_wbc.search.bisection import impulse_key
 RECORD_FORMAT = "vhip_wbc.search.trial/1"
 
 TrialKey = tuple[float, str, float]
+
+
+def store_fingerprint(scenario_digest: str, trial_fn: str) -> str:
+    """What decides a stored trial's outcome besides its key: scenario (with overrides) and
+    trial function. The bracket is not in it: a trial is the same whatever bracket asked."""
+    text = json.dumps({"scenario_digest": scenario_digest, "trial_fn": trial_fn},
+                      sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
 def trial_key(direction_deg: float, controller: str, normalized_impulse: float) -> TrialKey:
@@ -39,6 +57,7 @@ class TrialRecord:
     normalized_impulse: float
     recovered: bool
     result: dict
+    fingerprint: str | None = None  # None only in records written before it existed
 
     @property
     def key(self) -> TrialKey:
@@ -52,17 +71,62 @@ class TrialRecord:
             "normalized_impulse": self.normalized_impulse,
             "recovered": self.recovered,
             "result": self.result,
-        }, sort_keys=True, default=str)
+            "fingerprint": self.fingerprint,
+        }, sort_keys=True, default=str, allow_nan=False)
 
     @classmethod
     def from_obj(cls, obj: dict) -> TrialRecord:
+        numbers = {}
+        for name in ("direction_deg", "normalized_impulse"):
+            v = obj[name]
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ValueError(f"{name} {v!r} is not a finite number")
+            numbers[name] = float(v)
+        if not isinstance(obj["controller"], str) or not isinstance(obj["recovered"], bool):
+            raise ValueError("controller must be a string and recovered true or false")
+        result = obj.get("result") or {}
+        fingerprint = obj.get("fingerprint")
+        if not isinstance(result, dict) or not isinstance(fingerprint, str | None):
+            raise ValueError("result must be an object and fingerprint a string")
         return cls(
-            direction_deg=float(obj["direction_deg"]),
-            controller=str(obj["controller"]),
-            normalized_impulse=float(obj["normalized_impulse"]),
-            recovered=bool(obj["recovered"]),
-            result=dict(obj.get("result") or {}),
+            controller=obj["controller"],
+            recovered=obj["recovered"],
+            result=dict(result),
+            fingerprint=fingerprint,
+            **numbers,
         )
+
+
+def relative_log_path(path: str | Path | None, folder: Path) -> str | None:
+    """``path`` (a trial's log) relative to ``folder`` if it lies inside it, else None."""
+    if not path:
+        return None
+    p = Path(path)
+    if not p.is_absolute():
+        p = Path.cwd() / p
+    try:
+        return os.path.relpath(p.resolve(), folder.resolve()) if _inside(p, folder) else None
+    except ValueError:
+        return None
+
+
+def resolve_log_path(stored: str | None, folder: Path) -> Path | None:
+    """The log a record names, as a path under ``folder``; None if it would leave it
+    (an absolute path or ``..`` from an older store: never touched)."""
+    if not stored:
+        return None
+    p = Path(stored)
+    if p.is_absolute() or ".." in p.parts:
+        return None
+    return folder / p
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    try:
+        path.resolve().relative_to(folder.resolve())
+    except ValueError:
+        return False
+    return True
 
 
 def read_records(path: Path) -> list[TrialRecord]:
@@ -85,10 +149,30 @@ def read_records(path: Path) -> list[TrialRecord]:
             if obj.get("format") != RECORD_FORMAT:
                 raise ValueError(f"format {obj.get('format')!r}")
             out.append(TrialRecord.from_obj(obj))
-        except (ValueError, KeyError, TypeError, AttributeError) as exc:
+        except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as exc:
             raise SearchInputError(f"line {number} is not a trial record ({exc})",
                                    source=str(path)) from None
     return out
+
+
+def check_fingerprints(records: list[TrialRecord], fingerprint: str, path: Path, *,
+                       legacy_ok: bool) -> None:
+    """Every record was written by the search with ``fingerprint`` (SearchInputError if not).
+
+    Records without one (older stores) are accepted only when ``legacy_ok`` (the folder's
+    ``search.json`` matched this search); without it nothing says which scenario ran them.
+    """
+    for number, rec in enumerate(records, start=1):
+        if rec.fingerprint is None and legacy_ok:
+            continue
+        if rec.fingerprint != fingerprint:
+            why = ("has no scenario fingerprint and there is no search.json to vouch for it"
+                   if rec.fingerprint is None else
+                   f"was recorded for another scenario or trial function (fingerprint "
+                   f"{rec.fingerprint}, this search {fingerprint})")
+            raise SearchInputError(
+                f"cannot resume: record {number} {why}; choose another --out",
+                source=str(path))
 
 
 class TrialStore:
@@ -97,6 +181,7 @@ class TrialStore:
     def __init__(self, path: Path):
         self.path = path
         self._file = None
+        self.keys: set[TrialKey] = set()
 
     def open_for_append(self) -> None:
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -108,14 +193,20 @@ class TrialStore:
                     f.truncate(cut)
                     f.flush()
                     os.fsync(f.fileno())
+        self.keys = {r.key for r in read_records(self.path)}
         self._file = open(self.path, "a", encoding="utf-8")  # noqa: SIM115
 
-    def append(self, record: TrialRecord) -> None:
+    def append(self, record: TrialRecord) -> bool:
+        """Append ``record`` durably; False (nothing written) if its key is stored already."""
         if self._file is None:
             raise RuntimeError("store not open")
+        if record.key in self.keys:
+            return False
         self._file.write(record.to_json() + "\n")
         self._file.flush()
         os.fsync(self._file.fileno())
+        self.keys.add(record.key)
+        return True
 
     def close(self) -> None:
         if self._file is not None:
