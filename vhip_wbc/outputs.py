@@ -54,10 +54,23 @@ def check_output_dir(path: Path, *, option: str = "--out") -> None:
     base = _first_existing(p.absolute())
     if not base.is_dir():
         raise OutputPathError(f"{option} cannot be created: {base} is a file", source=str(p))
-    if not os.access(base, os.W_OK | os.X_OK):
+    if not _writable(base):
         what = "is not writable" if base == p.absolute() else f"cannot be created ({base} is " \
                "not writable)"
         raise OutputPathError(f"{option} {what}", source=str(p))
+
+
+def _writable(folder: Path) -> bool:
+    """``os.access`` and, since root passes it everywhere, a probe file (removed at once)."""
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return False
+    try:
+        fd, name = tempfile.mkstemp(prefix=".vhip_probe.", dir=folder)
+    except OSError:
+        return False
+    os.close(fd)
+    os.unlink(name)
+    return True
 
 
 def check_output_file(path: Path, *, option: str) -> None:
@@ -68,7 +81,7 @@ def check_output_file(path: Path, *, option: str) -> None:
     parent = p.absolute().parent
     if not parent.is_dir():
         raise OutputPathError(f"{option}: its folder does not exist", source=str(p))
-    if not os.access(parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
+    if not _writable(parent) or (p.exists() and not os.access(p, os.W_OK)):
         raise OutputPathError(f"{option} is not writable", source=str(p))
 
 
@@ -79,14 +92,21 @@ class FolderLock:
         self.folder = Path(folder)
         self.what = what
         self._fd: int | None = None
+        self._created: list[Path] = []  # folders acquire() made, deepest last
 
     @property
     def path(self) -> Path:
         return self.folder / LOCK_NAME
 
     def acquire(self) -> FolderLock:
+        missing = []
+        p = self.folder.absolute()
+        while not p.exists() and p != p.parent:
+            missing.append(p)
+            p = p.parent
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
+            self._created = missing[::-1]
             fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as exc:
             raise OutputPathError(f"cannot write here ({exc.strerror})",
@@ -104,16 +124,26 @@ class FolderLock:
         self._fd = fd
         return self
 
-    def release(self) -> None:
+    def release(self, *, undo: bool = False) -> None:
+        """Drop the lock; ``undo``: also remove the lock file and the folders acquire()
+        created, if nothing else was written into them (bad input found under the lock)."""
         if self._fd is not None:
+            if undo and self._created:
+                self.path.unlink(missing_ok=True)
+                for p in reversed(self._created):
+                    try:
+                        p.rmdir()
+                    except OSError:
+                        break
             os.close(self._fd)  # closing the descriptor drops the flock
             self._fd = None
 
     def __enter__(self) -> FolderLock:
         return self.acquire()
 
-    def __exit__(self, *exc: object) -> None:
-        self.release()
+    def __exit__(self, exc_type: type[BaseException] | None, *exc: object) -> None:
+        # bad input found under the lock (InputError): leave no folder behind
+        self.release(undo=exc_type is not None and issubclass(exc_type, InputError))
 
 
 def is_locked(folder: Path) -> bool:
@@ -161,7 +191,7 @@ def write_atomic(path: Path, data: str | bytes) -> None:
             os.fsync(f.fileno())
 
 
-def remove_stale_temps(folder: Path) -> list[Path]:
+def remove_stale_temps(folder: Path, *, recursive: bool = True) -> list[Path]:
     """Remove the temporary files a killed writer left under ``folder`` (recursively).
 
     Only names made by :func:`temp_path` (and the older fixed ``*.mcap.tmp`` /
@@ -171,8 +201,8 @@ def remove_stale_temps(folder: Path) -> list[Path]:
     if not folder.is_dir():
         return []
     removed = []
-    for pattern in (f"**/.*{TEMP_SUFFIX}", "**/*.mcap.tmp", "**/.*.tmp.png"):
-        for p in folder.glob(pattern):
+    for pattern in (f".*{TEMP_SUFFIX}", "*.mcap.tmp", ".*.tmp.png"):
+        for p in folder.glob(("**/" if recursive else "") + pattern):
             if p.is_file():
                 p.unlink(missing_ok=True)
                 removed.append(p)

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+
+from vhip_wbc.exceptions import InputError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -30,6 +33,9 @@ def run(args: argparse.Namespace) -> int:
     from vhip_wbc.robot.description import load_description
 
     load_description(args.robot)  # RobotError (exit 2) for an unknown robot
+    if args.repeats < 1 or not (math.isfinite(args.duration) and 0 < args.duration <= 600):
+        raise InputError("--repeats must be an integer >= 1 and --duration in (0, 600] s, got "
+                         f"{args.repeats} and {args.duration:g}")
     res = run_benchmark(args.robot, args.duration, args.repeats)
     if args.json:
         print(json.dumps(res))

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import re
 
 from vhip_wbc.exceptions import PendulumInputError
@@ -45,6 +46,23 @@ class _Formatter(argparse.HelpFormatter):
 def _flagged(exc: PendulumInputError) -> PendulumInputError:
     """The same error with library parameter names replaced by CLI flags."""
     return PendulumInputError(_NAME.sub(lambda m: _FLAGS[m.group(1)], str(exc)))
+
+
+#: |argument| limit: SI units (m, m/s, m/s²); a humanoid's are below 100, and beyond
+#: this the closed forms overflow (``--zdd 1e308`` raised OverflowError)
+_MAX_MAGNITUDE = 1e4
+_DESTS = {"z0": "--z0", "zmin": "--zmin", "zmax": "--zmax", "zbound": "--zbound",
+          "zdd": "--zdd", "xd0": "--xd0", "x0": "--x0", "g": "--g"}
+
+
+def _checked(args: argparse.Namespace) -> None:
+    """Every number argument finite and within ±1e4 (PendulumInputError, exit 2)."""
+    for dest, flag in _DESTS.items():
+        v = getattr(args, dest, None)
+        if v is not None and not (math.isfinite(v) and abs(v) <= _MAX_MAGNITUDE):
+            raise PendulumInputError(
+                f"{flag}: expected a finite number within ±{_MAX_MAGNITUDE:g} (SI units: m, "
+                f"m/s, m/s²; a humanoid's are below 100), got {v!r}")
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
@@ -138,28 +156,37 @@ def _emit(args: argparse.Namespace, result: dict[str, float], unit: str) -> int:
 def run_bounds(args: argparse.Namespace) -> int:
     from vhip_wbc.pendulum.capture import height_bounds
 
+    _checked(args)
     try:
         result = height_bounds(args.z0, args.zmin, args.zmax, args.xd0, args.g)
     except PendulumInputError as exc:
         raise _flagged(exc) from None
+    except (OverflowError, ZeroDivisionError) as exc:
+        raise PendulumInputError(f"no finite result for these arguments ({exc})") from None
     return _emit(args, result.as_dict(), "m")
 
 
 def run_bangbang(args: argparse.Namespace) -> int:
     from vhip_wbc.pendulum.bangbang import capture_position
 
+    _checked(args)
     try:
         value = capture_position(args.z0, args.zbound, args.zdd, args.xd0, args.g)
     except PendulumInputError as exc:
         raise _flagged(exc) from None
+    except (OverflowError, ZeroDivisionError) as exc:
+        raise PendulumInputError(f"no finite result for these arguments ({exc})") from None
     return _emit(args, {"capture_position": value}, "m")
 
 
 def run_velocity(args: argparse.Namespace) -> int:
     from vhip_wbc.pendulum.bangbang import capture_velocity
 
+    _checked(args)
     try:
         value = capture_velocity(args.z0, args.zbound, args.zdd, args.x0, args.g)
     except PendulumInputError as exc:
         raise _flagged(exc) from None
+    except (OverflowError, ZeroDivisionError) as exc:
+        raise PendulumInputError(f"no finite result for these arguments ({exc})") from None
     return _emit(args, {"capture_velocity": value}, "m/s")

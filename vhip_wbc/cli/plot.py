@@ -70,6 +70,9 @@ def run(args: argparse.Namespace) -> int:
         raise LogFileError("the polar plot needs --results results.json")
     if not args.window > 0:
         raise LogFileError(f"--window must be > 0 s, got {args.window}")
+    from vhip_wbc.outputs import check_output_dir
+
+    check_output_dir(args.out)  # before the logs are read and the figures drawn
     trials = plots.load_plot_trials(args.logs) if args.logs else []
     written = []
     for kind in kinds:

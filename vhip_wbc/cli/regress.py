@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
+import os
 import shutil
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from vhip_wbc.exceptions import RegressionFailure, SearchInputError
+from vhip_wbc.interrupt import report_interrupt, sigterm_as_interrupt
+from vhip_wbc.outputs import FolderLock, check_output_dir, check_output_file, is_locked
 from vhip_wbc.search.baseline import (
     baseline_document,
     compare,
@@ -17,7 +22,12 @@ from vhip_wbc.search.baseline import (
     load_baseline,
     parse_tolerance,
 )
-from vhip_wbc.search.executors import default_workers, resolve_callable
+from vhip_wbc.search.executors import (
+    DEFAULT_SCENARIO_LOADER,
+    DEFAULT_TRIAL_FN,
+    default_workers,
+    resolve_callable,
+)
 from vhip_wbc.search.runner import write_atomic
 from vhip_wbc.search.session import SearchRequest, execute, prepare
 from vhip_wbc.search.spec import robot_name, scenario_digest
@@ -66,12 +76,50 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--ray-address", default=None, metavar="ADDR",
                    help="Ray cluster to join with --executor ray")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--trial-fn", default=DEFAULT_TRIAL_FN, metavar="MODULE:FUNCTION",
+                   help="advanced: the trial function; a baseline naming another one is "
+                        "refused unless it is given here (a data file does not choose code "
+                        "to run; default %(default)s)")
+    p.add_argument("--scenario-loader", default=DEFAULT_SCENARIO_LOADER,
+                   metavar="MODULE:FUNCTION", help=argparse.SUPPRESS)
     p.set_defaults(func=run)
+
+
+def _check_code(base_value: str, given: str, field: str, option: str, src: str) -> None:
+    """The baseline may only name the code the command line names (default or explicit)."""
+    if base_value != given:
+        raise SearchInputError(
+            f"names {base_value!r}, not {given!r}; a data file does not choose code to run: "
+            f"pass {option} {base_value} on the command line if you mean it",
+            source=src, field=field)
+
+
+STALE_TEMP_S = 60.0  # an unlocked vhip_regress_* folder older than this is a killed run's
+
+
+def _temp_search_dir() -> tuple[Path, FolderLock]:
+    """A locked temporary folder; removes those killed regress runs left behind."""
+    root = Path(tempfile.gettempdir())
+    now = time.time()
+    for old in root.glob("vhip_regress_*"):
+        try:
+            stale = old.is_dir() and now - old.stat().st_mtime > STALE_TEMP_S
+        except OSError:
+            continue
+        if stale and not is_locked(old):
+            shutil.rmtree(old, ignore_errors=True)
+    tmp = Path(tempfile.mkdtemp(prefix="vhip_regress_"))
+    return tmp, FolderLock(tmp, what="temporary folder").acquire()
 
 
 def run(args: argparse.Namespace) -> int:
     base = load_baseline(args.baseline)
     src = str(args.baseline)
+    _check_code(base.spec.trial_fn, args.trial_fn, "trial_fn", "--trial-fn", src)
+    _check_code(base.scenario_loader, args.scenario_loader, "scenario_loader",
+                "--scenario-loader", src)
+    if args.update:
+        check_output_file(args.baseline, option="--update")
     tol = parse_tolerance(args.tolerance, base.spec.bracket.resolution)
     scenario = base.scenario_path
     if not scenario.is_file():
@@ -94,18 +142,20 @@ def run(args: argparse.Namespace) -> int:
             f"does not match the scenario: baseline robot {base.robot!r}, scenario robot "
             f"{robot!r}", source=src, field="robot")
 
-    tmp = None
+    tmp = tmp_lock = None
     out = args.out
-    if out is None:
-        tmp = Path(tempfile.mkdtemp(prefix="vhip_regress_"))
-        out = tmp / "search"
+    if out is not None:
+        check_output_dir(out)
     req = SearchRequest(
         scenario_path=scenario,
         overrides=base.spec.overrides,
         directions_deg=base.spec.directions_deg,
         controllers=base.spec.controllers,
         bracket=base.spec.bracket,
-        out_dir=out,
+        # without --out: checked against a path that does not exist, run in a locked
+        # temporary folder made after every check passed
+        out_dir=out if out is not None else Path(tempfile.gettempdir()) / f"vhip_regress_"
+        f"{os.getpid()}_unused",
         resume=False,
         executor=args.executor,
         workers=args.workers if args.workers is not None else default_workers(),
@@ -115,12 +165,21 @@ def run(args: argparse.Namespace) -> int:
         scenario_loader=base.scenario_loader,
         scenario_label=base.spec.scenario,
     )
+    prep = prepare(req)  # every input checked before anything is created or run
     try:
-        prep = prepare(req)
-        report, doc = execute(prep, progress=not args.quiet)
+        with sigterm_as_interrupt():
+            if out is None:
+                tmp, tmp_lock = _temp_search_dir()
+                prep = dataclasses.replace(
+                    prep, request=dataclasses.replace(req, out_dir=tmp / "search"))
+            report, doc = execute(prep, progress=not args.quiet)
+    except KeyboardInterrupt as exc:
+        return report_interrupt("regress", exc, "the baseline is unchanged")
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
+        if tmp_lock is not None:
+            tmp_lock.release()
     records = doc["results"]
 
     if args.update:

@@ -168,11 +168,22 @@ def save_baseline(path: Path, prep, records: list[dict]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from vhip_wbc.interrupt import report_interrupt, sigterm_as_interrupt
+    from vhip_wbc.outputs import check_output_file
+
     req = request_from_args(args)
-    if args.save_baseline is not None and not args.save_baseline.parent.is_dir():
-        raise SearchInputError("its folder does not exist", source=str(args.save_baseline))
+    if args.save_baseline is not None:
+        if not args.save_baseline.parent.is_dir():
+            raise SearchInputError("its folder does not exist", source=str(args.save_baseline))
+        check_output_file(args.save_baseline, option="--save-baseline")
     prep = prepare(req)
-    report, doc = execute(prep, progress=not args.quiet)
+    try:
+        with sigterm_as_interrupt():
+            report, doc = execute(prep, progress=not args.quiet)
+    except KeyboardInterrupt as exc:
+        return report_interrupt(
+            "search", exc, f"finished trials are in {req.out_dir / 'trials.jsonl'}; "
+            "continue with --resume")
     records = doc["results"]
     warn_non_monotone(records)
     if args.save_baseline is not None:

@@ -40,11 +40,28 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from vhip_wbc.scenario import load_scenario
-    from vhip_wbc.trial import run_trial
+    from contextlib import nullcontext
 
-    scenario = load_scenario(args.scenario, args.overrides)
-    result = run_trial(scenario, out_dir=args.out, log=not args.no_log).to_dict()
+    from vhip_wbc.interrupt import report_interrupt, sigterm_as_interrupt
+    from vhip_wbc.outputs import FolderLock, check_output_dir, remove_stale_temps
+    from vhip_wbc.recording.trial_log import DEFAULT_RUNS_DIR
+    from vhip_wbc.scenario import parse_scenario
+    from vhip_wbc.trial import load_scenario_mapping, run_trial
+
+    folder = args.out if args.out is not None else DEFAULT_RUNS_DIR
+    if not args.no_log:  # checked before the trial runs, not when its log is written
+        check_output_dir(folder)
+    # the scenario and its robot checked before the log folder is created or locked
+    mapping = load_scenario_mapping(args.scenario, args.overrides)
+    scenario = parse_scenario(mapping, source=str(args.scenario))
+    try:
+        with sigterm_as_interrupt(), \
+                (nullcontext() if args.no_log else FolderLock(folder, what="trial folder")):
+            if not args.no_log:
+                remove_stale_temps(folder, recursive=False)  # left by a killed writer
+            result = run_trial(scenario, out_dir=args.out, log=not args.no_log).to_dict()
+    except KeyboardInterrupt as exc:
+        return report_interrupt("trial", exc, "no log written")
     if args.json:
         print(json.dumps(result))
     else:

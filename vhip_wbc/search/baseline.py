@@ -14,6 +14,7 @@ number ``T`` means ``T`` m/s, ``"5%"`` means 5 % of the baseline value. A result
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -72,6 +73,7 @@ def load_baseline(path: Path) -> Baseline:
                  "results", "robot"):
         if name not in data:
             raise SearchInputError("missing", source=src, field=name)
+    _check_fields(data, src)
     try:
         controllers = parse_controllers(",".join(map(str, data["controllers"])),
                                         source=f"{src}: controllers")
@@ -104,6 +106,50 @@ def load_baseline(path: Path) -> Baseline:
             f"results do not cover directions x controllers (missing {missing[:4]}, "
             f"extra {extra[:4]})", source=src, field="results")
     return base
+
+
+def _number(v: object) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _check_fields(data: dict, src: str) -> None:
+    """Types and ranges of every field, before anything runs (a string where a number
+    belongs used to surface only after the whole search, in the comparison)."""
+    def bad(field: str, allowed: str, got: object) -> SearchInputError:
+        return SearchInputError(f"expected {allowed}, got {got!r}", source=src, field=field)
+
+    for name in ("scenario", "scenario_digest", "robot", "trial_fn", "scenario_loader"):
+        if name in data and (not isinstance(data[name], str) or not data[name]):
+            raise bad(name, "a non-empty string", data[name])
+    dirs = data["directions_deg"]
+    if not isinstance(dirs, list) or not dirs:
+        raise bad("directions_deg", "a non-empty list of degrees in [0, 360)", dirs)
+    for k, d in enumerate(dirs):
+        if not _number(d) or not 0 <= d < 360:
+            raise bad(f"directions_deg[{k}]", "a number of degrees in [0, 360)", d)
+    ctrls = data["controllers"]
+    if not isinstance(ctrls, list) or not ctrls or not all(isinstance(c, str) for c in ctrls):
+        raise bad("controllers", "a non-empty list of controller names", ctrls)
+    overrides = data.get("overrides", [])
+    if not isinstance(overrides, list) or not all(isinstance(o, str) for o in overrides):
+        raise bad("overrides", "a list of KEY=VALUE strings", overrides)
+    results = data["results"]
+    if not isinstance(results, list):
+        raise bad("results", "a list of records", results)
+    for k, r in enumerate(results):
+        where = f"results[{k}]"
+        if not isinstance(r, dict):
+            raise bad(where, "an object", r)
+        if "direction_deg" not in r or not _number(r["direction_deg"]):
+            raise bad(f"{where}.direction_deg", "a number of degrees",
+                      r.get("direction_deg", "nothing"))
+        if not isinstance(r.get("controller"), str):
+            raise bad(f"{where}.controller", "a controller name", r.get("controller", "nothing"))
+        i = r.get("max_normalized_impulse")
+        if i is not None and (not _number(i) or i < 0):
+            raise bad(f"{where}.max_normalized_impulse", "null or a number >= 0 (m/s)", i)
+        if "status" in r and not isinstance(r["status"], str):
+            raise bad(f"{where}.status", "a string", r["status"])
 
 
 def baseline_document(spec: SearchSpec, robot: str, scenario_loader: str,

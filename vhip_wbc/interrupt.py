@@ -1,0 +1,49 @@
+"""SIGTERM handled like Ctrl-C: the same clean-up path, then exit 143 with a message.
+
+Inside :func:`sigterm_as_interrupt` a SIGTERM raises :class:`Terminated` (a
+``KeyboardInterrupt``) in the main thread, so every ``finally``/``except BaseException``
+that already handles Ctrl-C runs: the search store is flushed and closed, the process
+pool is stopped and its workers terminated, temporary files are removed, temporary
+folders deleted. A second SIGTERM during that clean-up is ignored.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from types import FrameType
+
+EXIT_SIGTERM = 128 + signal.SIGTERM  # 143, what a shell reports for a SIGTERM death
+EXIT_SIGINT = 128 + signal.SIGINT  # 130
+
+
+class Terminated(KeyboardInterrupt):
+    """The process received SIGTERM."""
+
+
+def _raise_terminated(signum: int, frame: FrameType | None) -> None:
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # one clean-up, not a nested one
+    raise Terminated()
+
+
+@contextmanager
+def sigterm_as_interrupt() -> Iterator[None]:
+    """Within the block, SIGTERM raises :class:`Terminated` (main thread only)."""
+    try:
+        previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    except ValueError:  # not the main thread: leave the default behaviour
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def report_interrupt(command: str, exc: KeyboardInterrupt, detail: str = "") -> int:
+    """Print one line about the interruption; the exit code (143 SIGTERM, 130 Ctrl-C)."""
+    what = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
+    sys.stderr.write(f"vhip-wbc {command}: {what}{'; ' + detail if detail else ''}\n")
+    return EXIT_SIGTERM if isinstance(exc, Terminated) else EXIT_SIGINT
