@@ -581,7 +581,7 @@ class _YamlDuplicateKey(Exception):
         self.key, self.line, self.first = key, line, first
 
 
-def _check_node_graph(node: yaml.Node | None, source: str) -> None:
+def _check_node_graph(node: yaml.Node | None, source: str, field: str | None = None) -> None:
     """Depth and expanded size (aliases counted every time they are used) within limits."""
     if node is None:
         return
@@ -591,7 +591,7 @@ def _check_node_graph(node: yaml.Node | None, source: str) -> None:
         n, depth, done = stack.pop()
         if depth > MAX_YAML_DEPTH:
             raise ScenarioError(f"nested deeper than {MAX_YAML_DEPTH} levels",
-                                source=source, field=f"line {n.start_mark.line + 1}")
+                                source=source, field=_at(field, n))
         if id(n) in sizes:
             continue
         if isinstance(n, yaml.ScalarNode):
@@ -604,12 +604,16 @@ def _check_node_graph(node: yaml.Node | None, source: str) -> None:
             if total > MAX_YAML_VALUES:
                 raise ScenarioError(
                     f"expands to more than {MAX_YAML_VALUES} values (YAML aliases?); a "
-                    "scenario is a few dozen", source=source,
-                    field=f"line {n.start_mark.line + 1}")
+                    "scenario is a few dozen", source=source, field=_at(field, n))
             sizes[id(n)] = total
             continue
         stack.append((n, depth, True))
         stack.extend((c, depth + 1, False) for c in children if id(c) not in sizes)
+
+
+def _at(field: str | None, node: yaml.Node) -> str:
+    line = f"line {node.start_mark.line + 1}"
+    return f"{field}: {line}" if field else line
 
 
 def load_yaml_text(text: str, source: str, *, field: str | None = None) -> Any:
@@ -619,7 +623,7 @@ def load_yaml_text(text: str, source: str, *, field: str | None = None) -> Any:
     loader = ScenarioYamlLoader(text)
     try:
         node = loader.get_single_node()
-        _check_node_graph(node, source)
+        _check_node_graph(node, source, field)
         return None if node is None else loader.construct_document(node)
     except _YamlDuplicateKey as exc:
         raise ScenarioError(
