@@ -20,7 +20,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from vhip_wbc.outputs import remove_empty_dirs
+from vhip_wbc.outputs import remove_empty_dirs, remove_stale_temps
 from vhip_wbc.outputs import write_atomic as _write_atomic
 from vhip_wbc.search.bisection import Bisection, BisectionOutcome, impulse_key
 from vhip_wbc.search.executors import Executor, TrialTask
@@ -278,8 +278,9 @@ def run_search(
                 accept(state, record)
             progress.update(run, reused, remaining(), pairs_done(), len(pairs))
     except BaseException:
-        executor.close(cancel=True)
+        executor.close(cancel=True)  # running trials stopped (pool workers terminated)
         store.close()
+        remove_stale_temps(out_dir / "trials")  # what the stopped trials were writing
         raise
     executor.close()
     store.close()
