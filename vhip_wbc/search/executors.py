@@ -142,6 +142,8 @@ class RayExecutor(Executor):
     """Ray tasks (one CPU each); a local Ray if ``address`` is None."""
 
     def __init__(self, workers: int, address: str | None):
+        if address is None:  # Ray 2.61 reads it when ray is imported (DESIGN §8)
+            os.environ.setdefault("RAY_AUTH_MODE", "disabled")
         try:
             import ray
         except ImportError:
