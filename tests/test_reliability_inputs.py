@@ -194,6 +194,17 @@ def test_malformed_baselines_refused_before_running(baseline, tmp_path, capsys, 
     assert tree_snapshot(tmp_path) == before
 
 
+@pytest.mark.parametrize(("content", "needle"), [
+    (b"\xff\xfe\x00binary", "not UTF-8 text"),
+    (b"[" * 100000, "nested too deeply"),
+    (b'{"format": 1', "not JSON"),
+])
+def test_unreadable_baseline_files(tmp_path, capsys, content, needle):
+    path = tmp_path / "base.json"
+    path.write_bytes(content)
+    one_line_exit_2(capsys, ["regress", str(path), *REGRESS], str(path), needle)
+
+
 def test_baseline_cannot_choose_code_to_run(baseline, tmp_path, capsys):
     def others() -> dict:
         return {k: v for k, v in tree_snapshot(tmp_path).items() if k != "base.json"}

@@ -66,6 +66,12 @@ def load_baseline(path: Path) -> Baseline:
     except json.JSONDecodeError as exc:
         raise SearchInputError(f"not JSON ({exc.msg} at line {exc.lineno})", source=src) \
             from None
+    except UnicodeDecodeError as exc:
+        raise SearchInputError(f"not UTF-8 text (byte {exc.start}); expected a JSON baseline",
+                               source=src) from None
+    except RecursionError:
+        raise SearchInputError("nested too deeply; expected a JSON baseline", source=src) \
+            from None
     if not isinstance(data, dict) or data.get("format") != BASELINE_FORMAT:
         raise SearchInputError(f"not a search baseline (format must be {BASELINE_FORMAT!r})",
                                source=src, field="format")
