@@ -1,0 +1,69 @@
+"""Instructions per control tick of the trial loop, counted by valgrind's callgrind.
+
+Wall-clock benchmarks on this 2-core VM vary by up to 2x with the load of other jobs;
+instruction counts do not. This runs the same unpushed stand for two durations under
+``valgrind --tool=callgrind`` and reports (I(long) − I(short)) / (ticks(long) − ticks(short)):
+the loop's cost per 2 ms tick, imports and set-up cancelled out.
+
+    python experiments/bench_instructions.py [--robot valkyrie_scale] [--pythonpath DIR]
+
+``--pythonpath`` runs another checkout of the package (e.g. a worktree of an older commit)
+for a before/after ratio in one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+
+CHILD = """
+import sys
+from vhip_wbc.bench import bench_scenario
+from vhip_wbc.trial import run_trial
+r = run_trial(bench_scenario(sys.argv[1], float(sys.argv[2])))
+print(r.ticks)
+"""
+
+
+def instructions(robot: str, duration_s: float, pythonpath: str | None) -> tuple[int, int]:
+    env = dict(os.environ)
+    if pythonpath:
+        env["PYTHONPATH"] = pythonpath
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "cg.out")
+        proc = subprocess.run(
+            ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable, "-c", CHILD,
+             robot, str(duration_s)], capture_output=True, text=True, env=env, check=True)
+        ticks = int(proc.stdout.strip().splitlines()[-1])
+        m = re.search(r"Collected : (\d+)", proc.stderr)
+        assert m, proc.stderr[-2000:]
+        return int(m.group(1)), ticks
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--robot", default="valkyrie_scale")
+    ap.add_argument("--pythonpath", action="append", default=[None],
+                    help="another checkout to measure beside this one (repeatable)")
+    ap.add_argument("--short", type=float, default=0.2)
+    ap.add_argument("--long", type=float, default=0.6)
+    args = ap.parse_args()
+    rows = []
+    for pp in args.pythonpath:
+        i0, n0 = instructions(args.robot, args.short, pp)
+        i1, n1 = instructions(args.robot, args.long, pp)
+        rows.append({"pythonpath": pp or "installed", "instructions_per_tick": (i1 - i0) / (n1 - n0),
+                     "ticks": [n0, n1]})
+    base = rows[0]["instructions_per_tick"]
+    for r in rows:
+        r["ratio_to_first"] = r["instructions_per_tick"] / base
+    print(json.dumps(rows, indent=1))
+
+
+if __name__ == "__main__":
+    main()
