@@ -33,17 +33,19 @@ import json
 import os
 import struct
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import zstandard
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.data_stream import RecordBuilder
-from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.reader import make_reader
 from mcap.records import (
+    Attachment,
+    AttachmentIndex,
     Channel,
     Chunk,
     ChunkIndex,
@@ -59,6 +61,8 @@ from mcap.records import (
 
 from vhip_wbc import __version__
 from vhip_wbc.exceptions import LogFileError
+from vhip_wbc.recording import foxglove_scene
+from vhip_wbc.recording.geometry import GEOMETRY_ATTACHMENT, GEOMETRY_MEDIA_TYPE, RobotGeometry
 from vhip_wbc.recording.schemas import (
     FIRST_DATA_FIELD_NUMBER,
     FRAME_TRANSFORMS_SCHEMA,
@@ -76,6 +80,7 @@ from vhip_wbc.recording.schemas import (
 __all__ = [
     "BODY_POSES_TOPIC",
     "METADATA_NAME",
+    "RESERVED_TOPICS",
     "TrialLog",
     "read_trial_log",
     "trial_metadata",
@@ -89,6 +94,10 @@ FORMAT_VERSION = "1"
 FIELDS_KEY = "vhip_wbc.fields"
 WORLD_FRAME = "world"
 MCAP_MAGIC = b"\x89MCAP0\r\n"
+#: Topics the writer derives itself (Foxglove view); a TrialLog cannot use them.
+RESERVED_TOPICS = (BODY_POSES_TOPIC, *foxglove_scene.FOXGLOVE_TOPICS)
+#: Official foxglove schemas the reader accepts and skips (derived data, nothing to return).
+_DERIVED_SCHEMAS = ("foxglove.SceneUpdate", "foxglove.JointStates")
 
 
 @dataclass(frozen=True)
@@ -101,12 +110,21 @@ class TrialLog:
     body_poses: body name → (pos (N, 3) [m], quat_wxyz (N, 4)), in the world frame.
     metadata: str → str (e.g. "scenario", "robot_mjcf", "robot_mjcf_sha256",
         "vhip_wbc_version", "result").
+    attachments: name → bytes, written as MCAP attachments; the writer adds
+        :data:`~vhip_wbc.recording.geometry.GEOMETRY_ATTACHMENT` (the robot's compiled
+        geometry) when it knows the model; the reader returns every attachment.
     """
 
     time_s: np.ndarray
     channels: dict[str, dict[str, np.ndarray]]
     body_poses: dict[str, tuple[np.ndarray, np.ndarray]]
     metadata: dict[str, str]
+    attachments: dict[str, bytes] = field(default_factory=dict)
+
+    def geometry(self) -> RobotGeometry | None:
+        """The robot geometry stored with the log, or None (older logs); ValueError if corrupt."""
+        data = self.attachments.get(GEOMETRY_ATTACHMENT)
+        return None if data is None else RobotGeometry.from_bytes(data)
 
     @property
     def n_ticks(self) -> int:
@@ -156,19 +174,63 @@ def _check_log(log: TrialLog) -> np.ndarray:
         raise ValueError("time_s must be non-decreasing")
     if len(time_s) and not log.channels:
         raise ValueError("a trial log needs at least one channel (it carries time_s)")
-    if BODY_POSES_TOPIC in log.channels:
-        raise ValueError(f"topic {BODY_POSES_TOPIC!r} is reserved for the body poses")
+    for topic in RESERVED_TOPICS:
+        if topic in log.channels:
+            raise ValueError(f"topic {topic!r} is reserved (the writer derives it)")
+    for name, data in log.attachments.items():
+        if not isinstance(name, str) or not name or not isinstance(data, bytes | bytearray | memoryview):
+            raise ValueError(f"attachments must map a name to bytes, got {name!r}: {type(data).__name__}")
     for key, value in log.metadata.items():
         if not isinstance(key, str) or not isinstance(value, str):
             raise ValueError(f"metadata must map str to str, got {key!r}: {type(value).__name__}")
     return time_s
 
 
-def write_trial_log(path: Path, log: TrialLog) -> Path:
+_GEOMETRY_CACHE: dict[str, RobotGeometry | None] = {}
+
+
+def _geometry_for(log: TrialLog, model: Any | None) -> RobotGeometry | None:
+    """The robot geometry to store and draw: from ``model``, else the log's own
+    attachment, else the MJCF in the metadata compiled once per process (None if it does
+    not compile: the log is still written, without the robot's Foxglove scene)."""
+    if model is not None:
+        return RobotGeometry.from_model(model)
+    if GEOMETRY_ATTACHMENT in log.attachments:
+        return log.geometry()
+    mjcf = log.metadata.get("robot_mjcf")
+    if not mjcf:
+        return None
+    key = hashlib.sha256(mjcf.encode()).hexdigest()
+    if key not in _GEOMETRY_CACHE:
+        import mujoco
+
+        try:
+            geo: RobotGeometry | None = RobotGeometry.from_model(mujoco.MjModel.from_xml_string(mjcf))
+        except ValueError:
+            geo = None
+        _GEOMETRY_CACHE.clear()
+        _GEOMETRY_CACHE[key] = geo
+    return _GEOMETRY_CACHE[key]
+
+
+_GEOMETRY_BYTES: dict[str, bytes] = {}
+
+
+def _geometry_bytes(geo: RobotGeometry) -> bytes:
+    key = geo.digest()
+    if key not in _GEOMETRY_BYTES:
+        _GEOMETRY_BYTES.clear()
+        _GEOMETRY_BYTES[key] = geo.to_bytes()
+    return _GEOMETRY_BYTES[key]
+
+
+def write_trial_log(path: Path, log: TrialLog, *, model: Any | None = None) -> Path:
     """Write ``log`` to ``path`` atomically (temporary name, then rename) and return ``path``.
 
-    Raises ValueError for an inconsistent log (wrong row counts, bad names or dtypes);
-    nothing is left on disk then, nor on any other failure.
+    ``model`` (a ``mujoco.MjModel``, optional): the robot, for its geometry (attachment
+    and Foxglove scene) and joint addresses; without it they come from the MJCF in the
+    metadata. Raises ValueError for an inconsistent log (wrong row counts, bad names or
+    dtypes); nothing is left on disk then, nor on any other failure.
     """
     path = Path(path)
     time_s = _check_log(log)
@@ -176,7 +238,7 @@ def write_trial_log(path: Path, log: TrialLog) -> Path:
     time_ns = np.round(time_s * 1e9).astype(np.int64)
 
     # Encode everything first: an inconsistent log fails before any file exists.
-    encoded = []  # (topic, schema name, schema bytes, channel metadata, bytes, offsets)
+    encoded: list[_Encoded] = []
     used_names: set[str] = set()
     for topic, fields in log.channels.items():
         if not isinstance(topic, str) or not topic:
@@ -197,14 +259,7 @@ def write_trial_log(path: Path, log: TrialLog) -> Path:
         meta = {FIELDS_KEY: json.dumps([{"name": s.name, "dtype": s.dtype, "shape": list(s.shape)} for s in specs])}
         data, offsets = encode_channel_messages(time_s, time_ns, specs, columns)
         encoded.append(
-            (
-                topic,
-                f"{LOG_PACKAGE}.{message_name}",
-                channel_schema(message_name, specs),
-                meta,
-                data,
-                offsets,
-            )
+            _Encoded(topic, f"{LOG_PACKAGE}.{message_name}", channel_schema(message_name, specs), meta, data, offsets)
         )
 
     bodies = list(log.body_poses)
@@ -223,17 +278,19 @@ def write_trial_log(path: Path, log: TrialLog) -> Path:
             quat[:, b] = q
         data, offsets = encode_frame_transforms(time_ns, bodies, pos, quat, WORLD_FRAME)
         encoded.append(
-            (
-                BODY_POSES_TOPIC,
-                FRAME_TRANSFORMS_SCHEMA,
-                frame_transforms_schema(),
-                {"vhip_wbc.bodies": json.dumps(bodies)},
-                data,
-                offsets,
-            )
+            _Encoded(BODY_POSES_TOPIC, FRAME_TRANSFORMS_SCHEMA, frame_transforms_schema(),
+                     {"vhip_wbc.bodies": json.dumps(bodies)}, data, offsets)
         )
 
-    tmp = path.with_suffix(".mcap.tmp")
+    attachments = dict(log.attachments)
+    geo = _geometry_for(log, model)
+    if geo is not None and geo.n_geoms == 0:
+        geo = None  # nothing to draw (a test model)
+    encoded.extend(_foxglove_channels(log, geo, time_ns))
+    if geo is not None:
+        attachments[GEOMETRY_ATTACHMENT] = _geometry_bytes(geo)
+
+    tmp = _temporary_path(path)
     try:
         with open(tmp, "wb") as stream:
             _write_mcap(
@@ -251,6 +308,7 @@ def write_trial_log(path: Path, log: TrialLog) -> Path:
                         },
                     ),
                 ],
+                attachments,
             )
             stream.flush()
             os.fsync(stream.fileno())
@@ -259,6 +317,54 @@ def write_trial_log(path: Path, log: TrialLog) -> Path:
         tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+def _temporary_path(path: Path) -> Path:
+    """A new, unique temporary file next to ``path`` (same file system, for the rename)."""
+    import tempfile
+
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    return Path(name)
+
+
+@dataclass(frozen=True)
+class _Encoded:
+    """One channel ready for the bulk writer: ``data[offsets[i]:offsets[i + 1]]`` is tick
+    i's message; ``present`` (N,) bool marks the ticks that have one (None: every tick)."""
+
+    topic: str
+    schema_name: str
+    schema: bytes
+    metadata: dict[str, str]
+    data: bytes
+    offsets: np.ndarray
+    present: np.ndarray | None = None
+
+
+def _foxglove_channels(log: TrialLog, geo: RobotGeometry | None, time_ns: np.ndarray) -> list[_Encoded]:
+    """The Foxglove view (:mod:`~vhip_wbc.recording.foxglove_scene`) of whatever the log has."""
+    n = len(time_ns)
+    if n == 0:
+        return []
+    out = []
+    scene_name, scene_schema = foxglove_scene.schema("SceneUpdate")
+    if geo is not None:
+        data = foxglove_scene.robot_scene(geo, int(time_ns[0]))
+        offsets = np.full(n + 1, len(data), dtype=np.int64)
+        offsets[0] = 0
+        present = np.zeros(n, dtype=bool)
+        present[0] = True
+        out.append(_Encoded(foxglove_scene.ROBOT_SCENE_TOPIC, scene_name, scene_schema, {}, data, offsets, present))
+    balance = foxglove_scene.balance_scene(log.channels, time_ns)
+    if balance is not None:
+        out.append(_Encoded(foxglove_scene.BALANCE_SCENE_TOPIC, scene_name, scene_schema, {}, *balance))
+    if geo is not None:
+        joints = foxglove_scene.joint_states(log.channels, log.metadata, geo, time_ns)
+        if joints is not None:
+            name, schema_bytes = foxglove_scene.schema("JointStates")
+            out.append(_Encoded(foxglove_scene.JOINT_STATES_TOPIC, name, schema_bytes, {}, *joints))
+    return out
 
 
 # --------------------------------------------------------------------------------------
@@ -287,25 +393,32 @@ _MESSAGE_HEADER = np.dtype(
 _INDEX_ENTRY = np.dtype([("log", "<u8"), ("offset", "<u8")])
 
 
-def _write_mcap(stream, encoded, time_ns: np.ndarray, metadata: list[tuple[str, dict]]) -> None:
-    """Write a complete MCAP file; ``encoded`` rows are (topic, schema name, schema
-    bytes, channel metadata, message bytes, (N + 1,) offsets)."""
+def _write_mcap(stream, encoded: list[_Encoded], time_ns: np.ndarray, metadata: list[tuple[str, dict]],
+                attachments: dict[str, bytes] | None = None) -> None:
+    """Write a complete MCAP file of the ``encoded`` channels, metadata and attachments."""
     rb = RecordBuilder()
     stream.write(MCAP_MAGIC)
     Header(profile="", library=f"vhip_wbc {__version__}").write(rb)
     schemas, channels = [], []
-    for k, (topic, schema_name, schema_data, meta, _, _) in enumerate(encoded, start=1):
-        schemas.append(Schema(id=k, data=schema_data, encoding="protobuf", name=schema_name))
-        channels.append(Channel(id=k, topic=topic, message_encoding="protobuf", metadata=meta, schema_id=k))
+    schema_ids: dict[tuple[str, bytes], int] = {}
+    for k, e in enumerate(encoded, start=1):
+        sid = schema_ids.get((e.schema_name, e.schema))
+        if sid is None:  # channels of one message type share their schema record
+            sid = schema_ids[(e.schema_name, e.schema)] = len(schemas) + 1
+            schemas.append(Schema(id=sid, data=e.schema, encoding="protobuf", name=e.schema_name))
+        channels.append(Channel(id=k, topic=e.topic, message_encoding="protobuf", metadata=e.metadata, schema_id=sid))
     for record in (*schemas, *channels):
         record.write(rb)
     stream.write(rb.end())
 
     n, n_topics = len(time_ns), len(encoded)
     lengths = np.zeros((n, n_topics), dtype=np.int64)
-    for j, (*_, offsets) in enumerate(encoded):
-        lengths[:, j] = np.diff(offsets)
-    record_len = lengths + _MESSAGE_HEADER.itemsize  # whole Message record per message
+    present = np.ones((n, n_topics), dtype=bool)
+    for j, e in enumerate(encoded):
+        lengths[:, j] = np.diff(e.offsets)
+        if e.present is not None:
+            present[:, j] = e.present
+    record_len = np.where(present, lengths + _MESSAGE_HEADER.itemsize, 0)  # whole Message records
     tick_bytes = np.cumsum(record_len.sum(axis=1))
     bounds = [0]
     while bounds[-1] < n:  # ticks per chunk, ~CHUNK_SIZE_BYTES uncompressed
@@ -313,8 +426,9 @@ def _write_mcap(stream, encoded, time_ns: np.ndarray, metadata: list[tuple[str, 
         bounds.append(max(int(np.searchsorted(tick_bytes, done + CHUNK_SIZE_BYTES)), bounds[-1] + 1))
         bounds[-1] = min(bounds[-1], n)
     channel_ids = np.arange(1, n_topics + 1, dtype=np.uint16)
-    views = [memoryview(data) for *_, data, _ in encoded]
-    offs = [offsets.tolist() for *_, offsets in encoded]
+    views = [memoryview(e.data) for e in encoded]
+    offs = [e.offsets.tolist() for e in encoded]
+    sparse = [j for j, e in enumerate(encoded) if e.present is not None]
     compressor = zstandard.ZstdCompressor(level=-1)
     chunk_indexes = []
     for i0, i1 in zip(bounds[:-1], bounds[1:], strict=True):
@@ -331,10 +445,13 @@ def _write_mcap(stream, encoded, time_ns: np.ndarray, metadata: list[tuple[str, 
         pieces = []
         append = pieces.append
         k = 0
+        chunk_present = present[i0:i1]
+        dense = not any(not chunk_present[:, j].all() for j in sparse)
         for i in range(i0, i1):
-            for view, off in zip(views, offs, strict=True):
-                append(hv[k : k + size])
-                append(view[off[i] : off[i + 1]])
+            for j, (view, off) in enumerate(zip(views, offs, strict=True)):
+                if dense or chunk_present[i - i0, j]:
+                    append(hv[k : k + size])
+                    append(view[off[i] : off[i + 1]])
                 k += size
         records = b"".join(pieces)
         # Offsets of every message record inside the uncompressed chunk.
@@ -357,9 +474,12 @@ def _write_mcap(stream, encoded, time_ns: np.ndarray, metadata: list[tuple[str, 
         index_start = stream.tell()
         index_offsets, parts, pos = {}, [], index_start
         for j in range(n_topics):
-            entries = np.empty(t, dtype=_INDEX_ENTRY)
-            entries["log"] = time_ns[i0:i1]
-            entries["offset"] = starts[:, j]
+            rows = chunk_present[:, j]
+            if not rows.any():
+                continue
+            entries = np.empty(int(rows.sum()), dtype=_INDEX_ENTRY)
+            entries["log"] = time_ns[i0:i1][rows]
+            entries["offset"] = starts[rows, j]
             body = entries.tobytes()
             head = struct.pack("<BQHI", Opcode.MESSAGE_INDEX, 6 + len(body), j + 1, len(body))
             index_offsets[j + 1] = pos
@@ -380,6 +500,17 @@ def _write_mcap(stream, encoded, time_ns: np.ndarray, metadata: list[tuple[str, 
             )
         )
 
+    attachment_indexes = []
+    log_time0 = int(time_ns[0]) if n else 0
+    for name, data in (attachments or {}).items():
+        offset = stream.tell()
+        Attachment(create_time=0, log_time=log_time0, name=name, media_type=_media_type(name),
+                   data=bytes(data)).write(rb)
+        blob = rb.end()
+        stream.write(blob)
+        attachment_indexes.append(AttachmentIndex(offset=offset, length=len(blob), log_time=log_time0,
+                                                  create_time=0, data_size=len(data), name=name,
+                                                  media_type=_media_type(name)))
     metadata_indexes = []
     for name, data in metadata:
         offset = stream.tell()
@@ -391,26 +522,30 @@ def _write_mcap(stream, encoded, time_ns: np.ndarray, metadata: list[tuple[str, 
     stream.write(rb.end())
 
     summary_start = stream.tell()
+    counts = present.sum(axis=0)
     statistics = Statistics(
-        message_count=n * n_topics,
+        message_count=int(counts.sum()),
         schema_count=len(schemas),
         channel_count=len(channels),
-        attachment_count=0,
+        attachment_count=len(attachment_indexes),
         metadata_count=len(metadata),
         chunk_count=len(chunk_indexes),
         message_start_time=int(time_ns[0]) if n else 0,
         message_end_time=int(time_ns[-1]) if n else 0,
-        channel_message_counts={c.id: n for c in channels},
+        channel_message_counts={c.id: int(counts[j]) for j, c in enumerate(channels)},
     )
     groups = [
         (Opcode.SCHEMA, schemas),
         (Opcode.CHANNEL, channels),
         (Opcode.STATISTICS, [statistics]),
         (Opcode.CHUNK_INDEX, chunk_indexes),
+        (Opcode.ATTACHMENT_INDEX, attachment_indexes),
         (Opcode.METADATA_INDEX, metadata_indexes),
     ]
     offsets_records = []
     for opcode, records in groups:
+        if not records and opcode == Opcode.ATTACHMENT_INDEX:
+            continue
         group_start = rb.count
         for record in records:
             record.write(rb)
@@ -431,6 +566,12 @@ def _write_mcap(stream, encoded, time_ns: np.ndarray, metadata: list[tuple[str, 
     Footer(summary_start=summary_start, summary_offset_start=summary_offset_start, summary_crc=crc).write(rb)
     stream.write(rb.end())
     stream.write(MCAP_MAGIC)
+
+
+def _media_type(name: str) -> str:
+    if name == GEOMETRY_ATTACHMENT:
+        return GEOMETRY_MEDIA_TYPE
+    return "application/octet-stream"
 
 
 # --------------------------------------------------------------------------------------
@@ -510,16 +651,17 @@ def read_trial_log(path: Path) -> TrialLog:
             raise LogFileError("truncated MCAP file (no footer, no summary)", source=src)
         stream.seek(0)
         try:
-            reader = make_reader(stream)
+            reader = make_reader(stream, validate_crcs=True)
             summary = reader.get_summary()
-        except (McapError, EOFError, ValueError, KeyError, OSError) as exc:
-            raise LogFileError(f"truncated or corrupt MCAP file (summary unreadable: {exc})", source=src) from exc
+        except Exception as exc:  # noqa: BLE001 - any failure on corrupt bytes is a bad file
+            raise LogFileError(f"truncated or corrupt MCAP file (summary unreadable: {_why(exc)})",
+                               source=src) from None
         if summary is None:
             raise LogFileError("truncated MCAP file (no summary section)", source=src)
         try:
             records = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-        except (McapError, EOFError, ValueError, OSError) as exc:
-            raise LogFileError(f"corrupt MCAP metadata: {exc}", source=src) from exc
+        except Exception as exc:  # noqa: BLE001
+            raise LogFileError(f"corrupt MCAP metadata ({_why(exc)})", source=src) from None
         if METADATA_NAME not in records:
             raise LogFileError(f"foreign MCAP file (no {METADATA_NAME!r} metadata)", source=src)
         fmt = records.get(FORMAT_METADATA_NAME, {})
@@ -528,6 +670,8 @@ def read_trial_log(path: Path) -> TrialLog:
         classes: dict[int, type] = {}
         for cid, channel in summary.channels.items():
             schema = summary.schemas.get(channel.schema_id)
+            if schema is not None and schema.encoding == "protobuf" and schema.name in _DERIVED_SCHEMAS:
+                continue  # the Foxglove view: derived from the other channels, not read back
             if (
                 schema is None
                 or schema.encoding != "protobuf"
@@ -542,19 +686,21 @@ def read_trial_log(path: Path) -> TrialLog:
             except Exception as exc:  # malformed descriptor set: not ours
                 raise LogFileError(f"unreadable protobuf schema {schema.name!r}: {exc}", source=src) from exc
 
-        datas: dict[int, list[bytes]] = {cid: [] for cid in summary.channels}
+        datas: dict[int, list[bytes]] = {cid: [] for cid in classes}
         try:
             for _, channel, message in reader.iter_messages(log_time_order=False):
-                datas[channel.id].append(message.data)
-        except (McapError, EOFError, ValueError, OSError) as exc:
-            raise LogFileError(f"corrupt MCAP data: {exc}", source=src) from exc
+                if channel.id in datas:
+                    datas[channel.id].append(message.data)
+            attachments = {a.name: bytes(a.data) for a in reader.iter_attachments()}
+        except Exception as exc:  # noqa: BLE001 - ZstdError, OverflowError, CRC mismatch, ...
+            raise LogFileError(f"corrupt MCAP data ({_why(exc)})", source=src) from None
 
     try:
         channels: dict[str, dict[str, np.ndarray]] = {}
         body_poses: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         time_s: np.ndarray | None = None
-        for cid, channel in summary.channels.items():
-            cls = classes[cid]
+        for cid, cls in classes.items():
+            channel = summary.channels[cid]
             if channel.topic == BODY_POSES_TOPIC:
                 body_poses = _decode_body_poses(cls, datas[cid])
                 continue
@@ -580,7 +726,14 @@ def read_trial_log(path: Path) -> TrialLog:
     ticks = fmt.get("ticks")
     if ticks is not None and int(ticks) != len(time_s):
         raise LogFileError(f"expected {ticks} ticks, found {len(time_s)}", source=src)
-    return TrialLog(time_s=time_s, channels=channels, body_poses=body_poses, metadata=records[METADATA_NAME])
+    return TrialLog(time_s=time_s, channels=channels, body_poses=body_poses, metadata=records[METADATA_NAME],
+                    attachments=attachments)
+
+
+def _why(exc: BaseException) -> str:
+    """One line naming a low-level failure, e.g. ``ZstdError: could not decompress``."""
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 def _decode_body_poses(cls: type, datas: list[bytes]) -> dict[str, tuple[np.ndarray, np.ndarray]]:

@@ -44,11 +44,17 @@ __all__ = [
     "LOG_PACKAGE",
     "FieldSpec",
     "RowBytes",
+    "SceneArrow",
+    "SceneLine",
+    "SceneSpheres",
     "channel_schema",
     "encode_channel_messages",
     "encode_frame_transforms",
+    "encode_joint_states",
+    "encode_scene_updates",
     "frame_transforms_schema",
     "message_name_for_topic",
+    "official_schema",
 ]
 
 LOG_PACKAGE = "vhip_wbc.log"
@@ -146,52 +152,38 @@ def channel_schema(message_name: str, specs: list[FieldSpec]) -> bytes:
     return fds.SerializeToString()
 
 
-def frame_transforms_schema() -> bytes:
-    """Serialized FileDescriptorSet of ``foxglove.FrameTransforms`` and its dependencies."""
-    files = []
-    for name, fields in (("Vector3", "xyz"), ("Quaternion", "xyzw")):
-        fdp = descriptor_pb2.FileDescriptorProto()
-        fdp.name = f"foxglove/{name}.proto"
-        fdp.package = "foxglove"
-        fdp.syntax = "proto3"
-        msg = fdp.message_type.add()
-        msg.name = name
-        for i, c in enumerate(fields, start=1):
-            _add_field(msg, c, i, _FDP.TYPE_DOUBLE)
-        files.append(fdp)
+def official_schema(message_class: type) -> tuple[str, bytes]:
+    """(full name, serialized FileDescriptorSet) of a generated protobuf message class.
 
-    ft = descriptor_pb2.FileDescriptorProto()
-    ft.name = "foxglove/FrameTransform.proto"
-    ft.package = "foxglove"
-    ft.syntax = "proto3"
-    ft.dependency.extend(["foxglove/Quaternion.proto", "foxglove/Vector3.proto", "google/protobuf/timestamp.proto"])
-    msg = ft.message_type.add()
-    msg.name = "FrameTransform"
-    _add_field(msg, "timestamp", 1, _FDP.TYPE_MESSAGE, type_name=".google.protobuf.Timestamp")
-    _add_field(msg, "parent_frame_id", 2, _FDP.TYPE_STRING)
-    _add_field(msg, "child_frame_id", 3, _FDP.TYPE_STRING)
-    _add_field(msg, "translation", 4, _FDP.TYPE_MESSAGE, type_name=".foxglove.Vector3")
-    _add_field(msg, "rotation", 5, _FDP.TYPE_MESSAGE, type_name=".foxglove.Quaternion")
+    Used for the foxglove schemas, taken from the official ``foxglove-schemas-protobuf``
+    package: the set holds the message's file and every file it depends on, dependencies
+    first, as the MCAP protobuf profile asks.
+    """
+    seen: set[str] = set()
+    ordered: list[descriptor_pb2.FileDescriptorProto] = []
 
-    fts = descriptor_pb2.FileDescriptorProto()
-    fts.name = "foxglove/FrameTransforms.proto"
-    fts.package = "foxglove"
-    fts.syntax = "proto3"
-    fts.dependency.append("foxglove/FrameTransform.proto")
-    msg = fts.message_type.add()
-    msg.name = "FrameTransforms"
-    _add_field(
-        msg,
-        "transforms",
-        1,
-        _FDP.TYPE_MESSAGE,
-        _FDP.LABEL_REPEATED,
-        type_name=".foxglove.FrameTransform",
-    )
+    def visit(fd) -> None:
+        if fd.name in seen:
+            return
+        seen.add(fd.name)
+        for dep in fd.dependencies:
+            visit(dep)
+        proto = descriptor_pb2.FileDescriptorProto()
+        fd.CopyToProto(proto)
+        ordered.append(proto)
 
+    descriptor = message_class.DESCRIPTOR
+    visit(descriptor.file)
     fds = descriptor_pb2.FileDescriptorSet()
-    fds.file.extend([_timestamp_file(), *files, ft, fts])
-    return fds.SerializeToString()
+    fds.file.extend(ordered)
+    return descriptor.full_name, fds.SerializeToString()
+
+
+def frame_transforms_schema() -> bytes:
+    """Serialized FileDescriptorSet of ``foxglove.FrameTransforms`` (official schema)."""
+    from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
+
+    return official_schema(FrameTransforms)[1]
 
 
 # --------------------------------------------------------------------------------------
@@ -343,6 +335,41 @@ def encode_channel_messages(
     return rows.pack()
 
 
+def double_fields(values: np.ndarray, first: int = 1) -> np.ndarray:
+    """(..., k) values as the protobuf fields ``first`` .. ``first + k - 1`` of type double.
+
+    Returns (..., 9 k) uint8: per value its one-byte tag (field numbers < 16) and the
+    little-endian float64, e.g. a foxglove Vector3/Point3 (x = 1, y = 2, z = 3) or a
+    Quaternion (x, y, z, w = 1..4). Zeros are written too (valid protobuf, fixed width).
+    """
+    v = np.ascontiguousarray(values, dtype="<f8")
+    k = v.shape[-1]
+    if first + k > 16:
+        raise ValueError("double_fields: field numbers must stay below 16 (one-byte tags)")
+    out = np.empty((*v.shape, 9), dtype=np.uint8)
+    out[..., 0] = [((first + i) << 3) | WIRE_I64 for i in range(k)]
+    out[..., 1:] = v.view(np.uint8).reshape(*v.shape, 8)
+    return out.reshape(*v.shape[:-1], 9 * k)
+
+
+def wrap_field(number: int, content: np.ndarray) -> np.ndarray:
+    """Fixed-width (..., w) uint8 sub-message bytes as field ``number`` (tag, length, bytes)."""
+    head = np.frombuffer(tag_bytes(number, WIRE_LEN) + varint_bytes(content.shape[-1]), dtype=np.uint8)
+    head = np.broadcast_to(head, (*content.shape[:-1], len(head)))
+    return np.concatenate([head, content], axis=-1)
+
+
+def length_delimited(number: int, data: bytes) -> bytes:
+    """One length-delimited field (string, bytes or sub-message) of ``data``."""
+    return tag_bytes(number, WIRE_LEN) + varint_bytes(len(data)) + data
+
+
+def pose_bytes(position: np.ndarray, quat_xyzw: np.ndarray) -> np.ndarray:
+    """foxglove.Pose {position = 1 (Vector3), orientation = 2 (Quaternion)}: (..., 87) uint8."""
+    return np.concatenate([wrap_field(1, double_fields(position)), wrap_field(2, double_fields(quat_xyzw))],
+                          axis=-1)
+
+
 def encode_frame_transforms(
     time_ns: np.ndarray,
     names: list[str],
@@ -355,35 +382,177 @@ def encode_frame_transforms(
     pos_m: (N, B, 3) positions in the parent frame [m]; quat_wxyz: (N, B, 4) unit
     quaternions w, x, y, z (MuJoCo order), written as foxglove's x, y, z, w.
     """
-    n, nb = pos_m.shape[:2]
-    vec = np.empty((n, nb, 3, 9), dtype=np.uint8)
-    vec[..., 0] = [0x09, 0x11, 0x19]  # tags of fields 1..3, wire type 1
-    vec[..., 1:] = np.ascontiguousarray(pos_m, dtype="<f8").view(np.uint8).reshape(n, nb, 3, 8)
-    quat = np.empty((n, nb, 4, 9), dtype=np.uint8)
-    quat[..., 0] = [0x09, 0x11, 0x19, 0x21]
-    xyzw = np.ascontiguousarray(np.asarray(quat_wxyz, dtype="<f8")[..., [1, 2, 3, 0]])
-    quat[..., 1:] = xyzw.view(np.uint8).reshape(n, nb, 4, 8)
-
+    n = pos_m.shape[0]
+    vec = wrap_field(4, double_fields(pos_m))  # (N, B, 29)
+    quat = wrap_field(5, double_fields(np.asarray(quat_wxyz, dtype="<f8")[..., [1, 2, 3, 0]]))  # (N, B, 38)
     stamp = RowBytes(n).message(1, _timestamp_content(time_ns)).compact()
-    parent = parent_frame.encode()
-    head_vec = tag_bytes(4, WIRE_LEN) + varint_bytes(27)
-    head_quat = tag_bytes(5, WIRE_LEN) + varint_bytes(36)
+    head = length_delimited(2, parent_frame.encode())
     rows = RowBytes(n)
     for b, name in enumerate(names):
-        child = name.encode()
         transform = RowBytes(n)
-        transform.const(
-            tag_bytes(2, WIRE_LEN)
-            + varint_bytes(len(parent))
-            + parent
-            + tag_bytes(3, WIRE_LEN)
-            + varint_bytes(len(child))
-            + child
-            + head_vec
-        )
-        transform.raw(vec[:, b].reshape(n, 27))
-        transform.const(head_quat)
-        transform.raw(quat[:, b].reshape(n, 36))
+        transform.const(head + length_delimited(3, name.encode()))
+        transform.raw(vec[:, b])
+        transform.raw(quat[:, b])
         transform._pieces.extend(stamp._pieces)
         rows.message(1, transform)
+    return rows.pack()
+
+
+# --------------------------------------------------------------------------------------
+# foxglove.SceneUpdate and foxglove.JointStates, columnar
+#
+# Field numbers of the official schemas (foxglove-schemas-protobuf): SceneUpdate
+# {deletions = 1, entities = 2}; SceneEntity {timestamp = 1, frame_id = 2, id = 3,
+# lifetime = 4, frame_locked = 5, metadata = 6, arrows = 7, cubes = 8, spheres = 9,
+# cylinders = 10, lines = 11, triangles = 12, texts = 13, models = 14}; SpherePrimitive
+# {pose = 1, size = 2, color = 3}; LinePrimitive {type = 1, pose = 2, thickness = 3,
+# scale_invariant = 4, points = 5, color = 6}; ArrowPrimitive {pose = 1, shaft_length = 2,
+# shaft_diameter = 3, head_length = 4, head_diameter = 5, color = 6}; JointStates
+# {timestamp = 1, joints = 2}; JointState {name = 1, position = 2, velocity = 3,
+# acceleration = 4, effort = 5}. The tests decode every message with the official classes.
+
+ENTITY_ARROWS, ENTITY_SPHERES, ENTITY_LINES = 7, 9, 11
+_IDENTITY_XYZW = np.array([0.0, 0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class SceneSpheres:
+    """Entity ``id``: one sphere per tick at ``positions`` (N, 3), ``diameter`` [m], rgba in [0, 1]."""
+
+    id: str
+    positions: np.ndarray
+    diameter: float
+    rgba: tuple[float, float, float, float]
+
+
+@dataclass(frozen=True)
+class SceneLine:
+    """Entity ``id``: a line strip through ``points`` (N, P, 3) every tick."""
+
+    id: str
+    points: np.ndarray
+    thickness: float
+    rgba: tuple[float, float, float, float]
+
+
+@dataclass(frozen=True)
+class SceneArrow:
+    """Entity ``id``: an arrow from ``origins`` along ``vectors`` (N, 3) on the ticks where
+    ``active``; an empty entity (nothing drawn) on the others."""
+
+    id: str
+    origins: np.ndarray
+    vectors: np.ndarray
+    active: np.ndarray
+    shaft_diameter: float
+    head_length: float
+    head_diameter: float
+    rgba: tuple[float, float, float, float]
+
+
+def quat_x_to(vectors: np.ndarray) -> np.ndarray:
+    """(N, 4) x, y, z, w unit quaternions turning +x onto each of ``vectors`` (N, 3)."""
+    v = np.asarray(vectors, dtype=np.float64)
+    norm = np.linalg.norm(v, axis=1, keepdims=True)
+    d = np.divide(v, norm, out=np.tile([1.0, 0.0, 0.0], (len(v), 1)), where=norm > 0)
+    q = np.column_stack([np.zeros(len(d)), -d[:, 2], d[:, 1], 1.0 + d[:, 0]])  # x×d, 1+x·d
+    qn = np.linalg.norm(q, axis=1, keepdims=True)
+    flip = qn[:, 0] < 1e-9  # d = -x: half turn about z
+    q[flip] = [0.0, 0.0, 1.0, 0.0]
+    qn[flip] = 1.0
+    return q / qn
+
+
+class _Rows(RowBytes):
+    def optional(self, matrix: np.ndarray, present: np.ndarray) -> _Rows:
+        """Append an (N, w) piece used only on the rows where ``present``."""
+        self._pieces.append((matrix, np.where(present, matrix.shape[1], 0).astype(np.int64)))
+        return self
+
+
+def _color(rgba: tuple[float, ...]) -> bytes:
+    return bytes(double_fields(np.asarray(rgba, dtype=np.float64)).tobytes())
+
+
+def _entity_head(frame_id: str, entity_id: str) -> bytes:
+    return length_delimited(2, frame_id.encode()) + length_delimited(3, entity_id.encode())
+
+
+def encode_scene_updates(
+    time_ns: np.ndarray,
+    frame_id: str,
+    spheres: list[SceneSpheres],
+    lines: list[SceneLine],
+    arrows: list[SceneArrow],
+) -> tuple[bytes, np.ndarray]:
+    """Serialized foxglove.SceneUpdate for all N ticks: one entity per marker, in
+    ``frame_id``, each replacing the previous tick's entity of the same id."""
+    n = len(time_ns)
+    stamp = _Rows(n).message(1, _timestamp_content(time_ns)).compact()
+    identity = pose_bytes(np.zeros(3), _IDENTITY_XYZW).tobytes()
+    update = _Rows(n)
+
+    def entity(entity_id: str) -> _Rows:
+        e = _Rows(n)
+        e._pieces.extend(stamp._pieces)
+        e.const(_entity_head(frame_id, entity_id))
+        return e
+
+    for s in spheres:
+        pos = np.asarray(s.positions, dtype=np.float64).reshape(n, 3)
+        quat = np.broadcast_to(_IDENTITY_XYZW, (n, 4))
+        size = length_delimited(2, double_fields(np.full(3, float(s.diameter))).tobytes())
+        prim = np.concatenate([
+            wrap_field(1, pose_bytes(pos, quat)),
+            np.broadcast_to(np.frombuffer(size + length_delimited(3, _color(s.rgba)), dtype=np.uint8),
+                            (n, len(size) + 38)),
+        ], axis=1)
+        update.message(2, entity(s.id).raw(wrap_field(ENTITY_SPHERES, prim)))
+    for line in lines:
+        pts = np.asarray(line.points, dtype=np.float64)
+        pts = pts.reshape(n, -1, 3)
+        head = (tag_bytes(1, 0) + b"\x00" + length_delimited(2, identity)
+                + tag_bytes(3, WIRE_I64) + np.float64(line.thickness).astype("<f8").tobytes())  # LINE_STRIP
+        body = wrap_field(5, double_fields(pts)).reshape(n, -1)
+        tail = length_delimited(6, _color(line.rgba))
+        prim = _Rows(n).const(head).raw(body).const(tail)
+        update.message(2, entity(line.id).message(ENTITY_LINES, prim))
+    for a in arrows:
+        vec = np.asarray(a.vectors, dtype=np.float64).reshape(n, 3)
+        length = np.linalg.norm(vec, axis=1)
+        shaft = np.maximum(length - a.head_length, 0.0)[:, None]
+        prim = np.concatenate([
+            wrap_field(1, pose_bytes(np.asarray(a.origins, dtype=np.float64).reshape(n, 3), quat_x_to(vec))),
+            double_fields(shaft, first=2),
+            np.broadcast_to(np.frombuffer(
+                double_fields(np.array([a.shaft_diameter, a.head_length, a.head_diameter]), first=3).tobytes()
+                + length_delimited(6, _color(a.rgba)), dtype=np.uint8), (n, 27 + 38)),
+        ], axis=1)
+        update.message(2, entity(a.id).optional(wrap_field(ENTITY_ARROWS, prim),
+                                                np.asarray(a.active, dtype=bool)))
+    return update.pack()
+
+
+def encode_joint_states(
+    time_ns: np.ndarray,
+    names: list[str],
+    position: np.ndarray,
+    velocity: np.ndarray | None = None,
+    effort: np.ndarray | None = None,
+) -> tuple[bytes, np.ndarray]:
+    """Serialized foxglove.JointStates for all N ticks: one JointState per joint name with
+    its position (N, J), and velocity and effort (N, J) when given (ROS JointState)."""
+    n = len(time_ns)
+    pos = np.asarray(position, dtype=np.float64).reshape(n, len(names))
+    cols = [pos[..., None]] + ([np.asarray(velocity, dtype=np.float64).reshape(n, -1, 1)]
+                               if velocity is not None else [])
+    values = double_fields(np.concatenate(cols, axis=2), first=2)  # position = 2, velocity = 3
+    if effort is not None:
+        values = np.concatenate([values, double_fields(np.asarray(effort, dtype=np.float64).reshape(
+            n, -1, 1), first=5)], axis=2)
+    rows = _Rows(n)
+    for j, name in enumerate(names):
+        joint = _Rows(n).const(length_delimited(1, name.encode())).raw(values[:, j])
+        rows.message(2, joint)
+    rows.message(1, _timestamp_content(time_ns))
     return rows.pack()
