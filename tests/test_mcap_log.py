@@ -270,3 +270,262 @@ def test_trial_metadata_hashes_the_mjcf():
     meta = trial_metadata("a: 1\n", "<mujoco/>")
     assert meta["robot_mjcf_sha256"] == hashlib.sha256(b"<mujoco/>").hexdigest()
     assert set(meta) == {"scenario", "robot_mjcf", "robot_mjcf_sha256", "vhip_wbc_version"}
+
+
+# --------------------------------------------------------------------------------------
+# Foxglove view (official schemas) and the robot geometry attachment
+
+FOX_MJCF = """
+<mujoco model="fox">
+  <asset><mesh name="tet" vertex="0 0 0  0.1 0 0  0 0.1 0  0 0 0.1"/></asset>
+  <worldbody>
+    <geom name="floor" type="plane" size="0 0 0.05"/>
+    <body name="base" pos="0 0 1">
+      <freejoint/>
+      <geom name="torso" type="box" size="0.1 0.05 0.2" pos="0 0 0.1" euler="0 0.3 0.2"/>
+      <geom name="cap" type="capsule" size="0.03 0.1" pos="0.05 0 0" euler="0.4 0 0"/>
+      <body name="arm" pos="0 0.1 0.2" euler="0.1 0 0">
+        <joint name="shoulder" type="hinge" axis="0 1 0" damping="0.1"/>
+        <geom name="hand" type="mesh" mesh="tet" pos="0 0.05 0"/>
+        <geom name="ball" type="sphere" size="0.02" pos="0 0 -0.1"/>
+        <body name="fore" pos="0 0 -0.2">
+          <joint name="elbow" type="hinge" axis="1 0 0" damping="0.1"/>
+          <geom name="rod" type="cylinder" size="0.02 0.1" euler="0 1.2 0"/>
+          <geom name="egg" type="ellipsoid" size="0.03 0.02 0.01" pos="0 0 -0.1" rgba="0 0 1 1"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator><motor joint="shoulder"/><motor joint="elbow"/></actuator>
+</mujoco>
+"""
+TET = np.array([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.1]])
+
+
+def fox_trial(n: int = 40, seed: int = 2):
+    """A simulated log of FOX_MJCF with the balance topics, and MuJoCo's geom poses per tick."""
+    import mujoco
+
+    m = mujoco.MjModel.from_xml_string(FOX_MJCF)
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(seed)
+    qpos, qvel, ctrl = np.empty((n, m.nq)), np.empty((n, m.nv)), rng.standard_normal((n, 2))
+    xpos, xquat = np.empty((n, m.nbody, 3)), np.empty((n, m.nbody, 4))
+    gpos, gmat = np.empty((n, m.ngeom, 3)), np.empty((n, m.ngeom, 9))
+    for i in range(n):
+        d.ctrl[:] = ctrl[i]
+        mujoco.mj_step(m, d)
+        mujoco.mj_kinematics(m, d)
+        qpos[i], qvel[i] = d.qpos, d.qvel
+        xpos[i], xquat[i], gpos[i], gmat[i] = d.xpos, d.xquat, d.geom_xpos, d.geom_xmat
+    force = np.zeros((n, 3))
+    force[10:20] = [120.0, -40.0, 0.0]
+    verts = rng.standard_normal((n, 5, 2))
+    verts[:, 4] = verts[:, 0]
+    channels = {
+        "/state": {"qpos": qpos, "qvel": qvel},
+        "/torque": {"applied": ctrl},
+        "/com": {"position": xpos[:, 1] + 0.01, "velocity": rng.standard_normal((n, 3))},
+        "/icp": {"position": rng.standard_normal((n, 2)), "reference": rng.standard_normal((n, 2))},
+        "/cop": {"measured": rng.standard_normal((n, 2))},
+        "/polygon": {"vertices": verts, "n_vertices": np.full(n, 4), "margin": rng.random(n)},
+        "/contact": {"mj_forces": np.zeros((n, 8, 3)), "points": np.zeros((n, 8, 3))},
+        "/push": {"force": force, "point": xpos[:, 1] + [0.0, 0.0, 0.3]},
+    }
+    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in range(1, m.nbody)]
+    body_poses = {b: (xpos[:, k + 1].copy(), xquat[:, k + 1].copy()) for k, b in enumerate(names)}
+    meta = trial_metadata("robot: fox\n", FOX_MJCF, "{}", joint_names=json.dumps(["shoulder", "elbow"]))
+    log = TrialLog(time_s=np.arange(n) * 0.002, channels=channels, body_poses=body_poses, metadata=meta)
+    return m, log, gpos, gmat.reshape(n, -1, 3, 3)
+
+
+def _foxglove_messages(path):
+    """topic → [decoded message] with the official foxglove classes; topic → schema name."""
+    from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
+    from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
+    from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+
+    classes = {"foxglove.SceneUpdate": SceneUpdate, "foxglove.JointStates": JointStates,
+               "foxglove.FrameTransforms": FrameTransforms}
+    out: dict[str, list] = {}
+    with open(path, "rb") as f:
+        reader = make_reader(f, validate_crcs=True)
+        summary = reader.get_summary()
+        schemas = {c.topic: summary.schemas[c.schema_id] for c in summary.channels.values()}
+        for schema, channel, message in reader.iter_messages():
+            if schema.name in classes:
+                out.setdefault(channel.topic, []).append(classes[schema.name].FromString(message.data))
+    return out, schemas
+
+
+def _quat_mat(q_xyzw) -> np.ndarray:
+    import mujoco
+
+    mat = np.empty(9)
+    mujoco.mju_quat2Mat(mat, np.array([q_xyzw.w, q_xyzw.x, q_xyzw.y, q_xyzw.z]))
+    return mat.reshape(3, 3)
+
+
+def _world(tf, pose) -> tuple[np.ndarray, np.ndarray]:
+    """World position and rotation of a primitive pose in the frame of transform ``tf``."""
+    rb = _quat_mat(tf.rotation)
+    tb = np.array([tf.translation.x, tf.translation.y, tf.translation.z])
+    p = np.array([pose.position.x, pose.position.y, pose.position.z])
+    return tb + rb @ p, rb @ _quat_mat(pose.orientation)
+
+
+def test_foxglove_scene_and_joint_states_decode_with_the_official_schemas(tmp_path):
+    from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+
+    m, log, gpos, gmat = fox_trial()
+    n = log.n_ticks
+    path = write_trial_log(tmp_path / "fox.mcap", log, model=m)
+    msgs, schemas = _foxglove_messages(path)
+    assert {t: s.name for t, s in schemas.items() if s.name.startswith("foxglove.")} == {
+        "/tf": "foxglove.FrameTransforms", "/scene/robot": "foxglove.SceneUpdate",
+        "/scene/balance": "foxglove.SceneUpdate", "/joint_states": "foxglove.JointStates"}
+    # the schema is the official descriptor, byte for byte
+    fds = descriptor_pb2.FileDescriptorSet.FromString(schemas["/scene/robot"].data)
+    official = descriptor_pb2.FileDescriptorProto()
+    SceneUpdate.DESCRIPTOR.file.CopyToProto(official)
+    assert fds.file[-1] == official
+    assert len(msgs["/scene/robot"]) == 1 and len(msgs["/scene/balance"]) == n == len(msgs["/joint_states"])
+
+    # Robot: one frame-locked entity per geom in its body frame; composed with /tf of any
+    # tick, every primitive sits where MuJoCo puts the geom.
+    (scene,) = msgs["/scene/robot"]
+    by_id = {e.id: e for e in scene.entities}
+    assert len(by_id) == m.ngeom
+    import mujoco
+
+    for k in (0, 17, n - 1):
+        tfs = {tf.child_frame_id: tf for tf in msgs["/tf"][k].transforms}
+        for g in range(m.ngeom):
+            body = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, m.geom_bodyid[g])
+            gname = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g)
+            if m.geom_bodyid[g] == 0:
+                assert by_id[f"robot/world/{gname}"].frame_id == "world"
+                continue
+            e = by_id[f"robot/{body}/{gname}"]
+            assert e.frame_id == body and e.frame_locked
+            prims = [*e.cubes, *e.cylinders, *e.triangles] or [*e.spheres]
+            p, r = _world(tfs[body], prims[0].pose)
+            np.testing.assert_allclose(p, gpos[k, g], atol=1e-9)
+            np.testing.assert_allclose(r, gmat[k, g], atol=1e-9)
+        # the mesh: its world vertices are the tetrahedron of the MJCF, posed by the arm
+        hand = by_id["robot/arm/hand"].triangles[0]
+        p, r = _world(tfs["arm"], hand.pose)
+        got = np.array([[q.x, q.y, q.z] for q in hand.points]) @ r.T + p
+        arm = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "arm")
+        bq = log.body_poses["arm"][1][k]
+        bmat = np.empty(9)
+        mujoco.mju_quat2Mat(bmat, bq)
+        ref = log.body_poses["arm"][0][k] + (TET + [0, 0.05, 0]) @ bmat.reshape(3, 3).T
+        np.testing.assert_allclose(np.sort(got, axis=0), np.sort(ref, axis=0), atol=1e-6)
+        assert arm > 0
+    hand = by_id["robot/arm/hand"].triangles[0]
+    assert len(hand.indices) == 3 * m.mesh_facenum[0] and max(hand.indices) == 3
+    cap = by_id["robot/base/cap"]
+    assert len(cap.cylinders) == 1 and len(cap.spheres) == 2  # a capsule: cylinder + 2 caps
+    assert cap.cylinders[0].size.z == pytest.approx(0.2) and cap.spheres[0].size.x == pytest.approx(0.06)
+    egg = by_id["robot/fore/egg"].spheres[0]
+    assert [egg.size.x, egg.size.y, egg.size.z] == pytest.approx([0.06, 0.04, 0.02])
+    assert [egg.color.r, egg.color.g, egg.color.b, egg.color.a] == [0, 0, 1, 1]
+
+    # Balance markers every tick in the world frame.
+    ch = log.channels
+    for k in (0, 12, n - 1):
+        update = msgs["/scene/balance"][k]
+        ents = {e.id: e for e in update.entities}
+        assert set(ents) == {"com", "icp", "icp_ref", "cop_measured", "support_polygon", "pendulum", "push"}
+        assert all(e.frame_id == "world" for e in update.entities)
+        assert ents["com"].timestamp.ToNanoseconds() == round(log.time_s[k] * 1e9)
+        c = ents["com"].spheres[0].pose.position
+        assert [c.x, c.y, c.z] == list(ch["/com"]["position"][k])
+        i = ents["icp_ref"].spheres[0].pose.position
+        assert [i.x, i.y] == list(ch["/icp"]["reference"][k])
+        line = ents["support_polygon"].lines[0]
+        np.testing.assert_array_equal([[q.x, q.y] for q in line.points], ch["/polygon"]["vertices"][k])
+        arrows = ents["push"].arrows
+        if np.any(ch["/push"]["force"][k]):
+            (a,) = arrows
+            tip, r = _world_arrow(a)
+            np.testing.assert_allclose(tip, ch["/push"]["point"][k], atol=1e-12)
+            direction = ch["/push"]["force"][k] / np.linalg.norm(ch["/push"]["force"][k])
+            np.testing.assert_allclose(r[:, 0], direction, atol=1e-12)
+        else:
+            assert len(arrows) == 0
+
+    # Joint states: the ROS convention, from qpos/qvel and the applied torques.
+    for k in (0, n - 1):
+        js = msgs["/joint_states"][k]
+        assert [j.name for j in js.joints] == ["shoulder", "elbow"]
+        for c, j in enumerate(js.joints):
+            jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j.name)
+            assert j.position == ch["/state"]["qpos"][k, m.jnt_qposadr[jid]]
+            assert j.velocity == ch["/state"]["qvel"][k, m.jnt_dofadr[jid]]
+            assert j.effort == ch["/torque"]["applied"][k, c]
+
+
+def _world_arrow(a) -> tuple[np.ndarray, np.ndarray]:
+    r = _quat_mat(a.pose.orientation)
+    start = np.array([a.pose.position.x, a.pose.position.y, a.pose.position.z])
+    return start + r[:, 0] * (a.shaft_length + a.head_length), r
+
+
+def test_geometry_attachment_round_trips_and_reader_skips_the_foxglove_view(tmp_path):
+    from vhip_wbc.recording.geometry import GEOMETRY_ATTACHMENT, RobotGeometry
+
+    m, log, _, _ = fox_trial(n=30)
+    back = read_trial_log(write_trial_log(tmp_path / "fox.mcap", log, model=m))
+    assert_logs_equal(log, back)  # the derived Foxglove channels are not read back as topics
+    geo = back.geometry()
+    assert list(back.attachments) == [GEOMETRY_ATTACHMENT]
+    ref = RobotGeometry.from_model(m)
+    assert geo.digest() == ref.digest()
+    verts, faces = geo.mesh(0)
+    np.testing.assert_array_equal(verts, m.mesh_vert.reshape(-1, 3))
+    assert faces.shape == (m.mesh_facenum[0], 3)
+    # without a model the writer compiles the MJCF of the metadata: the same geometry
+    again = read_trial_log(write_trial_log(tmp_path / "fox2.mcap", log))
+    assert again.geometry().digest() == ref.digest()
+    # a corrupt attachment is a ValueError for the caller to report
+    with pytest.raises(ValueError, match="unreadable robot geometry"):
+        RobotGeometry.from_bytes(b"PK\x03\x04 not a zip")
+
+
+def _corrupt(data: bytes, how: str) -> bytes:
+    import io
+    import struct
+
+    from mcap.reader import make_reader as mr
+
+    chunk = mr(io.BytesIO(data)).get_summary().chunk_indexes[0]
+    payload = chunk.chunk_start_offset + chunk.chunk_length - chunk.compressed_size
+    out = bytearray(data)
+    if how == "zstd_header":
+        out[payload + 4 : payload + 20] = bytes(b ^ 0x5A for b in out[payload + 4 : payload + 20])
+    elif how == "payload":
+        out[payload + 300 : payload + 316] = bytes(b ^ 0x5A for b in out[payload + 300 : payload + 316])
+    elif how == "overflow":  # the chunk's uncompressed_size field
+        struct.pack_into("<Q", out, chunk.chunk_start_offset + 1 + 8 + 16, 2**63 + 5)
+    return bytes(out)
+
+
+@pytest.mark.parametrize("how, why", [("zstd_header", "ZstdError"), ("payload", "CRCValidationError"),
+                                      ("overflow", "OverflowError")])
+def test_corrupt_chunks_are_log_file_errors(tmp_path, how, why):
+    path = write_trial_log(tmp_path / "trial.mcap", make_log(n=400))
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(_corrupt(path.read_bytes(), how))
+    with pytest.raises(LogFileError, match=f"corrupt MCAP data \\({why}") as info:
+        read_trial_log(bad)
+    assert str(bad) in str(info.value) and "\n" not in str(info.value)
+
+
+def test_temporary_names_are_unique_and_a_stale_one_is_left_alone(tmp_path):
+    stale = tmp_path / "trial.mcap.tmp"
+    stale.write_bytes(b"another writer's file")
+    write_trial_log(tmp_path / "trial.mcap", make_log(n=10))
+    assert stale.read_bytes() == b"another writer's file"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["trial.mcap", "trial.mcap.tmp"]
