@@ -4,7 +4,7 @@ Alternates logged and unlogged runs of the same 4 s valkyrie_scale rear-push tri
 (vertical-motion controller, early stop off so every run simulates 4 s), and prints
 the medians and their ratio. Run it on an otherwise idle machine:
 
-    python experiments/bench_logging.py [--repeats 5]
+    python experiments/bench_logging.py [--repeats 5] [--set robot=talos]
 """
 
 from __future__ import annotations
@@ -23,8 +23,10 @@ ROOT = Path(__file__).resolve().parent.parent
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="scenario override, e.g. --set robot=talos (repeatable)")
     args = ap.parse_args()
-    sc = load_scenario(ROOT / "scenarios/valkyrie_rear_vertical.yaml", ["sim.early_stop=false"])
+    sc = load_scenario(ROOT / "scenarios/valkyrie_rear_vertical.yaml", ["sim.early_stop=false", *args.set])
     run_trial(sc)  # warm-up
     plain, logged = [], []
     with tempfile.TemporaryDirectory() as tmp:

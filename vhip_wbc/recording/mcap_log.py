@@ -13,15 +13,24 @@ File layout:
   back the exact dtype and row shape (e.g. contact forces (N, 8, 3));
 * body poses on topic :data:`BODY_POSES_TOPIC` (``/tf``) as ``foxglove.FrameTransforms``,
   one message per tick with one transform per body from ``world``;
+* the Foxglove view, derived by the writer with the official foxglove schemas
+  (:mod:`vhip_wbc.recording.foxglove_scene`): ``/scene/robot`` (SceneUpdate, once: every
+  geom, meshes included, in its body frame), ``/scene/balance`` (SceneUpdate per tick:
+  CoM, ICP, CoP, support polygon, pendulum line, push arrow) and ``/joint_states``
+  (JointStates per tick); the reader skips them (they repeat the numeric channels);
+* attachment :data:`~vhip_wbc.recording.geometry.GEOMETRY_ATTACHMENT`: the robot's
+  compiled geometry (geoms and mesh vertices/faces, ``.npz``), so the log replays on a
+  machine without the robot's files; plus any ``TrialLog.attachments``;
 * log time = publish time = sim time in ns, sequence = tick index;
 * metadata record ``vhip_wbc``: ``TrialLog.metadata`` verbatim (scenario YAML, robot
   MJCF and its SHA-256, package version, result JSON — see :func:`trial_metadata`);
   record ``vhip_wbc.format``: format version, tick count, body names;
 * chunks of ~1 MB compressed with zstd (fast level -1: the float payload hardly
-  compresses, the framing does), with message indexes and a summary section.
+  compresses, the framing does), with message indexes and a summary section; chunk CRCs
+  are checked on reading, so a corrupt chunk is a :class:`LogFileError`, never garbage.
 
-Atomicity: the file is written to ``path.with_suffix(".mcap.tmp")`` in the same folder,
-fsynced and renamed over ``path`` with :func:`os.replace`; on any exception the
+Atomicity: the file is written to a unique temporary name (``.NAME.mcap.XXXX.tmp``) in
+the same folder, fsynced and renamed over ``path`` with :func:`os.replace`; on any exception the
 temporary file is removed and an existing file at ``path`` is left untouched, so a
 crash never leaves a truncated log under the final name.
 """

@@ -19,11 +19,13 @@ Two kinds of message:
   Integers use ``sfixed64`` (8 bytes, fixed width) instead of varint ``int64``, so a
   column's bytes are the same width on every row and a whole column encodes with one
   numpy operation.
-* **Body poses**: ``foxglove.FrameTransforms`` (FrameTransforms { repeated
-  FrameTransform transforms = 1 }, FrameTransform { Timestamp timestamp = 1; string
-  parent_frame_id = 2; string child_frame_id = 3; Vector3 translation = 4; Quaternion
-  rotation = 5 }, Vector3 {x, y, z}, Quaternion {x, y, z, w}), so Foxglove and Rerun see
-  a 3D pose per body.
+* **Foxglove messages** with the *official* schemas of the ``foxglove-schemas-protobuf``
+  package (:func:`official_schema` ships each generated descriptor and its dependencies):
+  ``foxglove.FrameTransforms`` for the body poses, ``foxglove.SceneUpdate`` for the
+  robot and balance markers, ``foxglove.JointStates`` for the joints. Only the schemas
+  come from the package; the per-tick bytes are still built column-wise here
+  (:func:`encode_frame_transforms`, :func:`encode_scene_updates`,
+  :func:`encode_joint_states`), and the tests decode them with the official classes.
 
 Encoding is columnar: :class:`RowBytes` builds the serialized bytes of all N messages of
 a topic at once as a byte matrix (fixed-width pieces) plus per-row lengths for the
