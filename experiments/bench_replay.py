@@ -29,6 +29,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--controller", default="default", choices=("default", "vertical_motion"))
+    ap.add_argument("--robot", default="valkyrie_scale", help="e.g. talos (mesh geoms)")
     ap.add_argument("--write", action="store_true", help=f"write {README.relative_to(HERE.parent)}")
     args = ap.parse_args()
 
@@ -38,7 +39,7 @@ def main() -> int:
 
     import_s = time.perf_counter() - t0
     mapping = {
-        "robot": "valkyrie_scale", "motion": "standing", "controller": {"type": args.controller},
+        "robot": args.robot, "motion": "standing", "controller": {"type": args.controller},
         "duration_s": 3.0,
         "push": {"direction_deg": 0, "normalized_impulse": 0.25, "duration_s": 0.15,
                  "start_s": 1.0},

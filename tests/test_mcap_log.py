@@ -512,13 +512,13 @@ def _corrupt(data: bytes, how: str) -> bytes:
     return bytes(out)
 
 
-@pytest.mark.parametrize("how, why", [("zstd_header", "ZstdError"), ("payload", "CRCValidationError"),
+@pytest.mark.parametrize("how, why", [("zstd_header", "ZstdError"), ("payload", "CRC mismatch"),
                                       ("overflow", "OverflowError")])
 def test_corrupt_chunks_are_log_file_errors(tmp_path, how, why):
     path = write_trial_log(tmp_path / "trial.mcap", make_log(n=400))
     bad = tmp_path / "bad.mcap"
     bad.write_bytes(_corrupt(path.read_bytes(), how))
-    with pytest.raises(LogFileError, match=f"corrupt MCAP data \\({why}") as info:
+    with pytest.raises(LogFileError, match=f"corrupt MCAP data \\(.*{why}") as info:
         read_trial_log(bad)
     assert str(bad) in str(info.value) and "\n" not in str(info.value)
 
@@ -529,3 +529,32 @@ def test_temporary_names_are_unique_and_a_stale_one_is_left_alone(tmp_path):
     write_trial_log(tmp_path / "trial.mcap", make_log(n=10))
     assert stale.read_bytes() == b"another writer's file"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["trial.mcap", "trial.mcap.tmp"]
+
+
+def test_a_log_without_message_indexes_reads_through_the_generic_reader(tmp_path):
+    from mcap.writer import IndexType
+
+    m, log, _, _ = fox_trial(n=50)
+    path = write_trial_log(tmp_path / "fox.mcap", log, model=m)
+    plain = tmp_path / "plain.mcap"
+    with open(path, "rb") as f, open(plain, "wb") as out:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        w = Writer(out, index_types=IndexType.CHUNK | IndexType.ATTACHMENT | IndexType.METADATA, chunk_size=4096)
+        w.start(library="another writer")
+        for s in summary.schemas.values():
+            w.register_schema(s.name, s.encoding, s.data)  # ids come out in the same order
+        for c in summary.channels.values():
+            w.register_channel(c.topic, c.message_encoding, c.schema_id, c.metadata)
+        for _, channel, message in reader.iter_messages():
+            w.add_message(channel.id, message.log_time, message.data, message.publish_time, message.sequence)
+        for a in reader.iter_attachments():
+            w.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
+        for md in reader.iter_metadata():
+            w.add_metadata(md.name, md.metadata)
+        w.finish()
+    with open(plain, "rb") as f:
+        assert all(not c.message_index_offsets for c in make_reader(f).get_summary().chunk_indexes)
+    back = read_trial_log(plain)
+    assert_logs_equal(log, back)
+    assert back.geometry().digest() == read_trial_log(path).geometry().digest()

@@ -266,7 +266,7 @@ def test_save_onto_a_directory_or_failing_leaves_nothing(logs, tmp_path, monkeyp
     assert sorted(p.name for p in tmp_path.iterdir()) == [".replay.rrd.tmp", "out.rrd", "replay.rrd"]
 
 
-@pytest.mark.parametrize("how, why", [("zstd_header", "ZstdError"), ("payload", "CRCValidationError"),
+@pytest.mark.parametrize("how, why", [("zstd_header", "ZstdError"), ("payload", "CRC mismatch"),
                                       ("overflow", "OverflowError")])
 def test_corrupt_chunks_exit_2_for_replay_and_plot(logs, tmp_path, capsys, how, why):
     from tests.test_mcap_log import _corrupt

@@ -17,6 +17,7 @@ from __future__ import annotations
 import hashlib
 import io
 from dataclasses import dataclass, fields
+from functools import cached_property
 
 import numpy as np
 
@@ -147,8 +148,15 @@ class RobotGeometry:
                    or np.any(self.mesh_faceadr + self.mesh_facenum > len(self.mesh_face))):
             raise ValueError("robot geometry: mesh ranges exceed the vertex or face arrays")
 
+    @cached_property
+    def _digest(self) -> str:
+        return self._compute_digest()
+
     def digest(self) -> str:
         """SHA-256 over every array: a cache key for what is derived from the geometry."""
+        return self._digest
+
+    def _compute_digest(self) -> str:
         h = hashlib.sha256()
         for f in fields(self):
             a = np.ascontiguousarray(getattr(self, f.name))

@@ -695,11 +695,14 @@ def read_trial_log(path: Path) -> TrialLog:
             except Exception as exc:  # malformed descriptor set: not ours
                 raise LogFileError(f"unreadable protobuf schema {schema.name!r}: {exc}", source=src) from exc
 
-        datas: dict[int, list[bytes]] = {cid: [] for cid in classes}
         try:
-            for _, channel, message in reader.iter_messages(log_time_order=False):
-                if channel.id in datas:
-                    datas[channel.id].append(message.data)
+            datas = _indexed_messages(stream, summary, set(classes))
+            if datas is None:  # no message indexes: the generic (slower) reader
+                datas = {cid: [] for cid in classes}
+                stream.seek(0)
+                for _, channel, message in reader.iter_messages(log_time_order=False):
+                    if channel.id in datas:
+                        datas[channel.id].append(message.data)
             attachments = {a.name: bytes(a.data) for a in reader.iter_attachments()}
         except Exception as exc:  # noqa: BLE001 - ZstdError, OverflowError, CRC mismatch, ...
             raise LogFileError(f"corrupt MCAP data ({_why(exc)})", source=src) from None
@@ -737,6 +740,72 @@ def read_trial_log(path: Path) -> TrialLog:
         raise LogFileError(f"expected {ticks} ticks, found {len(time_s)}", source=src)
     return TrialLog(time_s=time_s, channels=channels, body_poses=body_poses, metadata=records[METADATA_NAME],
                     attachments=attachments)
+
+
+_MESSAGE_HEADER_BYTES = 31  # opcode, record length, channel id, sequence, log time, publish time
+
+
+def _indexed_messages(stream, summary, wanted: set[int]) -> dict[int, list[bytes]] | None:
+    """Message payloads of the ``wanted`` channels, in log-time order, read through the
+    chunk and message indexes (numpy, no per-record Python objects: ~10x faster than
+    ``iter_messages`` on a trial log, and the other channels are never parsed).
+
+    Checks each chunk's CRC and every index entry (opcode, channel, bounds); raises
+    ValueError on a mismatch. Returns None if the file has no such indexes (another
+    writer): the caller then uses the generic reader.
+    """
+    chunks = sorted(summary.chunk_indexes, key=lambda c: (c.message_start_time, c.chunk_start_offset))
+    if any(c.compression not in ("zstd", "") for c in chunks):
+        return None
+    if any(not c.message_index_offsets and c.uncompressed_size for c in chunks):
+        return None
+    out: dict[int, list[bytes]] = {cid: [] for cid in wanted}
+    decompressor = zstandard.ZstdDecompressor()
+    for c in chunks:
+        if not wanted & set(c.message_index_offsets):
+            continue
+        stream.seek(c.chunk_start_offset)
+        raw = stream.read(c.chunk_length)
+        if len(raw) < 49 or raw[0] != Opcode.CHUNK:
+            raise ValueError(f"no chunk at byte {c.chunk_start_offset}")
+        size, crc, clen = struct.unpack_from("<QII", raw, 25)
+        (dlen,) = struct.unpack_from("<Q", raw, 41 + clen)
+        data = raw[49 + clen : 49 + clen + dlen]
+        if c.compression == "zstd":
+            records = decompressor.decompress(data, max_output_size=size)
+        else:
+            records = bytes(data)
+        if len(records) != size:
+            raise ValueError(f"chunk at byte {c.chunk_start_offset}: {len(records)} bytes, expected {size}")
+        if crc and zlib.crc32(records) != crc:
+            raise ValueError(f"chunk at byte {c.chunk_start_offset}: CRC mismatch (expected {crc})")
+        block_start = c.chunk_start_offset + c.chunk_length
+        stream.seek(block_start)
+        block = stream.read(c.message_index_length)
+        buf = np.frombuffer(records, dtype=np.uint8)
+        for cid, offset in c.message_index_offsets.items():
+            if cid not in wanted:
+                continue
+            pos = offset - block_start
+            op, _, index_cid, nbytes = struct.unpack_from("<BQHI", block, pos)
+            if op != Opcode.MESSAGE_INDEX or index_cid != cid or nbytes % 16:
+                raise ValueError(f"bad message index for channel {cid}")
+            entries = np.frombuffer(block, dtype=_INDEX_ENTRY, count=nbytes // 16, offset=pos + 15)
+            starts = entries["offset"][np.argsort(entries["log"], kind="stable")].astype(np.int64)
+            if len(starts) and (starts.min() < 0 or starts.max() + _MESSAGE_HEADER_BYTES > len(records)):
+                raise ValueError(f"message index of channel {cid} points outside its chunk")
+            head = buf[starts[:, None] + np.arange(_MESSAGE_HEADER_BYTES)].copy().view(_MESSAGE_HEADER)[:, 0]
+            ends = starts + 9 + head["len"].astype(np.int64)
+            if (np.any(head["op"] != Opcode.MESSAGE) or np.any(head["channel"] != cid)
+                    or np.any(head["len"] < _MESSAGE_HEADER_BYTES - 9) or np.any(ends > len(records))):
+                raise ValueError(f"message index of channel {cid} does not match its chunk's records")
+            out[cid].extend(records[a:b] for a, b in zip((starts + _MESSAGE_HEADER_BYTES).tolist(), ends.tolist(),
+                                                           strict=True))
+    counts = summary.statistics.channel_message_counts if summary.statistics else {}
+    for cid in wanted:
+        if cid in counts and counts[cid] != len(out[cid]):
+            raise ValueError(f"channel {cid}: {len(out[cid])} messages indexed, statistics say {counts[cid]}")
+    return out
 
 
 def _why(exc: BaseException) -> str:
