@@ -31,6 +31,7 @@ import numpy as np
 
 from vhip_wbc.recording.geometry import BOX, CAPSULE, CYLINDER, ELLIPSOID, MESH, PLANE, SPHERE, RobotGeometry
 from vhip_wbc.recording.schemas import (
+    RowBytes,
     SceneArrow,
     SceneLine,
     SceneSpheres,
@@ -139,8 +140,8 @@ def push_arrow(channels: dict[str, dict[str, np.ndarray]]) -> tuple[np.ndarray, 
     return point - vec, vec, np.linalg.norm(force, axis=1) > 0.0
 
 
-def balance_scene(channels: dict[str, dict[str, np.ndarray]], time_ns: np.ndarray
-                  ) -> tuple[bytes, np.ndarray] | None:
+def balance_scene(channels: dict[str, dict[str, np.ndarray]], time_ns: np.ndarray, as_rows: bool = False
+                  ) -> tuple[bytes, np.ndarray] | RowBytes | None:
     """The per-tick balance SceneUpdates, or None if the log has none of their inputs."""
     points = marker_positions(channels)
     spheres = [SceneSpheres(name, pos, 2 * MARKERS[name][0], _rgba(MARKERS[name][1]))
@@ -159,7 +160,7 @@ def balance_scene(channels: dict[str, dict[str, np.ndarray]], time_ns: np.ndarra
         arrows.append(SceneArrow("push", origins, vectors, active, 0.03, 0.08, 0.07, _rgba(PUSH_RGB)))
     if not (spheres or lines or arrows):
         return None
-    return encode_scene_updates(time_ns, WORLD_FRAME, spheres, lines, arrows)
+    return encode_scene_updates(time_ns, WORLD_FRAME, spheres, lines, arrows, as_rows=as_rows)
 
 
 # --------------------------------------------------------------------------------------
@@ -167,7 +168,8 @@ def balance_scene(channels: dict[str, dict[str, np.ndarray]], time_ns: np.ndarra
 
 
 def joint_states(channels: dict[str, dict[str, np.ndarray]], metadata: dict[str, str],
-                 geometry: RobotGeometry, time_ns: np.ndarray) -> tuple[bytes, np.ndarray] | None:
+                 geometry: RobotGeometry, time_ns: np.ndarray, as_rows: bool = False
+                 ) -> tuple[bytes, np.ndarray] | RowBytes | None:
     """Per-tick JointStates of the actuated joints, or None without ``/state`` qpos."""
     qpos = _field(channels, "/state", "qpos")
     if qpos is None or qpos.ndim != 2:
@@ -190,7 +192,8 @@ def joint_states(channels: dict[str, dict[str, np.ndarray]], metadata: dict[str,
     applied = _field(channels, "/torque", "applied")
     effort = applied[:, cols] if applied is not None and applied.ndim == 2 and applied.shape[1] == len(names) \
         else None
-    return encode_joint_states(time_ns, [names[c] for c in cols], qpos[:, qadr], velocity, effort)
+    return encode_joint_states(time_ns, [names[c] for c in cols], qpos[:, qadr], velocity, effort,
+                               as_rows=as_rows)
 
 
 # --------------------------------------------------------------------------------------

@@ -78,6 +78,7 @@ from vhip_wbc.recording.schemas import (
     LOG_PACKAGE,
     TIME_FIELD,
     FieldSpec,
+    RowBytes,
     channel_schema,
     check_field_name,
     encode_channel_messages,
@@ -266,10 +267,9 @@ def write_trial_log(path: Path, log: TrialLog, *, model: Any | None = None) -> P
             message_name, k = f"{base}{k}", k + 1
         used_names.add(message_name)
         meta = {FIELDS_KEY: json.dumps([{"name": s.name, "dtype": s.dtype, "shape": list(s.shape)} for s in specs])}
-        data, offsets = encode_channel_messages(time_s, time_ns, specs, columns)
-        encoded.append(
-            _Encoded(topic, f"{LOG_PACKAGE}.{message_name}", channel_schema(message_name, specs), meta, data, offsets)
-        )
+        rows = encode_channel_messages(time_s, time_ns, specs, columns, as_rows=True)
+        schema = channel_schema(message_name, specs)
+        encoded.append(_Encoded(topic, f"{LOG_PACKAGE}.{message_name}", schema, meta, rows))
 
     bodies = list(log.body_poses)
     if bodies:
@@ -285,11 +285,9 @@ def write_trial_log(path: Path, log: TrialLog, *, model: Any | None = None) -> P
                 )
             pos[:, b] = p
             quat[:, b] = q
-        data, offsets = encode_frame_transforms(time_ns, bodies, pos, quat, WORLD_FRAME)
-        encoded.append(
-            _Encoded(BODY_POSES_TOPIC, FRAME_TRANSFORMS_SCHEMA, frame_transforms_schema(),
-                     {"vhip_wbc.bodies": json.dumps(bodies)}, data, offsets)
-        )
+        rows = encode_frame_transforms(time_ns, bodies, pos, quat, WORLD_FRAME, as_rows=True)
+        encoded.append(_Encoded(BODY_POSES_TOPIC, FRAME_TRANSFORMS_SCHEMA, frame_transforms_schema(),
+                                {"vhip_wbc.bodies": json.dumps(bodies)}, rows))
 
     attachments = dict(log.attachments)
     geo = _geometry_for(log, model)
@@ -339,15 +337,17 @@ def _temporary_path(path: Path) -> Path:
 
 @dataclass(frozen=True)
 class _Encoded:
-    """One channel ready for the bulk writer: ``data[offsets[i]:offsets[i + 1]]`` is tick
-    i's message; ``present`` (N,) bool marks the ticks that have one (None: every tick)."""
+    """One channel ready for the bulk writer: either ``rows``, one message per tick as
+    unpacked :class:`RowBytes`, or a few messages: ``data[offsets[i]:offsets[i + 1]]`` on
+    the ticks where ``present`` (N,) is true."""
 
     topic: str
     schema_name: str
     schema: bytes
     metadata: dict[str, str]
-    data: bytes
-    offsets: np.ndarray
+    rows: RowBytes | None = None
+    data: bytes = b""
+    offsets: np.ndarray | None = None
     present: np.ndarray | None = None
 
 
@@ -364,15 +364,16 @@ def _foxglove_channels(log: TrialLog, geo: RobotGeometry | None, time_ns: np.nda
         offsets[0] = 0
         present = np.zeros(n, dtype=bool)
         present[0] = True
-        out.append(_Encoded(foxglove_scene.ROBOT_SCENE_TOPIC, scene_name, scene_schema, {}, data, offsets, present))
-    balance = foxglove_scene.balance_scene(log.channels, time_ns)
+        out.append(_Encoded(foxglove_scene.ROBOT_SCENE_TOPIC, scene_name, scene_schema, {}, None, data, offsets,
+                            present))
+    balance = foxglove_scene.balance_scene(log.channels, time_ns, as_rows=True)
     if balance is not None:
-        out.append(_Encoded(foxglove_scene.BALANCE_SCENE_TOPIC, scene_name, scene_schema, {}, *balance))
+        out.append(_Encoded(foxglove_scene.BALANCE_SCENE_TOPIC, scene_name, scene_schema, {}, balance))
     if geo is not None:
-        joints = foxglove_scene.joint_states(log.channels, log.metadata, geo, time_ns)
+        joints = foxglove_scene.joint_states(log.channels, log.metadata, geo, time_ns, as_rows=True)
         if joints is not None:
             name, schema_bytes = foxglove_scene.schema("JointStates")
-            out.append(_Encoded(foxglove_scene.JOINT_STATES_TOPIC, name, schema_bytes, {}, *joints))
+            out.append(_Encoded(foxglove_scene.JOINT_STATES_TOPIC, name, schema_bytes, {}, joints))
     return out
 
 
@@ -421,93 +422,91 @@ def _write_mcap(stream, encoded: list[_Encoded], time_ns: np.ndarray, metadata: 
     stream.write(rb.end())
 
     n, n_topics = len(time_ns), len(encoded)
-    lengths = np.zeros((n, n_topics), dtype=np.int64)
-    present = np.ones((n, n_topics), dtype=bool)
-    for j, e in enumerate(encoded):
-        lengths[:, j] = np.diff(e.offsets)
-        if e.present is not None:
-            present[:, j] = e.present
-    record_len = np.where(present, lengths + _MESSAGE_HEADER.itemsize, 0)  # whole Message records
-    tick_bytes = np.cumsum(record_len.sum(axis=1))
-    bounds = [0]
-    while bounds[-1] < n:  # ticks per chunk, ~CHUNK_SIZE_BYTES uncompressed
-        done = tick_bytes[bounds[-1] - 1] if bounds[-1] else 0
-        bounds.append(max(int(np.searchsorted(tick_bytes, done + CHUNK_SIZE_BYTES)), bounds[-1] + 1))
-        bounds[-1] = min(bounds[-1], n)
-    channel_ids = np.arange(1, n_topics + 1, dtype=np.uint16)
-    views = [memoryview(e.data) for e in encoded]
-    offs = [e.offsets.tolist() for e in encoded]
-    sparse = [j for j, e in enumerate(encoded) if e.present is not None]
     compressor = zstandard.ZstdCompressor(level=-1)
     chunk_indexes = []
-    for i0, i1 in zip(bounds[:-1], bounds[1:], strict=True):
-        t = i1 - i0
-        header = np.empty((t, n_topics), dtype=_MESSAGE_HEADER)
-        header["op"] = Opcode.MESSAGE
-        header["len"] = lengths[i0:i1] + (_MESSAGE_HEADER.itemsize - 9)
-        header["channel"] = channel_ids
-        header["seq"] = np.arange(i0, i1)[:, None]
-        header["log"] = time_ns[i0:i1, None]
-        header["pub"] = time_ns[i0:i1, None]
-        hv = memoryview(header.tobytes())
-        size = _MESSAGE_HEADER.itemsize
-        pieces = []
-        append = pieces.append
-        k = 0
-        chunk_present = present[i0:i1]
-        dense = not any(not chunk_present[:, j].all() for j in sparse)
-        for i in range(i0, i1):
-            for j, (view, off) in enumerate(zip(views, offs, strict=True)):
-                if dense or chunk_present[i - i0, j]:
-                    append(hv[k : k + size])
-                    append(view[off[i] : off[i + 1]])
-                k += size
-        records = b"".join(pieces)
-        # Offsets of every message record inside the uncompressed chunk.
-        starts = np.zeros(t * n_topics, dtype=np.int64)
-        np.cumsum(record_len[i0:i1].ravel()[:-1], out=starts[1:])
-        starts = starts.reshape(t, n_topics)
+    present = np.ones((n, n_topics), dtype=bool)
 
+    def write_chunk(records: bytes, entries: dict[int, tuple[np.ndarray, np.ndarray]], t0: int, t1: int) -> None:
+        """One zstd chunk of ``records`` and its message indexes: channel id → (log times, offsets)."""
         compressed = compressor.compress(records)
         chunk_start = stream.tell()
-        Chunk(
-            compression="zstd",
-            data=compressed,
-            message_start_time=int(time_ns[i0]),
-            message_end_time=int(time_ns[i1 - 1]),
-            uncompressed_crc=zlib.crc32(records),
-            uncompressed_size=len(records),
-        ).write(rb)
+        Chunk(compression="zstd", data=compressed, message_start_time=t0, message_end_time=t1,
+              uncompressed_crc=zlib.crc32(records), uncompressed_size=len(records)).write(rb)
         chunk_bytes = rb.end()
         stream.write(chunk_bytes)
         index_start = stream.tell()
         index_offsets, parts, pos = {}, [], index_start
-        for j in range(n_topics):
-            rows = chunk_present[:, j]
-            if not rows.any():
-                continue
-            entries = np.empty(int(rows.sum()), dtype=_INDEX_ENTRY)
-            entries["log"] = time_ns[i0:i1][rows]
-            entries["offset"] = starts[rows, j]
-            body = entries.tobytes()
-            head = struct.pack("<BQHI", Opcode.MESSAGE_INDEX, 6 + len(body), j + 1, len(body))
-            index_offsets[j + 1] = pos
+        for cid, (log_times, starts) in entries.items():
+            index = np.empty(len(starts), dtype=_INDEX_ENTRY)
+            index["log"] = log_times
+            index["offset"] = starts
+            body = index.tobytes()
+            head = struct.pack("<BQHI", Opcode.MESSAGE_INDEX, 6 + len(body), cid, len(body))
+            index_offsets[cid] = pos
             parts += [head, body]
             pos += len(head) + len(body)
         stream.write(b"".join(parts))
-        chunk_indexes.append(
-            ChunkIndex(
-                message_start_time=int(time_ns[i0]),
-                message_end_time=int(time_ns[i1 - 1]),
-                chunk_start_offset=chunk_start,
-                chunk_length=len(chunk_bytes),
-                message_index_offsets=index_offsets,
-                message_index_length=pos - index_start,
-                compression="zstd",
-                compressed_size=len(compressed),
-                uncompressed_size=len(records),
-            )
-        )
+        chunk_indexes.append(ChunkIndex(
+            message_start_time=t0, message_end_time=t1, chunk_start_offset=chunk_start,
+            chunk_length=len(chunk_bytes), message_index_offsets=index_offsets,
+            message_index_length=pos - index_start, compression="zstd", compressed_size=len(compressed),
+            uncompressed_size=len(records)))
+
+    def header(ticks: np.ndarray, cid: int, lengths: np.ndarray) -> np.ndarray:
+        h = np.empty(len(ticks), dtype=_MESSAGE_HEADER)
+        h["op"] = Opcode.MESSAGE
+        h["len"] = lengths + (_MESSAGE_HEADER.itemsize - 9)
+        h["channel"] = cid
+        h["seq"] = ticks
+        h["log"] = time_ns[ticks]
+        h["pub"] = time_ns[ticks]
+        return h
+
+    # Channels with a few messages (the static robot scene): one chunk of their own, first.
+    sparse = [(j, e) for j, e in enumerate(encoded) if e.rows is None]
+    if sparse and n:
+        pieces, entries, offset, ticks_seen = [], {}, 0, []
+        for j, e in sparse:
+            ticks = np.flatnonzero(e.present) if e.present is not None else np.arange(n)
+            present[:, j] = False
+            present[ticks, j] = True
+            lens = np.diff(e.offsets)[ticks]
+            heads = header(ticks, j + 1, lens)
+            starts = []
+            for k, i in enumerate(ticks.tolist()):
+                starts.append(offset)
+                pieces += [heads[k : k + 1].tobytes(), e.data[e.offsets[i] : e.offsets[i + 1]]]
+                offset += _MESSAGE_HEADER.itemsize + int(lens[k])
+            entries[j + 1] = (time_ns[ticks], np.array(starts, dtype=np.int64))
+            ticks_seen.extend(ticks.tolist())
+        if ticks_seen:
+            write_chunk(b"".join(pieces), entries, int(time_ns[min(ticks_seen)]), int(time_ns[max(ticks_seen)]))
+
+    # Channels with a message every tick: chunks of whole ticks (~CHUNK_SIZE_BYTES
+    # uncompressed), each packed from the channels' RowBytes in one numpy gather, with
+    # every tick's messages in channel order.
+    dense = [(j, e) for j, e in enumerate(encoded) if e.rows is not None]
+    if dense and n:
+        record_len = np.stack([e.rows.lengths() + _MESSAGE_HEADER.itemsize for _, e in dense], axis=1)  # (N, D)
+        tick_bytes = np.cumsum(record_len.sum(axis=1))
+        bounds = [0]
+        while bounds[-1] < n:
+            done = tick_bytes[bounds[-1] - 1] if bounds[-1] else 0
+            bounds.append(max(int(np.searchsorted(tick_bytes, done + CHUNK_SIZE_BYTES)), bounds[-1] + 1))
+            bounds[-1] = min(bounds[-1], n)
+        for i0, i1 in zip(bounds[:-1], bounds[1:], strict=True):
+            ticks = np.arange(i0, i1)
+            rows = RowBytes(i1 - i0)
+            for k, (j, e) in enumerate(dense):
+                heads = header(ticks, j + 1, record_len[i0:i1, k] - _MESSAGE_HEADER.itemsize)
+                rows.raw(heads.view(np.uint8).reshape(i1 - i0, _MESSAGE_HEADER.itemsize))
+                rows._pieces.extend(e.rows.rows(i0, i1)._pieces)
+            records, _ = rows.pack()
+            starts = np.zeros(record_len[i0:i1].size, dtype=np.int64)
+            np.cumsum(record_len[i0:i1].ravel()[:-1], out=starts[1:])
+            starts = starts.reshape(i1 - i0, len(dense))
+            entries = {j + 1: (time_ns[i0:i1], starts[:, k]) for k, (j, _) in enumerate(dense)}
+            write_chunk(records, entries, int(time_ns[i0]), int(time_ns[i1 - 1]))
 
     attachment_indexes = []
     log_time0 = int(time_ns[0]) if n else 0

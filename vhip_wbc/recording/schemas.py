@@ -296,6 +296,12 @@ class RowBytes:
         self._pieces.extend(content._pieces)
         return self
 
+    def rows(self, i0: int, i1: int) -> RowBytes:
+        """The rows ``i0:i1`` (views of the pieces, no copy)."""
+        out = RowBytes(i1 - i0)
+        out._pieces = [(m[i0:i1], None if lens is None else lens[i0:i1]) for m, lens in self._pieces]
+        return out
+
     def pack(self) -> tuple[bytes, np.ndarray]:
         """All rows' bytes, concatenated, and the (N + 1,) row offsets into them."""
         if not self._pieces:
@@ -304,13 +310,15 @@ class RowBytes:
         if all(lens is None for _, lens in self._pieces):
             offsets = np.arange(self.n + 1, dtype=np.int64) * matrix.shape[1]
             return matrix.tobytes(), offsets
-        masks = [
-            np.ones(m.shape, dtype=bool) if lens is None else np.arange(m.shape[1]) < lens[:, None]
-            for m, lens in self._pieces
-        ]
-        mask = np.concatenate(masks, axis=1)
+        mask = np.ones(matrix.shape, dtype=bool)
+        col = 0
+        for m, lens in self._pieces:
+            w = m.shape[1]
+            if lens is not None:
+                mask[:, col : col + w] = np.arange(w) < lens[:, None]
+            col += w
         offsets = np.zeros(self.n + 1, dtype=np.int64)
-        np.cumsum(mask.sum(axis=1), out=offsets[1:])
+        np.cumsum(self.lengths(), out=offsets[1:])
         return matrix[mask].tobytes(), offsets
 
 
@@ -323,18 +331,20 @@ def _timestamp_content(time_ns: np.ndarray) -> RowBytes:
 
 
 def encode_channel_messages(
-    time_s: np.ndarray, time_ns: np.ndarray, specs: list[FieldSpec], columns: list[np.ndarray]
-) -> tuple[bytes, np.ndarray]:
+    time_s: np.ndarray, time_ns: np.ndarray, specs: list[FieldSpec], columns: list[np.ndarray],
+    as_rows: bool = False,
+) -> tuple[bytes, np.ndarray] | RowBytes:
     """Serialized channel messages for all N ticks: (bytes, (N + 1,) offsets).
 
-    ``columns[i]`` is the (N, width) float64 or int64 matrix of ``specs[i]``.
+    ``columns[i]`` is the (N, width) float64 or int64 matrix of ``specs[i]``. With
+    ``as_rows`` the unpacked :class:`RowBytes` (the MCAP writer packs whole chunks).
     """
     rows = RowBytes(len(time_s))
     for spec, col in zip(specs, columns, strict=True):
         rows.fixed64(spec.number, col, packed=spec.repeated)
     rows.fixed64(2, time_s.astype(np.float64)[:, None], packed=False)
     rows.message(1, _timestamp_content(time_ns))
-    return rows.pack()
+    return rows if as_rows else rows.pack()
 
 
 def double_fields(values: np.ndarray, first: int = 1) -> np.ndarray:
@@ -378,7 +388,8 @@ def encode_frame_transforms(
     pos_m: np.ndarray,
     quat_wxyz: np.ndarray,
     parent_frame: str = "world",
-) -> tuple[bytes, np.ndarray]:
+    as_rows: bool = False,
+) -> tuple[bytes, np.ndarray] | RowBytes:
     """Serialized foxglove.FrameTransforms for all N ticks, one transform per body.
 
     pos_m: (N, B, 3) positions in the parent frame [m]; quat_wxyz: (N, B, 4) unit
@@ -397,7 +408,7 @@ def encode_frame_transforms(
         transform.raw(quat[:, b])
         transform._pieces.extend(stamp._pieces)
         rows.message(1, transform)
-    return rows.pack()
+    return rows if as_rows else rows.pack()
 
 
 # --------------------------------------------------------------------------------------
@@ -486,7 +497,8 @@ def encode_scene_updates(
     spheres: list[SceneSpheres],
     lines: list[SceneLine],
     arrows: list[SceneArrow],
-) -> tuple[bytes, np.ndarray]:
+    as_rows: bool = False,
+) -> tuple[bytes, np.ndarray] | RowBytes:
     """Serialized foxglove.SceneUpdate for all N ticks: one entity per marker, in
     ``frame_id``, each replacing the previous tick's entity of the same id."""
     n = len(time_ns)
@@ -532,7 +544,7 @@ def encode_scene_updates(
         ], axis=1)
         update.message(2, entity(a.id).optional(wrap_field(ENTITY_ARROWS, prim),
                                                 np.asarray(a.active, dtype=bool)))
-    return update.pack()
+    return update if as_rows else update.pack()
 
 
 def encode_joint_states(
@@ -541,7 +553,8 @@ def encode_joint_states(
     position: np.ndarray,
     velocity: np.ndarray | None = None,
     effort: np.ndarray | None = None,
-) -> tuple[bytes, np.ndarray]:
+    as_rows: bool = False,
+) -> tuple[bytes, np.ndarray] | RowBytes:
     """Serialized foxglove.JointStates for all N ticks: one JointState per joint name with
     its position (N, J), and velocity and effort (N, J) when given (ROS JointState)."""
     n = len(time_ns)
@@ -557,4 +570,4 @@ def encode_joint_states(
         joint = _Rows(n).const(length_delimited(1, name.encode())).raw(values[:, j])
         rows.message(2, joint)
     rows.message(1, _timestamp_content(time_ns))
-    return rows.pack()
+    return rows if as_rows else rows.pack()
