@@ -749,7 +749,7 @@ def _indexed_messages(stream, summary, wanted: set[int]) -> dict[int, list[bytes
     chunk and message indexes (numpy, no per-record Python objects: ~10x faster than
     ``iter_messages`` on a trial log, and the other channels are never parsed).
 
-    Checks each chunk's CRC and every index entry (opcode, channel, bounds); raises
+    Checks every chunk's CRC and every index entry read (opcode, channel, bounds); raises
     ValueError on a mismatch. Returns None if the file has no such indexes (another
     writer): the caller then uses the generic reader.
     """
@@ -760,9 +760,7 @@ def _indexed_messages(stream, summary, wanted: set[int]) -> dict[int, list[bytes
         return None
     out: dict[int, list[bytes]] = {cid: [] for cid in wanted}
     decompressor = zstandard.ZstdDecompressor()
-    for c in chunks:
-        if not wanted & set(c.message_index_offsets):
-            continue
+    for c in chunks:  # every chunk is decompressed and CRC-checked, even one with no wanted channel
         stream.seek(c.chunk_start_offset)
         raw = stream.read(c.chunk_length)
         if len(raw) < 49 or raw[0] != Opcode.CHUNK:
