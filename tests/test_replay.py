@@ -363,3 +363,16 @@ def test_talos_meshes_replay_from_the_log_alone(talos_log, tmp_path, capsys):
     line = _one_line_error(capsys, "replay")
     assert "no robot geometry" in line and "does not compile" in line and str(old) in line
     assert not (tmp_path / "old.rrd").exists()
+
+
+def test_connect_to_no_viewer_is_one_line(logs, capsys):
+    import socket
+
+    with socket.socket() as s:  # a free local port that nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    assert main(["replay", str(logs["default"]), "--connect", f"rerun+http://127.0.0.1:{port}/proxy"]) == 2
+    line = _one_line_error(capsys, "replay")
+    assert f"no Rerun viewer reachable at 127.0.0.1:{port}" in line and "--save OUT.rrd" in line
+    assert main(["replay", str(logs["default"]), "--connect", "http//nonsense"]) == 2
+    assert "expected rerun+http://HOST:PORT/proxy" in _one_line_error(capsys, "replay")

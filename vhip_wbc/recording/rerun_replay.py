@@ -73,6 +73,7 @@ __all__ = [
     "build_blueprint",
     "build_replay",
     "check_viewer_available",
+    "check_viewer_reachable",
     "load_replay_trials",
     "save_replay",
     "show_replay",
@@ -565,11 +566,34 @@ def save_replay(paths: Sequence[Path], out: Path) -> Path:
     return out
 
 
+def check_viewer_reachable(url: str, timeout_s: float = 2.0) -> None:
+    """InputError unless something listens at the host and port of a viewer ``url``
+    (``rerun+http://HOST:PORT/proxy``), so a wrong URL fails at once in one line
+    instead of Rerun dropping the data after its connection timeout."""
+    import socket
+    from urllib.parse import urlsplit
+
+    try:
+        parts = urlsplit(url)
+        host, port = parts.hostname, parts.port or 9876
+    except ValueError as exc:
+        raise InputError(f"--connect {url}: not a URL ({exc})") from None
+    if not parts.scheme.startswith("rerun") or not host:
+        raise InputError(f"--connect {url}: expected rerun+http://HOST:PORT/proxy")
+    try:
+        socket.create_connection((host, port), timeout=timeout_s).close()
+    except OSError as exc:
+        raise InputError(f"--connect {url}: no Rerun viewer reachable at {host}:{port} "
+                         f"({exc.strerror or exc}); start `rerun` there, or {HEADLESS_HINT}") from None
+
+
 def show_replay(paths: Sequence[Path], connect: str | None = None) -> None:
     """Build the replay and open it in a Rerun viewer (spawned, detached), or send it to
     the viewer at ``connect`` (a ``rerun+http://HOST:PORT/proxy`` URL)."""
     if connect is None:
         check_viewer_available()
+    else:
+        check_viewer_reachable(connect)
     trials = load_replay_trials(paths)
     rec, blueprint = build_replay(trials, recording_id=_recording_id(trials))
     try:
