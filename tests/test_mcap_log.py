@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 
 import numpy as np
 import pytest
@@ -526,8 +527,11 @@ def test_corrupt_chunks_are_log_file_errors(tmp_path, how, why):
 def test_temporary_names_are_unique_and_a_stale_one_is_left_alone(tmp_path):
     stale = tmp_path / "trial.mcap.tmp"
     stale.write_bytes(b"another writer's file")
-    write_trial_log(tmp_path / "trial.mcap", make_log(n=10))
+    path = write_trial_log(tmp_path / "trial.mcap", make_log(n=10))
     assert stale.read_bytes() == b"another writer's file"
+    mask = os.umask(0o022)
+    os.umask(mask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~mask  # not mkstemp's 0600
     assert sorted(p.name for p in tmp_path.iterdir()) == ["trial.mcap", "trial.mcap.tmp"]
 
 

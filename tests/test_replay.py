@@ -264,6 +264,11 @@ def test_save_onto_a_directory_or_failing_leaves_nothing(logs, tmp_path, monkeyp
     monkeypatch.undo()
     assert main(["replay", str(logs["default"]), "--save", str(out)]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == [".replay.rrd.tmp", "out.rrd", "replay.rrd"]
+    import os
+
+    mask = os.umask(0o022)
+    os.umask(mask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~mask
 
 
 @pytest.mark.parametrize("how, why", [("zstd_header", "ZstdError"), ("payload", "CRC mismatch"),

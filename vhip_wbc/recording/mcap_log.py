@@ -297,7 +297,7 @@ def write_trial_log(path: Path, log: TrialLog, *, model: Any | None = None) -> P
     if geo is not None:
         attachments[GEOMETRY_ATTACHMENT] = _geometry_bytes(geo)
 
-    tmp = _temporary_path(path)
+    tmp = temporary_path(path)
     try:
         with open(tmp, "wb") as stream:
             _write_mcap(
@@ -326,13 +326,20 @@ def write_trial_log(path: Path, log: TrialLog, *, model: Any | None = None) -> P
     return path
 
 
-def _temporary_path(path: Path) -> Path:
+def temporary_path(path: Path) -> Path:
     """A new, unique temporary file next to ``path`` (same file system, for the rename)."""
     import tempfile
 
     fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
+    os.chmod(name, 0o666 & ~_umask())  # mkstemp makes it 0600: give the log the usual mode
     return Path(name)
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 @dataclass(frozen=True)

@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import os
 import re
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -61,7 +60,7 @@ from vhip_wbc.recording.geometry import (
     RobotGeometry,
     vertex_normals,
 )
-from vhip_wbc.recording.mcap_log import TrialLog, read_trial_log
+from vhip_wbc.recording.mcap_log import TrialLog, read_trial_log, temporary_path
 from vhip_wbc.recording.trial_log import TrialInfo, joint_column, trial_info
 
 __all__ = [
@@ -549,11 +548,9 @@ def save_replay(paths: Sequence[Path], out: Path) -> Path:
     except OSError as exc:
         raise InputError(f"--save {out}: cannot create {out.parent} ({exc.strerror})") from None
     try:
-        fd, name = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
+        tmp = temporary_path(out)
     except OSError as exc:
         raise InputError(f"--save {out}: cannot write in {out.parent} ({exc.strerror})") from None
-    os.close(fd)
-    tmp = Path(name)
     try:
         rec.save(tmp, default_blueprint=blueprint)
         rec.flush()
