@@ -13,12 +13,21 @@ File layout:
   back the exact dtype and row shape (e.g. contact forces (N, 8, 3));
 * body poses on topic :data:`BODY_POSES_TOPIC` (``/tf``) as ``foxglove.FrameTransforms``,
   one message per tick with one transform per body from ``world``;
+* the Foxglove view, derived by the writer with the official foxglove schemas
+  (:mod:`vhip_wbc.recording.foxglove_scene`): ``/scene/robot`` (SceneUpdate, once: every
+  geom, meshes included, in its body frame), ``/scene/balance`` (SceneUpdate per tick:
+  CoM, ICP, CoP, support polygon, pendulum line, push arrow) and ``/joint_states``
+  (JointStates per tick); the reader skips them (they repeat the numeric channels);
+* attachment :data:`~vhip_wbc.recording.geometry.GEOMETRY_ATTACHMENT`: the robot's
+  compiled geometry (geoms and mesh vertices/faces, ``.npz``), so the log replays on a
+  machine without the robot's files; plus any ``TrialLog.attachments``;
 * log time = publish time = sim time in ns, sequence = tick index;
 * metadata record ``vhip_wbc``: ``TrialLog.metadata`` verbatim (scenario YAML, robot
   MJCF and its SHA-256, package version, result JSON — see :func:`trial_metadata`);
   record ``vhip_wbc.format``: format version, tick count, body names;
 * chunks of ~1 MB compressed with zstd (fast level -1: the float payload hardly
-  compresses, the framing does), with message indexes and a summary section.
+  compresses, the framing does), with message indexes and a summary section; chunk CRCs
+  are checked on reading, so a corrupt chunk is a :class:`LogFileError`, never garbage.
 
 Atomicity: the file is written to a unique temporary name in the same folder
 (:func:`vhip_wbc.outputs.temp_path`, ``.<name>.<random>.vhiptmp``),
@@ -34,17 +43,19 @@ import json
 import os
 import struct
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import zstandard
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.data_stream import RecordBuilder
-from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.reader import make_reader
 from mcap.records import (
+    Attachment,
+    AttachmentIndex,
     Channel,
     Chunk,
     ChunkIndex,
@@ -60,12 +71,15 @@ from mcap.records import (
 
 from vhip_wbc import __version__
 from vhip_wbc.exceptions import LogFileError
+from vhip_wbc.recording import foxglove_scene
+from vhip_wbc.recording.geometry import GEOMETRY_ATTACHMENT, GEOMETRY_MEDIA_TYPE, RobotGeometry
 from vhip_wbc.recording.schemas import (
     FIRST_DATA_FIELD_NUMBER,
     FRAME_TRANSFORMS_SCHEMA,
     LOG_PACKAGE,
     TIME_FIELD,
     FieldSpec,
+    RowBytes,
     channel_schema,
     check_field_name,
     encode_channel_messages,
@@ -77,6 +91,7 @@ from vhip_wbc.recording.schemas import (
 __all__ = [
     "BODY_POSES_TOPIC",
     "METADATA_NAME",
+    "RESERVED_TOPICS",
     "TrialLog",
     "read_trial_log",
     "trial_metadata",
@@ -90,6 +105,10 @@ FORMAT_VERSION = "1"
 FIELDS_KEY = "vhip_wbc.fields"
 WORLD_FRAME = "world"
 MCAP_MAGIC = b"\x89MCAP0\r\n"
+#: Topics the writer derives itself (Foxglove view); a TrialLog cannot use them.
+RESERVED_TOPICS = (BODY_POSES_TOPIC, *foxglove_scene.FOXGLOVE_TOPICS)
+#: Official foxglove schemas the reader accepts and skips (derived data, nothing to return).
+_DERIVED_SCHEMAS = ("foxglove.SceneUpdate", "foxglove.JointStates")
 
 
 @dataclass(frozen=True)
@@ -102,12 +121,21 @@ class TrialLog:
     body_poses: body name → (pos (N, 3) [m], quat_wxyz (N, 4)), in the world frame.
     metadata: str → str (e.g. "scenario", "robot_mjcf", "robot_mjcf_sha256",
         "vhip_wbc_version", "result").
+    attachments: name → bytes, written as MCAP attachments; the writer adds
+        :data:`~vhip_wbc.recording.geometry.GEOMETRY_ATTACHMENT` (the robot's compiled
+        geometry) when it knows the model; the reader returns every attachment.
     """
 
     time_s: np.ndarray
     channels: dict[str, dict[str, np.ndarray]]
     body_poses: dict[str, tuple[np.ndarray, np.ndarray]]
     metadata: dict[str, str]
+    attachments: dict[str, bytes] = field(default_factory=dict)
+
+    def geometry(self) -> RobotGeometry | None:
+        """The robot geometry stored with the log, or None (older logs); ValueError if corrupt."""
+        data = self.attachments.get(GEOMETRY_ATTACHMENT)
+        return None if data is None else RobotGeometry.from_bytes(data)
 
     @property
     def n_ticks(self) -> int:
@@ -157,19 +185,63 @@ def _check_log(log: TrialLog) -> np.ndarray:
         raise ValueError("time_s must be non-decreasing")
     if len(time_s) and not log.channels:
         raise ValueError("a trial log needs at least one channel (it carries time_s)")
-    if BODY_POSES_TOPIC in log.channels:
-        raise ValueError(f"topic {BODY_POSES_TOPIC!r} is reserved for the body poses")
+    for topic in RESERVED_TOPICS:
+        if topic in log.channels:
+            raise ValueError(f"topic {topic!r} is reserved (the writer derives it)")
+    for name, data in log.attachments.items():
+        if not isinstance(name, str) or not name or not isinstance(data, bytes | bytearray | memoryview):
+            raise ValueError(f"attachments must map a name to bytes, got {name!r}: {type(data).__name__}")
     for key, value in log.metadata.items():
         if not isinstance(key, str) or not isinstance(value, str):
             raise ValueError(f"metadata must map str to str, got {key!r}: {type(value).__name__}")
     return time_s
 
 
-def write_trial_log(path: Path, log: TrialLog) -> Path:
+_GEOMETRY_CACHE: dict[str, RobotGeometry | None] = {}
+
+
+def _geometry_for(log: TrialLog, model: Any | None) -> RobotGeometry | None:
+    """The robot geometry to store and draw: from ``model``, else the log's own
+    attachment, else the MJCF in the metadata compiled once per process (None if it does
+    not compile: the log is still written, without the robot's Foxglove scene)."""
+    if model is not None:
+        return RobotGeometry.from_model(model)
+    if GEOMETRY_ATTACHMENT in log.attachments:
+        return log.geometry()
+    mjcf = log.metadata.get("robot_mjcf")
+    if not mjcf:
+        return None
+    key = hashlib.sha256(mjcf.encode()).hexdigest()
+    if key not in _GEOMETRY_CACHE:
+        import mujoco
+
+        try:
+            geo: RobotGeometry | None = RobotGeometry.from_model(mujoco.MjModel.from_xml_string(mjcf))
+        except ValueError:
+            geo = None
+        _GEOMETRY_CACHE.clear()
+        _GEOMETRY_CACHE[key] = geo
+    return _GEOMETRY_CACHE[key]
+
+
+_GEOMETRY_BYTES: dict[str, bytes] = {}
+
+
+def _geometry_bytes(geo: RobotGeometry) -> bytes:
+    key = geo.digest()
+    if key not in _GEOMETRY_BYTES:
+        _GEOMETRY_BYTES.clear()
+        _GEOMETRY_BYTES[key] = geo.to_bytes()
+    return _GEOMETRY_BYTES[key]
+
+
+def write_trial_log(path: Path, log: TrialLog, *, model: Any | None = None) -> Path:
     """Write ``log`` to ``path`` atomically (temporary name, then rename) and return ``path``.
 
-    Raises ValueError for an inconsistent log (wrong row counts, bad names or dtypes);
-    nothing is left on disk then, nor on any other failure.
+    ``model`` (a ``mujoco.MjModel``, optional): the robot, for its geometry (attachment
+    and Foxglove scene) and joint addresses; without it they come from the MJCF in the
+    metadata. Raises ValueError for an inconsistent log (wrong row counts, bad names or
+    dtypes); nothing is left on disk then, nor on any other failure.
     """
     path = Path(path)
     time_s = _check_log(log)
@@ -177,7 +249,7 @@ def write_trial_log(path: Path, log: TrialLog) -> Path:
     time_ns = np.round(time_s * 1e9).astype(np.int64)
 
     # Encode everything first: an inconsistent log fails before any file exists.
-    encoded = []  # (topic, schema name, schema bytes, channel metadata, bytes, offsets)
+    encoded: list[_Encoded] = []
     used_names: set[str] = set()
     for topic, fields in log.channels.items():
         if not isinstance(topic, str) or not topic:
@@ -196,17 +268,9 @@ def write_trial_log(path: Path, log: TrialLog) -> Path:
             message_name, k = f"{base}{k}", k + 1
         used_names.add(message_name)
         meta = {FIELDS_KEY: json.dumps([{"name": s.name, "dtype": s.dtype, "shape": list(s.shape)} for s in specs])}
-        data, offsets = encode_channel_messages(time_s, time_ns, specs, columns)
-        encoded.append(
-            (
-                topic,
-                f"{LOG_PACKAGE}.{message_name}",
-                channel_schema(message_name, specs),
-                meta,
-                data,
-                offsets,
-            )
-        )
+        rows = encode_channel_messages(time_s, time_ns, specs, columns, as_rows=True)
+        schema = channel_schema(message_name, specs)
+        encoded.append(_Encoded(topic, f"{LOG_PACKAGE}.{message_name}", schema, meta, rows))
 
     bodies = list(log.body_poses)
     if bodies:
@@ -222,17 +286,17 @@ def write_trial_log(path: Path, log: TrialLog) -> Path:
                 )
             pos[:, b] = p
             quat[:, b] = q
-        data, offsets = encode_frame_transforms(time_ns, bodies, pos, quat, WORLD_FRAME)
-        encoded.append(
-            (
-                BODY_POSES_TOPIC,
-                FRAME_TRANSFORMS_SCHEMA,
-                frame_transforms_schema(),
-                {"vhip_wbc.bodies": json.dumps(bodies)},
-                data,
-                offsets,
-            )
-        )
+        rows = encode_frame_transforms(time_ns, bodies, pos, quat, WORLD_FRAME, as_rows=True)
+        encoded.append(_Encoded(BODY_POSES_TOPIC, FRAME_TRANSFORMS_SCHEMA, frame_transforms_schema(),
+                                {"vhip_wbc.bodies": json.dumps(bodies)}, rows))
+
+    attachments = dict(log.attachments)
+    geo = _geometry_for(log, model)
+    if geo is not None and geo.n_geoms == 0:
+        geo = None  # nothing to draw (a test model)
+    encoded.extend(_foxglove_channels(log, geo, time_ns))
+    if geo is not None:
+        attachments[GEOMETRY_ATTACHMENT] = _geometry_bytes(geo)
 
     from vhip_wbc.outputs import temp_path
 
@@ -253,10 +317,69 @@ def write_trial_log(path: Path, log: TrialLog) -> Path:
                         },
                     ),
                 ],
+                attachments,
             )
             stream.flush()
             os.fsync(stream.fileno())
     return path
+
+
+def temporary_path(path: Path) -> Path:
+    """A new, unique temporary file next to ``path`` (same file system, for the rename)."""
+    import tempfile
+
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    os.chmod(name, 0o666 & ~_umask())  # mkstemp makes it 0600: give the log the usual mode
+    return Path(name)
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+@dataclass(frozen=True)
+class _Encoded:
+    """One channel ready for the bulk writer: either ``rows``, one message per tick as
+    unpacked :class:`RowBytes`, or a few messages: ``data[offsets[i]:offsets[i + 1]]`` on
+    the ticks where ``present`` (N,) is true."""
+
+    topic: str
+    schema_name: str
+    schema: bytes
+    metadata: dict[str, str]
+    rows: RowBytes | None = None
+    data: bytes = b""
+    offsets: np.ndarray | None = None
+    present: np.ndarray | None = None
+
+
+def _foxglove_channels(log: TrialLog, geo: RobotGeometry | None, time_ns: np.ndarray) -> list[_Encoded]:
+    """The Foxglove view (:mod:`~vhip_wbc.recording.foxglove_scene`) of whatever the log has."""
+    n = len(time_ns)
+    if n == 0:
+        return []
+    out = []
+    scene_name, scene_schema = foxglove_scene.schema("SceneUpdate")
+    if geo is not None:
+        data = foxglove_scene.robot_scene(geo, int(time_ns[0]))
+        offsets = np.full(n + 1, len(data), dtype=np.int64)
+        offsets[0] = 0
+        present = np.zeros(n, dtype=bool)
+        present[0] = True
+        out.append(_Encoded(foxglove_scene.ROBOT_SCENE_TOPIC, scene_name, scene_schema, {}, None, data, offsets,
+                            present))
+    balance = foxglove_scene.balance_scene(log.channels, time_ns, as_rows=True)
+    if balance is not None:
+        out.append(_Encoded(foxglove_scene.BALANCE_SCENE_TOPIC, scene_name, scene_schema, {}, balance))
+    if geo is not None:
+        joints = foxglove_scene.joint_states(log.channels, log.metadata, geo, time_ns, as_rows=True)
+        if joints is not None:
+            name, schema_bytes = foxglove_scene.schema("JointStates")
+            out.append(_Encoded(foxglove_scene.JOINT_STATES_TOPIC, name, schema_bytes, {}, joints))
+    return out
 
 
 # --------------------------------------------------------------------------------------
@@ -285,99 +408,122 @@ _MESSAGE_HEADER = np.dtype(
 _INDEX_ENTRY = np.dtype([("log", "<u8"), ("offset", "<u8")])
 
 
-def _write_mcap(stream, encoded, time_ns: np.ndarray, metadata: list[tuple[str, dict]]) -> None:
-    """Write a complete MCAP file; ``encoded`` rows are (topic, schema name, schema
-    bytes, channel metadata, message bytes, (N + 1,) offsets)."""
+def _write_mcap(stream, encoded: list[_Encoded], time_ns: np.ndarray, metadata: list[tuple[str, dict]],
+                attachments: dict[str, bytes] | None = None) -> None:
+    """Write a complete MCAP file of the ``encoded`` channels, metadata and attachments."""
     rb = RecordBuilder()
     stream.write(MCAP_MAGIC)
     Header(profile="", library=f"vhip_wbc {__version__}").write(rb)
     schemas, channels = [], []
-    for k, (topic, schema_name, schema_data, meta, _, _) in enumerate(encoded, start=1):
-        schemas.append(Schema(id=k, data=schema_data, encoding="protobuf", name=schema_name))
-        channels.append(Channel(id=k, topic=topic, message_encoding="protobuf", metadata=meta, schema_id=k))
+    schema_ids: dict[tuple[str, bytes], int] = {}
+    for k, e in enumerate(encoded, start=1):
+        sid = schema_ids.get((e.schema_name, e.schema))
+        if sid is None:  # channels of one message type share their schema record
+            sid = schema_ids[(e.schema_name, e.schema)] = len(schemas) + 1
+            schemas.append(Schema(id=sid, data=e.schema, encoding="protobuf", name=e.schema_name))
+        channels.append(Channel(id=k, topic=e.topic, message_encoding="protobuf", metadata=e.metadata, schema_id=sid))
     for record in (*schemas, *channels):
         record.write(rb)
     stream.write(rb.end())
 
     n, n_topics = len(time_ns), len(encoded)
-    lengths = np.zeros((n, n_topics), dtype=np.int64)
-    for j, (*_, offsets) in enumerate(encoded):
-        lengths[:, j] = np.diff(offsets)
-    record_len = lengths + _MESSAGE_HEADER.itemsize  # whole Message record per message
-    tick_bytes = np.cumsum(record_len.sum(axis=1))
-    bounds = [0]
-    while bounds[-1] < n:  # ticks per chunk, ~CHUNK_SIZE_BYTES uncompressed
-        done = tick_bytes[bounds[-1] - 1] if bounds[-1] else 0
-        bounds.append(max(int(np.searchsorted(tick_bytes, done + CHUNK_SIZE_BYTES)), bounds[-1] + 1))
-        bounds[-1] = min(bounds[-1], n)
-    channel_ids = np.arange(1, n_topics + 1, dtype=np.uint16)
-    views = [memoryview(data) for *_, data, _ in encoded]
-    offs = [offsets.tolist() for *_, offsets in encoded]
     compressor = zstandard.ZstdCompressor(level=-1)
     chunk_indexes = []
-    for i0, i1 in zip(bounds[:-1], bounds[1:], strict=True):
-        t = i1 - i0
-        header = np.empty((t, n_topics), dtype=_MESSAGE_HEADER)
-        header["op"] = Opcode.MESSAGE
-        header["len"] = lengths[i0:i1] + (_MESSAGE_HEADER.itemsize - 9)
-        header["channel"] = channel_ids
-        header["seq"] = np.arange(i0, i1)[:, None]
-        header["log"] = time_ns[i0:i1, None]
-        header["pub"] = time_ns[i0:i1, None]
-        hv = memoryview(header.tobytes())
-        size = _MESSAGE_HEADER.itemsize
-        pieces = []
-        append = pieces.append
-        k = 0
-        for i in range(i0, i1):
-            for view, off in zip(views, offs, strict=True):
-                append(hv[k : k + size])
-                append(view[off[i] : off[i + 1]])
-                k += size
-        records = b"".join(pieces)
-        # Offsets of every message record inside the uncompressed chunk.
-        starts = np.zeros(t * n_topics, dtype=np.int64)
-        np.cumsum(record_len[i0:i1].ravel()[:-1], out=starts[1:])
-        starts = starts.reshape(t, n_topics)
+    present = np.ones((n, n_topics), dtype=bool)
 
+    def write_chunk(records: bytes, entries: dict[int, tuple[np.ndarray, np.ndarray]], t0: int, t1: int) -> None:
+        """One zstd chunk of ``records`` and its message indexes: channel id → (log times, offsets)."""
         compressed = compressor.compress(records)
         chunk_start = stream.tell()
-        Chunk(
-            compression="zstd",
-            data=compressed,
-            message_start_time=int(time_ns[i0]),
-            message_end_time=int(time_ns[i1 - 1]),
-            uncompressed_crc=zlib.crc32(records),
-            uncompressed_size=len(records),
-        ).write(rb)
+        Chunk(compression="zstd", data=compressed, message_start_time=t0, message_end_time=t1,
+              uncompressed_crc=zlib.crc32(records), uncompressed_size=len(records)).write(rb)
         chunk_bytes = rb.end()
         stream.write(chunk_bytes)
         index_start = stream.tell()
         index_offsets, parts, pos = {}, [], index_start
-        for j in range(n_topics):
-            entries = np.empty(t, dtype=_INDEX_ENTRY)
-            entries["log"] = time_ns[i0:i1]
-            entries["offset"] = starts[:, j]
-            body = entries.tobytes()
-            head = struct.pack("<BQHI", Opcode.MESSAGE_INDEX, 6 + len(body), j + 1, len(body))
-            index_offsets[j + 1] = pos
+        for cid, (log_times, starts) in entries.items():
+            index = np.empty(len(starts), dtype=_INDEX_ENTRY)
+            index["log"] = log_times
+            index["offset"] = starts
+            body = index.tobytes()
+            head = struct.pack("<BQHI", Opcode.MESSAGE_INDEX, 6 + len(body), cid, len(body))
+            index_offsets[cid] = pos
             parts += [head, body]
             pos += len(head) + len(body)
         stream.write(b"".join(parts))
-        chunk_indexes.append(
-            ChunkIndex(
-                message_start_time=int(time_ns[i0]),
-                message_end_time=int(time_ns[i1 - 1]),
-                chunk_start_offset=chunk_start,
-                chunk_length=len(chunk_bytes),
-                message_index_offsets=index_offsets,
-                message_index_length=pos - index_start,
-                compression="zstd",
-                compressed_size=len(compressed),
-                uncompressed_size=len(records),
-            )
-        )
+        chunk_indexes.append(ChunkIndex(
+            message_start_time=t0, message_end_time=t1, chunk_start_offset=chunk_start,
+            chunk_length=len(chunk_bytes), message_index_offsets=index_offsets,
+            message_index_length=pos - index_start, compression="zstd", compressed_size=len(compressed),
+            uncompressed_size=len(records)))
 
+    def header(ticks: np.ndarray, cid: int, lengths: np.ndarray) -> np.ndarray:
+        h = np.empty(len(ticks), dtype=_MESSAGE_HEADER)
+        h["op"] = Opcode.MESSAGE
+        h["len"] = lengths + (_MESSAGE_HEADER.itemsize - 9)
+        h["channel"] = cid
+        h["seq"] = ticks
+        h["log"] = time_ns[ticks]
+        h["pub"] = time_ns[ticks]
+        return h
+
+    # Channels with a few messages (the static robot scene): one chunk of their own, first.
+    sparse = [(j, e) for j, e in enumerate(encoded) if e.rows is None]
+    if sparse and n:
+        pieces, entries, offset, ticks_seen = [], {}, 0, []
+        for j, e in sparse:
+            ticks = np.flatnonzero(e.present) if e.present is not None else np.arange(n)
+            present[:, j] = False
+            present[ticks, j] = True
+            lens = np.diff(e.offsets)[ticks]
+            heads = header(ticks, j + 1, lens)
+            starts = []
+            for k, i in enumerate(ticks.tolist()):
+                starts.append(offset)
+                pieces += [heads[k : k + 1].tobytes(), e.data[e.offsets[i] : e.offsets[i + 1]]]
+                offset += _MESSAGE_HEADER.itemsize + int(lens[k])
+            entries[j + 1] = (time_ns[ticks], np.array(starts, dtype=np.int64))
+            ticks_seen.extend(ticks.tolist())
+        if ticks_seen:
+            write_chunk(b"".join(pieces), entries, int(time_ns[min(ticks_seen)]), int(time_ns[max(ticks_seen)]))
+
+    # Channels with a message every tick: chunks of whole ticks (~CHUNK_SIZE_BYTES
+    # uncompressed), each packed from the channels' RowBytes in one numpy gather, with
+    # every tick's messages in channel order.
+    dense = [(j, e) for j, e in enumerate(encoded) if e.rows is not None]
+    if dense and n:
+        record_len = np.stack([e.rows.lengths() + _MESSAGE_HEADER.itemsize for _, e in dense], axis=1)  # (N, D)
+        tick_bytes = np.cumsum(record_len.sum(axis=1))
+        bounds = [0]
+        while bounds[-1] < n:
+            done = tick_bytes[bounds[-1] - 1] if bounds[-1] else 0
+            bounds.append(max(int(np.searchsorted(tick_bytes, done + CHUNK_SIZE_BYTES)), bounds[-1] + 1))
+            bounds[-1] = min(bounds[-1], n)
+        for i0, i1 in zip(bounds[:-1], bounds[1:], strict=True):
+            ticks = np.arange(i0, i1)
+            rows = RowBytes(i1 - i0)
+            for k, (j, e) in enumerate(dense):
+                heads = header(ticks, j + 1, record_len[i0:i1, k] - _MESSAGE_HEADER.itemsize)
+                rows.raw(heads.view(np.uint8).reshape(i1 - i0, _MESSAGE_HEADER.itemsize))
+                rows._pieces.extend(e.rows.rows(i0, i1)._pieces)
+            records, _ = rows.pack()
+            starts = np.zeros(record_len[i0:i1].size, dtype=np.int64)
+            np.cumsum(record_len[i0:i1].ravel()[:-1], out=starts[1:])
+            starts = starts.reshape(i1 - i0, len(dense))
+            entries = {j + 1: (time_ns[i0:i1], starts[:, k]) for k, (j, _) in enumerate(dense)}
+            write_chunk(records, entries, int(time_ns[i0]), int(time_ns[i1 - 1]))
+
+    attachment_indexes = []
+    log_time0 = int(time_ns[0]) if n else 0
+    for name, data in (attachments or {}).items():
+        offset = stream.tell()
+        Attachment(create_time=0, log_time=log_time0, name=name, media_type=_media_type(name),
+                   data=bytes(data)).write(rb)
+        blob = rb.end()
+        stream.write(blob)
+        attachment_indexes.append(AttachmentIndex(offset=offset, length=len(blob), log_time=log_time0,
+                                                  create_time=0, data_size=len(data), name=name,
+                                                  media_type=_media_type(name)))
     metadata_indexes = []
     for name, data in metadata:
         offset = stream.tell()
@@ -389,26 +535,30 @@ def _write_mcap(stream, encoded, time_ns: np.ndarray, metadata: list[tuple[str, 
     stream.write(rb.end())
 
     summary_start = stream.tell()
+    counts = present.sum(axis=0)
     statistics = Statistics(
-        message_count=n * n_topics,
+        message_count=int(counts.sum()),
         schema_count=len(schemas),
         channel_count=len(channels),
-        attachment_count=0,
+        attachment_count=len(attachment_indexes),
         metadata_count=len(metadata),
         chunk_count=len(chunk_indexes),
         message_start_time=int(time_ns[0]) if n else 0,
         message_end_time=int(time_ns[-1]) if n else 0,
-        channel_message_counts={c.id: n for c in channels},
+        channel_message_counts={c.id: int(counts[j]) for j, c in enumerate(channels)},
     )
     groups = [
         (Opcode.SCHEMA, schemas),
         (Opcode.CHANNEL, channels),
         (Opcode.STATISTICS, [statistics]),
         (Opcode.CHUNK_INDEX, chunk_indexes),
+        (Opcode.ATTACHMENT_INDEX, attachment_indexes),
         (Opcode.METADATA_INDEX, metadata_indexes),
     ]
     offsets_records = []
     for opcode, records in groups:
+        if not records and opcode == Opcode.ATTACHMENT_INDEX:
+            continue
         group_start = rb.count
         for record in records:
             record.write(rb)
@@ -429,6 +579,12 @@ def _write_mcap(stream, encoded, time_ns: np.ndarray, metadata: list[tuple[str, 
     Footer(summary_start=summary_start, summary_offset_start=summary_offset_start, summary_crc=crc).write(rb)
     stream.write(rb.end())
     stream.write(MCAP_MAGIC)
+
+
+def _media_type(name: str) -> str:
+    if name == GEOMETRY_ATTACHMENT:
+        return GEOMETRY_MEDIA_TYPE
+    return "application/octet-stream"
 
 
 # --------------------------------------------------------------------------------------
@@ -508,16 +664,17 @@ def read_trial_log(path: Path) -> TrialLog:
             raise LogFileError("truncated MCAP file (no footer, no summary)", source=src)
         stream.seek(0)
         try:
-            reader = make_reader(stream)
+            reader = make_reader(stream, validate_crcs=True)
             summary = reader.get_summary()
-        except (McapError, EOFError, ValueError, KeyError, OSError) as exc:
-            raise LogFileError(f"truncated or corrupt MCAP file (summary unreadable: {exc})", source=src) from exc
+        except Exception as exc:  # noqa: BLE001 - any failure on corrupt bytes is a bad file
+            raise LogFileError(f"truncated or corrupt MCAP file (summary unreadable: {_why(exc)})",
+                               source=src) from None
         if summary is None:
             raise LogFileError("truncated MCAP file (no summary section)", source=src)
         try:
             records = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-        except (McapError, EOFError, ValueError, OSError) as exc:
-            raise LogFileError(f"corrupt MCAP metadata: {exc}", source=src) from exc
+        except Exception as exc:  # noqa: BLE001
+            raise LogFileError(f"corrupt MCAP metadata ({_why(exc)})", source=src) from None
         if METADATA_NAME not in records:
             raise LogFileError(f"foreign MCAP file (no {METADATA_NAME!r} metadata)", source=src)
         fmt = records.get(FORMAT_METADATA_NAME, {})
@@ -526,6 +683,8 @@ def read_trial_log(path: Path) -> TrialLog:
         classes: dict[int, type] = {}
         for cid, channel in summary.channels.items():
             schema = summary.schemas.get(channel.schema_id)
+            if schema is not None and schema.encoding == "protobuf" and schema.name in _DERIVED_SCHEMAS:
+                continue  # the Foxglove view: derived from the other channels, not read back
             if (
                 schema is None
                 or schema.encoding != "protobuf"
@@ -540,19 +699,24 @@ def read_trial_log(path: Path) -> TrialLog:
             except Exception as exc:  # malformed descriptor set: not ours
                 raise LogFileError(f"unreadable protobuf schema {schema.name!r}: {exc}", source=src) from exc
 
-        datas: dict[int, list[bytes]] = {cid: [] for cid in summary.channels}
         try:
-            for _, channel, message in reader.iter_messages(log_time_order=False):
-                datas[channel.id].append(message.data)
-        except (McapError, EOFError, ValueError, OSError) as exc:
-            raise LogFileError(f"corrupt MCAP data: {exc}", source=src) from exc
+            datas = _indexed_messages(stream, summary, set(classes))
+            if datas is None:  # no message indexes: the generic (slower) reader
+                datas = {cid: [] for cid in classes}
+                stream.seek(0)
+                for _, channel, message in reader.iter_messages(log_time_order=False):
+                    if channel.id in datas:
+                        datas[channel.id].append(message.data)
+            attachments = {a.name: bytes(a.data) for a in reader.iter_attachments()}
+        except Exception as exc:  # noqa: BLE001 - ZstdError, OverflowError, CRC mismatch, ...
+            raise LogFileError(f"corrupt MCAP data ({_why(exc)})", source=src) from None
 
     try:
         channels: dict[str, dict[str, np.ndarray]] = {}
         body_poses: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         time_s: np.ndarray | None = None
-        for cid, channel in summary.channels.items():
-            cls = classes[cid]
+        for cid, cls in classes.items():
+            channel = summary.channels[cid]
             if channel.topic == BODY_POSES_TOPIC:
                 body_poses = _decode_body_poses(cls, datas[cid])
                 continue
@@ -578,7 +742,78 @@ def read_trial_log(path: Path) -> TrialLog:
     ticks = fmt.get("ticks")
     if ticks is not None and int(ticks) != len(time_s):
         raise LogFileError(f"expected {ticks} ticks, found {len(time_s)}", source=src)
-    return TrialLog(time_s=time_s, channels=channels, body_poses=body_poses, metadata=records[METADATA_NAME])
+    return TrialLog(time_s=time_s, channels=channels, body_poses=body_poses, metadata=records[METADATA_NAME],
+                    attachments=attachments)
+
+
+_MESSAGE_HEADER_BYTES = 31  # opcode, record length, channel id, sequence, log time, publish time
+
+
+def _indexed_messages(stream, summary, wanted: set[int]) -> dict[int, list[bytes]] | None:
+    """Message payloads of the ``wanted`` channels, in log-time order, read through the
+    chunk and message indexes (numpy, no per-record Python objects: ~10x faster than
+    ``iter_messages`` on a trial log, and the other channels are never parsed).
+
+    Checks every chunk's CRC and every index entry read (opcode, channel, bounds); raises
+    ValueError on a mismatch. Returns None if the file has no such indexes (another
+    writer): the caller then uses the generic reader.
+    """
+    chunks = sorted(summary.chunk_indexes, key=lambda c: (c.message_start_time, c.chunk_start_offset))
+    if any(c.compression not in ("zstd", "") for c in chunks):
+        return None
+    if any(not c.message_index_offsets and c.uncompressed_size for c in chunks):
+        return None
+    out: dict[int, list[bytes]] = {cid: [] for cid in wanted}
+    decompressor = zstandard.ZstdDecompressor()
+    for c in chunks:  # every chunk is decompressed and CRC-checked, even one with no wanted channel
+        stream.seek(c.chunk_start_offset)
+        raw = stream.read(c.chunk_length)
+        if len(raw) < 49 or raw[0] != Opcode.CHUNK:
+            raise ValueError(f"no chunk at byte {c.chunk_start_offset}")
+        size, crc, clen = struct.unpack_from("<QII", raw, 25)
+        (dlen,) = struct.unpack_from("<Q", raw, 41 + clen)
+        data = raw[49 + clen : 49 + clen + dlen]
+        if c.compression == "zstd":
+            records = decompressor.decompress(data, max_output_size=size)
+        else:
+            records = bytes(data)
+        if len(records) != size:
+            raise ValueError(f"chunk at byte {c.chunk_start_offset}: {len(records)} bytes, expected {size}")
+        if crc and zlib.crc32(records) != crc:
+            raise ValueError(f"chunk at byte {c.chunk_start_offset}: CRC mismatch (expected {crc})")
+        block_start = c.chunk_start_offset + c.chunk_length
+        stream.seek(block_start)
+        block = stream.read(c.message_index_length)
+        buf = np.frombuffer(records, dtype=np.uint8)
+        for cid, offset in c.message_index_offsets.items():
+            if cid not in wanted:
+                continue
+            pos = offset - block_start
+            op, _, index_cid, nbytes = struct.unpack_from("<BQHI", block, pos)
+            if op != Opcode.MESSAGE_INDEX or index_cid != cid or nbytes % 16:
+                raise ValueError(f"bad message index for channel {cid}")
+            entries = np.frombuffer(block, dtype=_INDEX_ENTRY, count=nbytes // 16, offset=pos + 15)
+            starts = entries["offset"][np.argsort(entries["log"], kind="stable")].astype(np.int64)
+            if len(starts) and (starts.min() < 0 or starts.max() + _MESSAGE_HEADER_BYTES > len(records)):
+                raise ValueError(f"message index of channel {cid} points outside its chunk")
+            head = buf[starts[:, None] + np.arange(_MESSAGE_HEADER_BYTES)].copy().view(_MESSAGE_HEADER)[:, 0]
+            ends = starts + 9 + head["len"].astype(np.int64)
+            if (np.any(head["op"] != Opcode.MESSAGE) or np.any(head["channel"] != cid)
+                    or np.any(head["len"] < _MESSAGE_HEADER_BYTES - 9) or np.any(ends > len(records))):
+                raise ValueError(f"message index of channel {cid} does not match its chunk's records")
+            out[cid].extend(records[a:b] for a, b in zip((starts + _MESSAGE_HEADER_BYTES).tolist(), ends.tolist(),
+                                                           strict=True))
+    counts = summary.statistics.channel_message_counts if summary.statistics else {}
+    for cid in wanted:
+        if cid in counts and counts[cid] != len(out[cid]):
+            raise ValueError(f"channel {cid}: {len(out[cid])} messages indexed, statistics say {counts[cid]}")
+    return out
+
+
+def _why(exc: BaseException) -> str:
+    """One line naming a low-level failure, e.g. ``ZstdError: could not decompress``."""
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 def _decode_body_poses(cls: type, datas: list[bytes]) -> dict[str, tuple[np.ndarray, np.ndarray]]:

@@ -235,7 +235,7 @@ def recording_to_log(scenario: Any, robot: Any, rec: Any, result: dict[str, Any]
 def write_trial_recording(path: Path, scenario: Any, robot: Any, rec: Any,
                           result: dict[str, Any]) -> Path:
     """Write one trial's MCAP log atomically; returns ``path``."""
-    return write_trial_log(Path(path), recording_to_log(scenario, robot, rec, result))
+    return write_trial_log(Path(path), recording_to_log(scenario, robot, rec, result), model=robot.mj_model)
 
 
 # --------------------------------------------------------------------------------------
