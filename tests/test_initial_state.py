@@ -59,3 +59,19 @@ def test_initial_velocity_trial_starts_moving():
                          "initial": {"com_velocity_mps": [0.2, 0.0]}})
     r = run_trial(sc)
     assert r.initial_com_velocity_mps[0] == pytest.approx(0.2, abs=1e-6)
+
+
+def test_initial_height_is_the_controllers_z0_in_the_result_and_the_log(tmp_path):
+    """A trial started at initial.com_height_m: the controller holds that height, and the log
+    metadata (the replay's and the plots' z0 line) says so, not the robot's default z0."""
+    from vhip_wbc.recording.trial_log import read_trial_recording, trial_info
+    from vhip_wbc.trial import run_trial
+
+    sc = parse_scenario({"robot": "atlas_scale", "duration_s": 1.0, "sim": {"early_stop": False},
+                         "initial": {"com_height_m": 1.05}}, source="x.yaml")
+    r = run_trial(sc, out_dir=tmp_path, log=True, log_name="low")
+    assert r.recovered and r.z0_m == pytest.approx(1.05)
+    assert abs(r.max_com_height_m - 1.05) < 2e-3 and abs(r.min_com_height_m - 1.05) < 2e-3
+    info = trial_info(read_trial_recording(tmp_path / "low.mcap"))
+    assert info.z0_m == pytest.approx(1.05)
+    assert load_robot("atlas_scale").description.z0_m == pytest.approx(1.10)  # not the default

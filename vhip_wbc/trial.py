@@ -42,7 +42,7 @@ from vhip_wbc.registry import build_params, resolve_controller, resolve_perturba
 from vhip_wbc.robot.model import RobotModel, load_robot
 from vhip_wbc.scenario import Scenario, apply_overrides, parse_scenario, read_scenario_mapping
 from vhip_wbc.sim.observer import Observer
-from vhip_wbc.sim.outcome import FallCriteria, check_fall, foot_tilt_rad
+from vhip_wbc.sim.outcome import FallCriteria, check_fall, fall_cause, fall_events, foot_tilt_rad
 from vhip_wbc.sim.simulator import Simulator, measured_cop
 
 #: Early stop of a standing trial (``sim.early_stop``, default on): once every perturbation
@@ -76,6 +76,9 @@ class TrialResult:
     ``body_contact``, ``foot_tipped``, ``foot_slipped``), ``controller_failure`` or
     ``simulation_diverged``; ``failure`` then holds the cause (message, exception type,
     tick time, and what the controller reported, e.g. the QP's status and iterations).
+    ``reason`` is the criterion that ended the trial; ``cause`` names the first event that
+    explains a failure (e.g. ``icp_outside_polygon`` when the ICP left the polygon for good
+    1.4 s before a foot slipped), with every event's first time in ``events``.
     ``min_polygon_margin_m`` is the smallest signed distance of the ICP to the support
     polygon's boundary (positive inside); ``max_com_drift_m`` the largest horizontal CoM
     distance from its start; ``max_foot_slip_m`` the largest horizontal foot displacement.
@@ -121,6 +124,10 @@ class TrialResult:
     z0_m: float | None = None  # the controller's nominal CoM height (m)
     z_max_m: float | None = None  # the controller's maximum CoM height (m), if it has one
     failure: dict[str, Any] | None = None  # cause of controller_failure / simulation_diverged
+    #: when each event first happened (s; vhip_wbc.sim.outcome.fall_events) and the first
+    #: cause of a failure (``reason`` is the criterion that ended the trial)
+    events: dict[str, float | None] | None = None
+    cause: str | None = None
     controller_summary: dict[str, Any] | None = None  # the controller's other summary values
 
     def to_dict(self) -> dict[str, Any]:
@@ -178,6 +185,9 @@ class Trial:
     state: RobotState
     nominal_z_m: float
     initial_com_velocity_mps: list[float] | None = None
+    #: what the controller is told: ``measure(t_s, q_true, v_true, q_out, v_out)`` writes
+    #: the measured state into the controller's arrays; None = perfect state estimation
+    sensor: Any = None
     extras: dict[str, Any] = field(default_factory=dict)
 
 
@@ -268,7 +278,8 @@ def simulate(trial: Trial, *, profile: bool = False) -> TrialRun:
     sc, robot, ctrl, sim = trial.scenario, trial.robot, trial.controller, trial.sim
     d = sim.data
     state = trial.state
-    q, v = state.q, state.v
+    sensor = trial.sensor
+    q, v = (np.empty(robot.nq), np.empty(robot.nv)) if sensor is not None else (state.q, state.v)
     obs = Observer(robot)
     crit = FallCriteria(pelvis_min_height_m=robot.description.pelvis_min_height_m)
     mass = robot.total_mass_kg
@@ -299,6 +310,8 @@ def simulate(trial: Trial, *, profile: bool = False) -> TrialRun:
         t0 = clock() if prof else 0.0
         q[:] = robot.q_pin(d.qpos)
         v[:] = robot.v_pin(d.qpos, d.qvel)
+        if sensor is not None:
+            sensor.measure(t, q, v, state.q, state.v)
         t1 = clock() if prof else 0.0
         try:
             out = ctrl.step(t, state)
@@ -326,6 +339,7 @@ def simulate(trial: Trial, *, profile: bool = False) -> TrialRun:
             sel = pts
         polygon = SupportPolygon.from_points(sel[:, :2])
         margin = polygon.signed_distance(xi)
+        cop = measured_cop(forces, points)
         rec.t[i] = t
         rec.qpos[i] = d.qpos[:nq_r]
         rec.qvel[i] = d.qvel[:nv_r]
@@ -339,7 +353,9 @@ def simulate(trial: Trial, *, profile: bool = False) -> TrialRun:
         rec.polygon[i, k:] = verts[0]
         rec.polygon_count[i] = k
         rec.polygon_margin[i] = margin
-        rec.cop_measured[i] = measured_cop(forces, points)
+        rec.cop_measured[i] = cop
+        rec.cop_margin[i] = polygon.signed_distance(cop) if cop[0] == cop[0] else -math.inf
+        rec.body_contact[i] = body_contact
         rec.mj_forces[i] = forces
         rec.contact_points[i] = pts
         rec.friction_ratio[i] = friction_ratio
@@ -364,8 +380,10 @@ def simulate(trial: Trial, *, profile: bool = False) -> TrialRun:
                 anchor[f] = obs.foot_pos_m[f, :2].copy()
             a = anchor[f]
             slip = max(slip, math.hypot(obs.foot_pos_m[f, 0] - a[0], obs.foot_pos_m[f, 1] - a[1]))
+        tilt = max(foot_tilt_rad(r) for r in obs.foot_rot)
+        rec.foot_slip[i], rec.foot_tilt[i] = slip, tilt
         max_slip = max(max_slip, slip)
-        max_rot = max(max_rot, *(foot_tilt_rad(r) for r in obs.foot_rot))
+        max_rot = max(max_rot, tilt)
         reason = check_fall(crit, float(d.xpos[pelvis_body, 2]), body_contact, obs.foot_rot, slip)
         if reason is not None:
             break
@@ -483,6 +501,11 @@ def _result_fields(trial: Trial, rec: Recorder, reason: str, recovered: bool, fa
         z_max_m=ctrl_summary.pop("z_max_m", None),
         failure=failure,
     )
+    g = rec.trimmed
+    events = fall_events(g("t"), g("polygon_margin"), g("cop_margin"), g("foot_slip"), g("foot_tilt"),
+                         g("body_contact"), None if failure is None else failure.get("t_s"), reason)
+    out["events"] = events
+    out["cause"] = fall_cause(events, reason)
     if sc.walking is not None:
         out["steps_completed"] = steps_done
         out["max_footstep_error_m"] = ctrl_summary.pop("max_footstep_error_m", None)

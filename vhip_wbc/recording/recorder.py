@@ -23,7 +23,10 @@ class Recorder:
     padded with its first vertex, ``polygon_count`` its vertices, ``polygon_margin`` the
     ICP's signed distance to it (+ inside); ``cop_measured``, ``mj_forces`` (n, P, 3),
     ``contact_points`` (n, P, 3), ``friction_ratio``: MuJoCo's floor contacts;
-    ``feet_loaded`` (n, n_feet); ``push_force``/``push_point``: the perturbation.
+    ``feet_loaded`` (n, n_feet); ``push_force``/``push_point``: the perturbation;
+    ``cop_margin``: the measured CoP's signed distance to the polygon (−inf airborne);
+    ``foot_slip`` [m], ``foot_tilt`` [rad]: the worst foot's; ``body_contact``: 1 when a
+    non-foot geom touches the ground (the fall criteria's quantities, per tick).
     """
 
     def __init__(self, n: int, nq: int, nv: int, n_joints: int, n_points: int, n_feet: int):
@@ -41,6 +44,10 @@ class Recorder:
         self.polygon_count = z(n, dtype=np.int64)
         self.polygon_margin = z(n)
         self.cop_measured = z((n, 2))
+        self.cop_margin = z(n)
+        self.foot_slip = z(n)
+        self.foot_tilt = z(n)
+        self.body_contact = z(n, dtype=np.int64)
         self.mj_forces = z((n, n_points, 3))
         self.contact_points = z((n, n_points, 3))
         self.friction_ratio = z(n)

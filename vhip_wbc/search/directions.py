@@ -85,9 +85,15 @@ def parse_controllers(text: str, *, source: str = "--controllers") -> tuple[str,
     if not all(names):
         raise SearchInputError(f"expected a comma-separated list of controllers, e.g. "
                                f"{','.join(KNOWN_CONTROLLERS)}, got {text!r}", source=source)
+    from vhip_wbc.registry import controller_names
+
+    known = controller_names()
     for name in names:
         if any(ch.isspace() for ch in name):
             raise SearchInputError(f"a controller name has no spaces, got {name!r}", source=source)
+        if ":" not in name and name not in known:
+            raise SearchInputError(f"unknown controller {name!r}; expected one of {', '.join(known)} "
+                                   "or a plug-in 'package.module:factory'", source=source)
     if len(set(names)) != len(names):
         raise SearchInputError(f"a controller is given twice in {text!r}", source=source)
     return tuple(names)

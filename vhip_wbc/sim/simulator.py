@@ -43,6 +43,7 @@ class Simulator:
         self.model = model
         self.model.opt.timestep = physics_dt_s
         self.perturbations = tuple(perturbations)
+        self.actuator = None  # ideal: the commanded torques, held over the tick
         self.data = mujoco.MjData(self.model)
         self.substeps = int(round(control_dt_s / physics_dt_s))
         self.ctrl_index = np.asarray(robot.ctrl_index, dtype=int)
@@ -74,11 +75,18 @@ class Simulator:
         return float(self.data.time)
 
     def step(self, tau_nm: np.ndarray) -> None:
-        """One control period: torques held over ``substeps`` physics steps."""
+        """One control period: torques held over ``substeps`` physics steps (ideal
+        actuators), or, with an ``actuator``, what ``actuator.apply(model, data, tau_nm,
+        ctrl_index)`` writes into ``data.ctrl`` before every physics step (delays, lags,
+        friction, limits: the hardware layer)."""
         m, d = self.model, self.data
-        d.ctrl[self.ctrl_index] = tau_nm
+        actuator = self.actuator
+        if actuator is None:
+            d.ctrl[self.ctrl_index] = tau_nm
         perturbations = self.perturbations
         for _ in range(self.substeps):
+            if actuator is not None:
+                actuator.apply(m, d, tau_nm, self.ctrl_index)
             for p in perturbations:
                 p.before_step(m, d)
             mujoco.mj_step(m, d)
