@@ -14,6 +14,7 @@ import json
 import math
 import re
 
+from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.exceptions import PendulumInputError
 
 #: library parameter name -> CLI flag, for error messages
@@ -67,7 +68,7 @@ def _checked(args: argparse.Namespace) -> None:
 
 def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--z0", type=float, required=True, help="initial CoM height z0 in m (> 0)")
-    parser.add_argument("--g", type=float, default=9.81, help="gravity in m/s² (default 9.81)")
+    parser.add_argument("--g", type=float, default=GRAVITY_MPS2, help=f"gravity in m/s² (default {GRAVITY_MPS2})")
     parser.add_argument("--json", action="store_true", help="print one JSON object to stdout")
 
 

@@ -174,12 +174,17 @@ def plot_time_responses(trials: Sequence[PlotTrial], path: Path, *, window_s: fl
             axmap[name].plot(_tt, np.asarray(y)[_keep], color=_c, linestyle=style,
                              linewidth=1.1, label=lab)
 
-        mom = ch["/momentum"]
-        draw("ldot_x", mom["ldot_desired"][:, 0], "--", f"{t.label} desired")
-        draw("ldot_x", mom["ldot_achieved"][:, 0], ls, f"{t.label} achieved")
-        draw("ldot_z", mom["ldot_desired"][:, 2], "--")
-        draw("ldot_z", mom["ldot_achieved"][:, 2], ls)
-        draw("kdot_y", mom["kdot_achieved"][:, 1])
+        # the controller's topics are drawn when the controller logged them (a plug-in
+        # without a QP has no /momentum, /height, ...): only the harness's are certain
+        mom = ch.get("/momentum", {})
+        if "ldot_desired" in mom:
+            draw("ldot_x", mom["ldot_desired"][:, 0], "--", f"{t.label} desired")
+            draw("ldot_z", mom["ldot_desired"][:, 2], "--")
+        if "ldot_achieved" in mom:
+            draw("ldot_x", mom["ldot_achieved"][:, 0], ls, f"{t.label} achieved")
+            draw("ldot_z", mom["ldot_achieved"][:, 2], ls)
+        if "kdot_achieved" in mom:
+            draw("kdot_y", mom["kdot_achieved"][:, 1])
         for body, name in (("pelvis", "pelvis_pitch"), ("torso", "torso_pitch")):
             if body in t.log.body_poses:
                 pitch = _pitch_rad(np.asarray(t.log.body_poses[body][1]))
@@ -191,15 +196,19 @@ def plot_time_responses(trials: Sequence[PlotTrial], path: Path, *, window_s: fl
                 axmap["com_height"].annotate(lab, (window_s, z), fontsize=7, color="0.4",
                                              ha="right", va="bottom")
             zlines_done = True
-        draw("icp_error", ch["/icp"]["position"][:, 0] - ch["/icp"]["reference"][:, 0])
+        icp = ch["/icp"]
+        ref = icp["reference"][:, 0] if "reference" in icp else icp["position"][0, 0]
+        draw("icp_error", icp["position"][:, 0] - ref)
         for suffix, name in (("ankle_pitch", "tau_ankle"), ("knee_pitch", "tau_knee"),
                              ("hip_pitch", "tau_hip"), ("spine_pitch", "tau_back")):
             joint = _joint(t.info, suffix)
             if joint is not None:
                 draw(name, joint_column(t.log, joint))
-        draw("cop_x", ch["/cop"]["desired"][:, 0], "--")
+        if "desired" in ch["/cop"]:
+            draw("cop_x", ch["/cop"]["desired"][:, 0], "--")
         draw("cop_x", ch["/cop"]["measured"][:, 0], ls)
-        draw("phase", ch["/height"]["phase"])
+        if "phase" in ch.get("/height", {}):
+            draw("phase", ch["/height"]["phase"])
     for name, ax in axmap.items():
         ax.set_ylabel(ylabels[name], fontsize=8)
         ax.tick_params(labelsize=7)

@@ -1,37 +1,38 @@
 """A trial's per-tick recording as an MCAP log, and back (the glue between trial and log).
 
-:func:`write_trial_recording` groups the trial loop's preallocated arrays into topics
-and writes them with :func:`~vhip_wbc.recording.mcap_log.write_trial_log`;
-:func:`read_trial_recording` reads a log back and checks that it is a *trial* log (every
-topic below present), so the replay and the plots can rely on the fields. Topics, with
-one row per 2 ms control tick (SI units; joint columns in ``joint_names`` order, the
-robot's Pinocchio joint order):
+:func:`write_trial_recording` groups the trial's :class:`~vhip_wbc.recording.recorder.Recorder`
+into topics and writes them with :func:`~vhip_wbc.recording.mcap_log.write_trial_log`;
+:func:`read_trial_recording` reads a log back and checks that it is a *trial* log. One row
+per 2 ms control tick, SI units, joint columns in ``joint_names`` order (the robot's
+Pinocchio joint order). The harness's topics, in every log whatever the controller:
 
 ==========  ========================================================================
 /state      qpos (N, nq), qvel (N, nv): MuJoCo's state (free joint first)
-/torque     desired, applied (N, n_joints) [N·m], clamped (N,) 1 if limits clamped τ
-/com        position, velocity (N, 3) [m, m/s]
-/icp        position, reference (N, 2) [m], error (N,) [m] = |ξ − ξ_r|
-/cop        desired, unclamped, measured (N, 2) [m], saturated (N,) 1 on the edge
+/torque     applied (N, n_joints) [N·m]: the torques sent to MuJoCo
+/com        position, velocity (N, 3) [m, m/s]: the harness's Pinocchio pass
+/icp        position (N, 2) [m]: Eq. (2-9) from the harness's CoM
+/cop        measured (N, 2) [m]: CoP of MuJoCo's ground forces
 /polygon    vertices (N, P+1, 2) [m]: closed CCW support polygon (hull of the contact
-            points of the feet in contact), padded by repeating the first vertex;
+            points of the loaded feet), padded by repeating the first vertex;
             n_vertices (N,); margin (N,) [m] ICP distance, + inside
-/momentum   ldot_desired, ldot_achieved, kdot_achieved (N, 3) [N, N·m]: l̇_d and the
-            QP's [l̇; k̇] (thesis Fig. 5-3)
-/height     phase (N,) :class:`~vhip_wbc.control.height.HeightPhase`, zdd_desired
-            (N,) [m/s²], z_ref (N,) [m]
-/qp         status, iterations (N,), solve_time (N,) [s], base_residual (N,),
-            rho_min (N,) smallest contact-basis weight
-/contact    qp_forces, mj_forces, points (N, P, 3) [N, m]: per contact point (the
-            robot's P = n_contact_points, foot by foot);
-            friction_ratio (N,): largest |f_t| / (μ f_n) in MuJoCo's contacts
-/push       force, point (N, 3) [N, m]: zero force outside the push window
+/contact    mj_forces, points (N, P, 3) [N, m]: per contact point (the robot's
+            P = n_contact_points, foot by foot); friction_ratio (N,): largest
+            |f_t| / (μ f_n) in MuJoCo's contacts; feet_loaded (N, n_feet)
+/push       force, point (N, 3) [N, m]: zero force when no perturbation acts
 ==========  ========================================================================
+
+The controller's signals ``topic/field`` add fields to these topics or new topics (a
+plain name goes to ``/controller``). The thesis's controllers add ``/torque`` desired and
+clamped, ``/icp`` reference and error, ``/cop`` desired, unclamped and saturated,
+``/momentum`` (ldot_desired, ldot_achieved, kdot_achieved: Fig. 5-3), ``/height`` (phase
+:class:`~vhip_wbc.control.height.HeightPhase`, zdd_desired, z_ref), ``/qp`` (status,
+iterations, solve_time, base_residual, rho_min), ``/contact`` qp_forces and, walking,
+``/walking`` (phase, step, contacts, CMPs, the section 6-2 action and angles).
 
 Body poses: every named MuJoCo body but ``world``, world frame, quaternions w, x, y, z.
 Metadata (:data:`META_KEYS`): the scenario YAML, the robot's MJCF text and its SHA-256,
-the robot name, the joint names (JSON), z0 and z_max (m), the package version and the
-trial result (JSON).
+the robot name, the joint names (JSON), z0 and z_max (m, the controller's), the package
+version and the trial result (JSON).
 """
 
 from __future__ import annotations
