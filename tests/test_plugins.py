@@ -256,3 +256,44 @@ def load_scenario_mapping_from(folder: Path, mapping: dict):
     p = folder / "bad.yaml"
     p.write_text(yaml.safe_dump(mapping))
     return load_scenario_mapping(p)
+
+
+def test_a_diverging_simulation_is_a_failure_never_recovered():
+    """An absurd force (a user's perturbation, past any validation) makes MuJoCo flag bad
+    accelerations and reset its state: the trial ends as simulation_diverged with MuJoCo's
+    warning as the cause, never as recovered."""
+
+    class Hammer:
+        direction_deg, end_s = 0.0, 0.6
+
+        def extend_model(self, model, qpos0):
+            return None
+
+        def geom_id(self, g):
+            return g
+
+        def initial_state(self, qpos, qvel):
+            return qpos, qvel
+
+        def force_world_n(self, t_s):
+            return np.array([1e15, 0.0, 0.0]) if 0.5 <= t_s < 0.6 else np.zeros(3)
+
+        def point_world_m(self, data):
+            return data.xpos[1]
+
+        def before_step(self, model, data):
+            data.xfrc_applied[1, :3] = self.force_world_n(data.time)
+
+        def after_step(self, model, data):
+            pass
+
+        def summary(self):
+            return {}
+
+    registry.register_perturbation("test_hammer", lambda robot, params, push: Hammer())
+    r = run_trial(parse_scenario({"robot": "valkyrie_scale", "duration_s": 2.0,
+                                  "push": {"kind": "test_hammer", "direction_deg": 0, "start_s": 0.5,
+                                           "duration_s": 0.1}}, source="<t>"))
+    assert r.reason == "simulation_diverged" and not r.recovered
+    assert "MuJoCo" in r.failure["error"] and r.cause == "simulation_diverged"
+    assert r.sim_s < 2.0

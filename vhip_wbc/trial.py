@@ -302,6 +302,7 @@ def simulate(trial: Trial, *, profile: bool = False) -> TrialRun:
     anchor: list[np.ndarray | None] = [None] * n_feet
     max_slip = max_rot = 0.0
     settled_since: float | None = None
+    decided = False  # ended before its duration because the outcome was certain
     polygon: SupportPolygon | None = None
     prof = {k: np.zeros(n_ticks) for k in ("state", "controller", "harness", "mj_step")} if profile else None
     ctrl.reset(float(d.time), state)
@@ -395,6 +396,7 @@ def simulate(trial: Trial, *, profile: bool = False) -> TrialRun:
                                     source=sc.source, field="controller.type")
             steps_done = int(steps)
             if pushed_step is not None and steps_done >= steps_needed:
+                decided = True
                 break  # four steps after the pushed one: the outcome is decided
         elif sc.early_stop and perturbations:
             end = max(p.end_s for p in perturbations)
@@ -407,6 +409,7 @@ def simulate(trial: Trial, *, profile: bool = False) -> TrialRun:
             )
             settled_since = (settled_since if settled_since is not None else t) if at_rest else None
             if settled_since is not None and t - settled_since >= EARLY_STOP_HOLD_S:
+                decided = True
                 break
         t3 = clock() if prof else 0.0
         sim.step(tau)
@@ -419,6 +422,9 @@ def simulate(trial: Trial, *, profile: bool = False) -> TrialRun:
             reason, failure = "simulation_diverged", {"error": why, "t_s": t}
             break
     n = rec.n
+    if reason is None and not decided and d.time < sc.duration_s - 0.5 * sc.physics_dt_s:
+        reason = "simulation_diverged"  # the loop ran out of ticks before the duration
+        failure = {"error": f"the simulation reached {d.time:.4f} s of {sc.duration_s:g} s", "t_s": float(d.time)}
     recovered = False
     if reason is None:
         if walking is not None:
