@@ -47,6 +47,11 @@ from vhip_wbc.spec import BallPushSpec, InitialStateSpec, PushSpec, WalkingSpec
 from vhip_wbc.validation import FieldReader
 
 MOTIONS = ("standing", "walking")
+#: defaults of the spec dataclasses, declared there once
+_BALL_DEFAULTS = BallPushSpec(mass_kg=1.0, rope_m=1.0, release_offset_m=0.5, direction_deg=0.0)
+_PUSH_DEFAULTS = PushSpec(direction_deg=0.0)
+#: a walking push lasts 0.03 s (thesis 6-3-1); a standing one 0.15 s (5-2-1)
+WALKING_PUSH_DURATION_S = 0.03
 #: push kinds parsed here; any other ``push.kind`` names a perturbation plug-in
 BUILTIN_PUSH_KINDS = ("force", "ball")
 
@@ -111,11 +116,12 @@ def _parse_ball_push(r: FieldReader, walking: WalkingSpec | None) -> PushSpec:
     mass = r.number("mass_kg", required=True, lo=0.0, hi=1000.0, lo_open=True)
     rope = r.number("rope_m", required=True, lo=0.0, hi=100.0, lo_open=True)
     offset = r.number("release_offset_m", required=True, lo=0.0)
-    radius = r.number("radius_m", 0.17, lo=0.0, lo_open=True)
-    gap = r.number("gap_m", 0.0, lo=0.0)
-    release = r.number("release_s", 0.0, lo=0.0)
-    timeconst = r.number("contact_timeconst_s", 0.02, lo=0.0, hi=1.0, lo_open=True)
-    dampratio = r.number("contact_dampratio", 1.0, lo=0.0, hi=10.0, lo_open=True)
+    b = _BALL_DEFAULTS
+    radius = r.number("radius_m", b.radius_m, lo=0.0, lo_open=True)
+    gap = r.number("gap_m", b.gap_m, lo=0.0)
+    release = r.number("release_s", b.release_s, lo=0.0)
+    timeconst = r.number("contact_timeconst_s", b.contact_timeconst_s, lo=0.0, hi=1.0, lo_open=True)
+    dampratio = r.number("contact_dampratio", b.contact_dampratio, lo=0.0, hi=10.0, lo_open=True)
     r.finish()
     if offset >= rope:
         raise r.error("release_offset_m",
@@ -185,8 +191,8 @@ def _parse_plugin_push(r: FieldReader, kind: str) -> PushSpec:
     read here (the harness needs them); the other keys are the plug-in's parameters."""
     r.used.add("kind")
     direction = r.number("direction_deg", required=True, lo=0.0, hi=360.0, hi_open=True)
-    duration = r.number("duration_s", 0.15, lo=0.0, hi=2.0, lo_open=True)
-    start = r.number("start_s", 1.0, lo=0.0)
+    duration = r.number("duration_s", _PUSH_DEFAULTS.duration_s, lo=0.0, hi=2.0, lo_open=True)
+    start = r.number("start_s", _PUSH_DEFAULTS.start_s, lo=0.0)
     known = {"kind", "direction_deg", "duration_s", "start_s"}
     params = tuple((str(k), copy.deepcopy(v)) for k, v in r.mapping.items() if k not in known)
     return PushSpec(direction_deg=direction, duration_s=duration, start_s=start, kind=kind,
@@ -200,11 +206,12 @@ def _parse_push(r: FieldReader, walking: WalkingSpec | None = None) -> PushSpec:
     if isinstance(kind, str) and kind and kind not in BUILTIN_PUSH_KINDS:
         return _parse_plugin_push(r, kind)
     direction = r.number("direction_deg", required=True, lo=0.0, hi=360.0, hi_open=True)
-    duration = r.number("duration_s", 0.15 if walking is None else 0.03, lo=0.0, hi=2.0,
+    duration = r.number("duration_s", _PUSH_DEFAULTS.duration_s if walking is None else WALKING_PUSH_DURATION_S,
+                        lo=0.0, hi=2.0,
                         lo_open=True)
     step = fraction = None
     if walking is None:
-        start = r.number("start_s", 1.0, lo=0.0)
+        start = r.number("start_s", _PUSH_DEFAULTS.start_s, lo=0.0)
     else:  # thesis 6-3-1: in single support ``step``, at fraction Δ_push,SS of it
         step_v = r.mapping.get("step", 0)
         if isinstance(step_v, bool) or not isinstance(step_v, int):
