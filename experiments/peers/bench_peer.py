@@ -1,0 +1,382 @@
+"""The peer benchmark driver: the project's tick vs placo's DynamicsSolver on Talos.
+
+Run with the project's Python from the repository root (PYTHONPATH=$PWD); it launches
+``placo_peer.py`` with the placo venv's Python (``--placo-python``, default
+/work/venv-placo/bin/python; see README.md for the venv recipe).
+
+Subcommands:
+
+* ``bench``: interleaved standing trials (project, peer, project, peer, ...; ``--pairs``):
+  per-tick control computation (median, p99) and the closed-loop real-time factor
+  (sim time / wall time of the loop including mj_step) of both, and the ratios
+  project / peer → ``results/bench.json``;
+* ``push``: the peer's push-recovery bisection (shipped and tuned gains) → ``results/push.json``;
+* ``mechanism``: one logged peer trial at the tuned peer's maximum push, analysed here with
+  the project's Pinocchio model (centroidal angular momentum, CMP vs CoP vs ICP, joint
+  motion) → ``results/mechanism.json`` and ``results/mechanism.png``.
+
+Only :func:`project_standing_trial` touches the project's controller; it uses today's
+StandingController + Simulator (as vhip_wbc/bench.py does) and is the one function to swap
+when the public controller contract lands.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from vhip_wbc.robot.model import RobotModel, load_robot
+from vhip_wbc.robot.urdf_import import resolve_uri
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE / "results"
+PEER = HERE / "placo_peer.py"
+DEFAULT_PLACO_PYTHON = "/work/venv-placo/bin/python"
+GRAVITY = 9.81
+
+
+def project_standing_trial(robot_name: str, duration_s: float) -> dict:
+    """One unpushed standing trial of the project's controller: per-tick control time
+    (state conversion + controller tick, s), sim time and loop wall time (tick + mj_step).
+
+    The only project-specific code of this benchmark (swap it for the new public
+    controller contract): today's StandingController with the Simulator, as
+    vhip_wbc/bench.py drives them.
+    """
+    from vhip_wbc.bench import bench_scenario
+    from vhip_wbc.control.standing import StandingController
+    from vhip_wbc.sim.simulator import Simulator
+
+    scenario = bench_scenario(robot_name, duration_s)
+    robot = load_robot(robot_name)
+    ctrl = StandingController(robot, scenario.controller, scenario.control_dt_s)
+    sim = Simulator(robot, scenario.physics_dt_s, scenario.control_dt_s)
+    sim.reset(*robot.standing_state())
+    d = sim.data
+    ctrl.reset(robot.q_pin(d.qpos), robot.v_pin(d.qpos, d.qvel))
+    n = int(round(duration_s / scenario.control_dt_s))
+    ticks = np.zeros(n)
+    clock = time.perf_counter
+    wall0 = clock()
+    for k in range(n):
+        t0 = clock()
+        out = ctrl.tick(float(d.time), robot.q_pin(d.qpos), robot.v_pin(d.qpos, d.qvel))
+        ticks[k] = clock() - t0
+        sim.step(out.tau_nm)
+    wall = clock() - wall0
+    return {"ticks_s": ticks, "sim_s": float(d.time), "wall_s": wall,
+            "pelvis_z_end_m": float(d.qpos[2])}
+
+
+def peer_config(robot: RobotModel) -> dict:
+    """Everything the placo peer needs, taken from the project's robot description."""
+    desc = robot.description
+    urdf = resolve_uri(desc.urdf.file, desc.urdf.distribution, desc.folder, str(desc.yaml_path))
+    pts = np.asarray(desc.contact_points_in_foot_m)
+    qpos0, _ = robot.standing_state()
+    m = robot.mj_model
+    import mujoco
+
+    geoms = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(g))
+             for ids in robot.mj_foot_geom_ids for g in ids]
+    return {
+        "mjcf_path": str(desc.mjcf_path),
+        "urdf_path": str(urdf),
+        "locked_joints": list(desc.urdf.locked_joints),
+        "qpos0": qpos0.tolist(),
+        # placo's planar contact is a rectangle centred on the sole frame (the URDF's
+        # *_sole_link, 0.107 m below the ankle): the largest one inside the 4 corners
+        "sole_frames": ["left_sole_link", "right_sole_link"],
+        "sole_length_m": float(2 * min(pts[:, 0].max(), -pts[:, 0].min())),
+        "sole_width_m": float(2 * min(pts[:, 1].max(), -pts[:, 1].min())),
+        "friction_mu": desc.friction_mu,
+        "trunk_frame": desc.chest_body,
+        "pelvis_body": desc.pelvis_body,
+        "foot_bodies": [desc.left_foot.body, desc.right_foot.body],
+        "foot_contact_geoms": geoms,
+        "push_site": desc.push_site,
+        "pelvis_min_height_m": desc.pelvis_min_height_m,
+        "foot_tilt_max_deg": 15.0,
+        "foot_slip_max_m": 0.05,
+        "settle_speed_mps": 0.05,
+    }
+
+
+def write_config(robot: RobotModel) -> str:
+    fd, path = tempfile.mkstemp(prefix="placo_peer_", suffix=".json")
+    with os.fdopen(fd, "w") as f:
+        json.dump(peer_config(robot), f)
+    return path
+
+
+class PeerProcess:
+    """placo_peer.py --serve in the placo venv: one request, one answer."""
+
+    def __init__(self, placo_python: str, config: str):
+        self.proc = subprocess.Popen([placo_python, str(PEER), "--config", config, "--serve"],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+
+    def trial(self, duration_s: float, **kw) -> dict:
+        self.proc.stdin.write(json.dumps({"cmd": "trial", "duration_s": duration_s, **kw}) + "\n")
+        self.proc.stdin.flush()
+        line = self.proc.stdout.readline()
+        if not line:
+            raise RuntimeError("the placo peer exited")
+        r = json.loads(line)
+        r["ticks_s"] = np.asarray(r["ticks_s"])
+        return r
+
+    def close(self) -> None:
+        self.proc.stdin.write(json.dumps({"cmd": "quit"}) + "\n")
+        self.proc.stdin.close()
+        self.proc.wait(timeout=30)
+
+
+def _stats(ticks: list[np.ndarray], rtf: list[float]) -> dict:
+    t = np.concatenate(ticks) * 1e3
+    return {"tick_median_ms": float(np.median(t)), "tick_p99_ms": float(np.percentile(t, 99)),
+            "tick_median_ms_per_trial": [float(np.median(x) * 1e3) for x in ticks],
+            "rtf_median": float(np.median(rtf)), "rtf_per_trial": [float(x) for x in rtf],
+            "ticks": int(t.size)}
+
+
+def cmd_bench(args) -> dict:
+    robot = load_robot(args.robot)
+    config = write_config(robot)
+    peer = PeerProcess(args.placo_python, config)
+    try:
+        project_standing_trial(args.robot, 0.5)  # warm-up of both sides
+        peer.trial(0.5)
+        load_before = os.getloadavg()
+        uptime_before = _uptime()
+        a_ticks, a_rtf, b_ticks, b_rtf, order = [], [], [], [], []
+        for _ in range(args.pairs):
+            a = project_standing_trial(args.robot, args.duration)
+            a_ticks.append(a["ticks_s"])
+            a_rtf.append(a["sim_s"] / a["wall_s"])
+            b = peer.trial(args.duration)
+            b_ticks.append(b["ticks_s"])
+            b_rtf.append(b["sim_s"] / b["wall_s"])
+            order += ["project", "peer"]
+            if b["fall"] is not None:
+                raise RuntimeError(f"the peer failed while standing: {b['fall']}")
+        load_after = os.getloadavg()
+    finally:
+        peer.close()
+        os.unlink(config)
+    pa, pb = _stats(a_ticks, a_rtf), _stats(b_ticks, b_rtf)
+    res = {
+        "robot": args.robot, "pairs": args.pairs, "trial_sim_s": args.duration,
+        "order": "interleaved project, peer, project, peer, ...",
+        "project": pa, "peer_placo": pb,
+        "ratio_project_over_peer": {
+            "tick_median": pa["tick_median_ms"] / pb["tick_median_ms"],
+            "tick_p99": pa["tick_p99_ms"] / pb["tick_p99_ms"],
+            "rtf": pa["rtf_median"] / pb["rtf_median"],
+        },
+        "loadavg_before": load_before, "loadavg_after": load_after,
+        "uptime_before": uptime_before, "uptime_after": _uptime(),
+        "nproc": os.cpu_count(),
+        "command": " ".join(["python", "experiments/peers/bench_peer.py", *sys.argv[1:]]),
+        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+    }
+    _write(RESULTS / "bench.json", res)
+    return res
+
+
+def cmd_push(args) -> dict:
+    robot = load_robot(args.robot)
+    config = write_config(robot)
+    out = {"robot": args.robot, "mass_kg": robot.total_mass_kg,
+           "push": "from behind (+x) at the push site, 0.15 s constant force from t = 1 s, 4 s trial",
+           "impulse": "i = F * 0.15 s / m (m/s)", "results": {},
+           "command": " ".join(["python", "experiments/peers/bench_peer.py", *sys.argv[1:]])}
+    try:
+        for gains in args.gains:
+            tmp = RESULTS / f".bisect_{gains}.json"
+            subprocess.run([args.placo_python, str(PEER), "--config", config, "--bisect",
+                            "--gains", gains, "--lo", str(args.lo), "--hi", str(args.hi),
+                            "--tol", str(args.tol), "--out", str(tmp)], check=True,
+                           stdout=subprocess.DEVNULL)
+            out["results"][gains] = json.loads(tmp.read_text())
+            tmp.unlink()
+            r = out["results"][gains]
+            print(gains, r.get("max_recovered_mps"), r.get("first_failed_mps"), r.get("error", ""))
+    finally:
+        os.unlink(config)
+    out["uptime"] = _uptime()
+    _write(RESULTS / "push.json", out)
+    return out
+
+
+def _polygon_distance(points_xy: np.ndarray, p: np.ndarray) -> float:
+    from vhip_wbc.control.support_polygon import SupportPolygon
+
+    return SupportPolygon.from_points(points_xy).signed_distance(p)
+
+
+def analyse(rec: dict, robot: RobotModel) -> dict:
+    """Angular momentum (Pinocchio, the MuJoCo state), CoM, ICP, CMP, CoP, joint motion."""
+    import pinocchio as pin
+
+    model, data = robot.pin_model, robot.pin_model.createData()
+    n = len(rec["t"])
+    com, vcom, hg = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 6))
+    for k in range(n):
+        q = robot.q_pin(rec["qpos"][k])
+        v = robot.v_pin(rec["qpos"][k], rec["qvel"][k])
+        h = pin.computeCentroidalMomentum(model, data, q, v)  # at the CoM, world-aligned
+        com[k], vcom[k] = data.com[0], data.vcom[0]
+        hg[k, :3], hg[k, 3:] = h.linear, h.angular
+    f = rec["grf"]
+    ok = f[:, 2] > 1e-3
+    cmp_xy = np.full((n, 2), np.nan)
+    cmp_xy[ok] = com[ok, :2] - (com[ok, 2:3] / f[ok, 2:3]) * f[ok, :2]  # Eq. (6-4) context
+    icp = com[:, :2] + vcom[:, :2] / np.sqrt(GRAVITY / com[:, 2:3])
+    dist = {name: np.array([_polygon_distance(rec["spheres"][k][:, :2], pt[k]) if np.all(np.isfinite(pt[k]))
+                            else np.nan for k in range(n)])
+            for name, pt in (("cmp", cmp_xy), ("cop", rec["cop"]), ("icp", icp))}
+    return {"com": com, "vcom": vcom, "hg": hg, "cmp": cmp_xy, "icp": icp, "dist": dist}
+
+
+def joint_motion(rec: dict, robot: RobotModel, t0: float, t1: float) -> list[dict]:
+    """Per joint: largest excursion from the initial angle and peak speed in [t0, t1]."""
+    t = rec["t"]
+    w = (t >= t0) & (t <= t1)
+    rows = []
+    for k, name in enumerate(robot.joint_names):
+        qa, va = robot.mj_qpos_index[k], robot.mj_dof_index[k]
+        dq = rec["qpos"][w, qa] - rec["qpos"][0, qa]
+        rows.append({"joint": name, "max_excursion_deg": float(np.degrees(np.abs(dq).max())),
+                     "peak_speed_dps": float(np.degrees(np.abs(rec["qvel"][w, va]).max()))})
+    rows.sort(key=lambda r: -r["max_excursion_deg"])
+    return rows
+
+
+def cmd_mechanism(args) -> dict:
+    robot = load_robot(args.robot)
+    config = write_config(robot)
+    npz = RESULTS / "mechanism_trial.npz"
+    try:
+        subprocess.run([args.placo_python, str(PEER), "--config", config, "--gains", args.gain,
+                        "--log-trial", str(args.impulse), "--out", str(npz)], check=True)
+    finally:
+        os.unlink(config)
+    z = np.load(npz)
+    rec = {k: z[k] for k in ("t", "qpos", "qvel", "grf", "cop", "spheres", "push")}
+    a = analyse(rec, robot)
+    t = rec["t"]
+    L = a["hg"][:, 3:]
+    dist = a["dist"]
+    # the CMP during double support and the push: its polygon distance < 0 means outside
+    push_on = np.linalg.norm(rec["push"], axis=1) > 0
+    after = t >= 1.0
+    cmp_out = -np.nanmin(dist["cmp"][after])
+    res = {
+        "robot": args.robot, "gains": args.gain, "impulse_mps": args.impulse,
+        "force_n": float(args.impulse * robot.total_mass_kg / 0.15),
+        "fall": str(z["fall"]), "recovered": bool(z["recovered"]),
+        "com_speed_end_mps": float(z["com_speed_end_mps"]),
+        "peak_angular_momentum_Nms": {ax: float(np.abs(L[:, i]).max()) for i, ax in enumerate("xyz")},
+        "peak_angular_momentum_t_s": float(t[np.argmax(np.abs(L[:, 1]))]),
+        "peak_linear_momentum_x_Ns": float(np.abs(a["hg"][:, 0]).max()),
+        "cmp_max_outside_polygon_m": float(cmp_out),
+        "cmp_time_outside_polygon_s": float(np.sum(dist["cmp"] < 0) * 0.002),
+        "cop_min_margin_m": float(np.nanmin(dist["cop"][after])),
+        "icp_min_margin_m": float(np.nanmin(dist["icp"][after])),
+        "cmp_minus_cop_max_m": float(np.nanmax(np.abs(a["cmp"][:, 0] - rec["cop"][:, 0]))),
+        "cop_x_range_m": [float(np.nanmin(rec["cop"][:, 0])), float(np.nanmax(rec["cop"][:, 0]))],
+        "cmp_x_range_m": [float(np.nanmin(a["cmp"][:, 0])), float(np.nanmax(a["cmp"][:, 0]))],
+        "icp_x_max_m": float(np.nanmax(a["icp"][:, 0])),
+        "polygon_x_m": [float(rec["spheres"][0][:, 0].min()), float(rec["spheres"][0][:, 0].max())],
+        "com_x_max_m": float(a["com"][:, 0].max()),
+        "com_z_range_m": [float(a["com"][:, 2].min()), float(a["com"][:, 2].max())],
+        "joints_push_window": joint_motion(rec, robot, 1.0, 2.0),
+        "push_ticks": int(push_on.sum()),
+        "command": " ".join(["python", "experiments/peers/bench_peer.py", *sys.argv[1:]]),
+    }
+    _write(RESULTS / "mechanism.json", res)
+    plot(rec, a, robot, res, RESULTS / "mechanism.png")
+    return res
+
+
+def plot(rec, a, robot, res, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = rec["t"]
+    fig, ax = plt.subplots(3, 1, figsize=(9, 10), sharex=True)
+    sp = rec["spheres"]
+    ax[0].fill_between(t, sp[:, :, 0].min(axis=1), sp[:, :, 0].max(axis=1), color="0.9",
+                       label="support polygon (x extent)")
+    ax[0].plot(t, rec["cop"][:, 0], label="CoP (MuJoCo contact forces)")
+    ax[0].plot(t, a["cmp"][:, 0], label="CMP (c_xy - z f_xy / f_z)")
+    ax[0].plot(t, a["icp"][:, 0], label="ICP")
+    ax[0].plot(t, a["com"][:, 0], "--", label="CoM")
+    ax[0].axvspan(1.0, 1.15, color="r", alpha=0.1, label="push")
+    ax[0].set_ylabel("x (m)")
+    ax[0].set_ylim(-0.3, 0.5)
+    ax[0].legend(fontsize=8, loc="upper right")
+    ax[0].set_title(f"placo peer ({res['gains']} gains), Talos, push i = {res['impulse_mps']:.3f} m/s "
+                    f"({res['force_n']:.0f} N x 0.15 s) from behind")
+    for i, lab in enumerate("xyz"):
+        ax[1].plot(t, a["hg"][:, 3 + i], label=f"k_{lab}")
+    ax[1].axvspan(1.0, 1.15, color="r", alpha=0.1)
+    ax[1].set_ylabel("centroidal angular\nmomentum (N m s)")
+    ax[1].legend(fontsize=8)
+    top = [r["joint"] for r in res["joints_push_window"][:6]]
+    for name in top:
+        k = robot.joint_names.index(name)
+        qa = robot.mj_qpos_index[k]
+        ax[2].plot(t, np.degrees(rec["qpos"][:, qa] - rec["qpos"][0, qa]), label=name)
+    ax[2].axvspan(1.0, 1.15, color="r", alpha=0.1)
+    ax[2].set_ylabel("joint angle change (deg)")
+    ax[2].set_xlabel("t (s)")
+    ax[2].legend(fontsize=8, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+def _uptime() -> str:
+    return subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
+
+
+def _write(path: Path, obj: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(obj, indent=1) + "\n")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--robot", default="talos")
+    ap.add_argument("--placo-python", default=DEFAULT_PLACO_PYTHON)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    b = sub.add_parser("bench")
+    b.add_argument("--pairs", type=int, default=10)
+    b.add_argument("--duration", type=float, default=4.0)
+    p = sub.add_parser("push")
+    p.add_argument("--gains", nargs="+", default=["shipped", "tuned"])
+    p.add_argument("--lo", type=float, default=0.0)
+    p.add_argument("--hi", type=float, default=1.0)
+    p.add_argument("--tol", type=float, default=0.008)
+    m = sub.add_parser("mechanism")
+    m.add_argument("--impulse", type=float, default=0.40625)
+    m.add_argument("--gain", default="tuned")
+    args = ap.parse_args()
+    res = {"bench": cmd_bench, "push": cmd_push, "mechanism": cmd_mechanism}[args.cmd](args)
+    print(json.dumps({k: v for k, v in res.items() if k not in ("history",)}, indent=1,
+                     default=lambda o: None)[:6000])
+
+
+if __name__ == "__main__":
+    main()
