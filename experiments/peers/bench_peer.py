@@ -132,6 +132,7 @@ class PeerProcess:
             raise RuntimeError("the placo peer exited")
         r = json.loads(line)
         r["ticks_s"] = np.asarray(r["ticks_s"])
+        r["solve_s"] = np.asarray(r["solve_s"])
         return r
 
     def close(self) -> None:
@@ -157,15 +158,15 @@ def cmd_bench(args) -> dict:
         peer.trial(0.5)
         load_before = os.getloadavg()
         uptime_before = _uptime()
-        a_ticks, a_rtf, b_ticks, b_rtf, order = [], [], [], [], []
+        a_ticks, a_rtf, b_ticks, b_rtf, b_solve = [], [], [], [], []
         for _ in range(args.pairs):
             a = project_standing_trial(args.robot, args.duration)
             a_ticks.append(a["ticks_s"])
             a_rtf.append(a["sim_s"] / a["wall_s"])
             b = peer.trial(args.duration)
             b_ticks.append(b["ticks_s"])
+            b_solve.append(b["solve_s"])
             b_rtf.append(b["sim_s"] / b["wall_s"])
-            order += ["project", "peer"]
             if b["fall"] is not None:
                 raise RuntimeError(f"the peer failed while standing: {b['fall']}")
         load_after = os.getloadavg()
@@ -173,6 +174,9 @@ def cmd_bench(args) -> dict:
         peer.close()
         os.unlink(config)
     pa, pb = _stats(a_ticks, a_rtf), _stats(b_ticks, b_rtf)
+    solve_ms = np.concatenate(b_solve) * 1e3
+    pb["solve_median_ms"] = float(np.median(solve_ms))  # placo's solve() alone, inside the tick
+    pb["solve_p99_ms"] = float(np.percentile(solve_ms, 99))
     res = {
         "robot": args.robot, "pairs": args.pairs, "trial_sim_s": args.duration,
         "order": "interleaved project, peer, project, peer, ...",
@@ -223,40 +227,63 @@ def _polygon_distance(points_xy: np.ndarray, p: np.ndarray) -> float:
     return SupportPolygon.from_points(points_xy).signed_distance(p)
 
 
+JOINT_GROUPS = {  # by joint-name prefix; "base" is the floating base's 6 velocity columns
+    "trunk": ("torso_",), "arms": ("arm_",), "hips": ("leg_left_1", "leg_left_2", "leg_left_3",
+                                                  "leg_right_1", "leg_right_2", "leg_right_3"),
+    "knees": ("leg_left_4", "leg_right_4"), "ankles": ("leg_left_5", "leg_left_6", "leg_right_5",
+                                                       "leg_right_6"),
+}
+
+
+def group_columns(robot: RobotModel) -> dict[str, np.ndarray]:
+    cols = {"base": np.arange(6)}
+    for g, prefixes in JOINT_GROUPS.items():
+        cols[g] = np.array([6 + k for k, n in enumerate(robot.joint_names) if n.startswith(prefixes)])
+    return cols
+
+
 def analyse(rec: dict, robot: RobotModel) -> dict:
-    """Angular momentum (Pinocchio, the MuJoCo state), CoM, ICP, CMP, CoP, joint motion."""
+    """Angular momentum (Pinocchio, the MuJoCo state), its split by joint group (columns of
+    the centroidal momentum matrix A_g times v), CoM, ICP, CMP, CoP."""
     import pinocchio as pin
 
     model, data = robot.pin_model, robot.pin_model.createData()
     n = len(rec["t"])
+    cols = group_columns(robot)
     com, vcom, hg = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 6))
+    k_group = {g: np.zeros((n, 3)) for g in cols}
     for k in range(n):
         q = robot.q_pin(rec["qpos"][k])
         v = robot.v_pin(rec["qpos"][k], rec["qvel"][k])
-        h = pin.computeCentroidalMomentum(model, data, q, v)  # at the CoM, world-aligned
+        h = pin.computeCentroidalMomentum(model, data, q, v)  # at the CoM, world-aligned axes
         com[k], vcom[k] = data.com[0], data.vcom[0]
         hg[k, :3], hg[k, 3:] = h.linear, h.angular
+        ag = pin.computeCentroidalMap(model, data, q)
+        for g, c in cols.items():
+            k_group[g][k] = ag[3:, c] @ v[c]
     f = rec["grf"]
     ok = f[:, 2] > 1e-3
     cmp_xy = np.full((n, 2), np.nan)
-    cmp_xy[ok] = com[ok, :2] - (com[ok, 2:3] / f[ok, 2:3]) * f[ok, :2]  # Eq. (6-4) context
+    cmp_xy[ok] = com[ok, :2] - (com[ok, 2:3] / f[ok, 2:3]) * f[ok, :2]  # Eq. (2-2)
     icp = com[:, :2] + vcom[:, :2] / np.sqrt(GRAVITY / com[:, 2:3])
     dist = {name: np.array([_polygon_distance(rec["spheres"][k][:, :2], pt[k]) if np.all(np.isfinite(pt[k]))
                             else np.nan for k in range(n)])
             for name, pt in (("cmp", cmp_xy), ("cop", rec["cop"]), ("icp", icp))}
-    return {"com": com, "vcom": vcom, "hg": hg, "cmp": cmp_xy, "icp": icp, "dist": dist}
+    return {"com": com, "vcom": vcom, "hg": hg, "cmp": cmp_xy, "icp": icp, "dist": dist,
+            "k_group": k_group}
 
 
 def joint_motion(rec: dict, robot: RobotModel, t0: float, t1: float) -> list[dict]:
-    """Per joint: largest excursion from the initial angle and peak speed in [t0, t1]."""
+    """Per joint: largest excursion from its angle at t0 and peak speed in [t0, t1]."""
     t = rec["t"]
     w = (t >= t0) & (t <= t1)
+    k0 = int(np.argmax(t >= t0))
     rows = []
     for k, name in enumerate(robot.joint_names):
         qa, va = robot.mj_qpos_index[k], robot.mj_dof_index[k]
-        dq = rec["qpos"][w, qa] - rec["qpos"][0, qa]
-        rows.append({"joint": name, "max_excursion_deg": float(np.degrees(np.abs(dq).max())),
-                     "peak_speed_dps": float(np.degrees(np.abs(rec["qvel"][w, va]).max()))})
+        dq = rec["qpos"][w, qa] - rec["qpos"][k0, qa]
+        rows.append({"joint": name, "max_excursion_deg": round(float(np.degrees(np.abs(dq).max())), 2),
+                     "peak_speed_dps": round(float(np.degrees(np.abs(rec["qvel"][w, va]).max())), 1)})
     rows.sort(key=lambda r: -r["max_excursion_deg"])
     return rows
 
@@ -264,7 +291,7 @@ def joint_motion(rec: dict, robot: RobotModel, t0: float, t1: float) -> list[dic
 def cmd_mechanism(args) -> dict:
     robot = load_robot(args.robot)
     config = write_config(robot)
-    npz = RESULTS / "mechanism_trial.npz"
+    npz = RESULTS / f"mechanism_{args.gain}.npz"
     try:
         subprocess.run([args.placo_python, str(PEER), "--config", config, "--gains", args.gain,
                         "--log-trial", str(args.impulse), "--out", str(npz)], check=True)
@@ -299,12 +326,16 @@ def cmd_mechanism(args) -> dict:
         "polygon_x_m": [float(rec["spheres"][0][:, 0].min()), float(rec["spheres"][0][:, 0].max())],
         "com_x_max_m": float(a["com"][:, 0].max()),
         "com_z_range_m": [float(a["com"][:, 2].min()), float(a["com"][:, 2].max())],
-        "joints_push_window": joint_motion(rec, robot, 1.0, 2.0),
+        "peak_k_y_by_group_push_window_Nms": {
+            g: float(np.abs(kg[(t >= 1.0) & (t <= 2.0), 1]).max()) for g, kg in a["k_group"].items()},
+        "k_y_at_push_start_Nms": float(L[int(np.argmax(t >= 1.0)), 1]),
+        "joints_push_window": joint_motion(rec, robot, 1.0, 2.0)[:10],
+        "joints_before_push": joint_motion(rec, robot, 0.0, 1.0)[:6],
         "push_ticks": int(push_on.sum()),
         "command": " ".join(["python", "experiments/peers/bench_peer.py", *sys.argv[1:]]),
     }
-    _write(RESULTS / "mechanism.json", res)
-    plot(rec, a, robot, res, RESULTS / "mechanism.png")
+    _write(RESULTS / f"mechanism_{args.gain}.json", res)
+    plot(rec, a, robot, res, RESULTS / f"mechanism_{args.gain}.png")
     return res
 
 
@@ -332,15 +363,18 @@ def plot(rec, a, robot, res, path: Path) -> None:
     for i, lab in enumerate("xyz"):
         ax[1].plot(t, a["hg"][:, 3 + i], label=f"k_{lab}")
     ax[1].axvspan(1.0, 1.15, color="r", alpha=0.1)
+    for g in ("trunk", "arms", "hips"):
+        ax[1].plot(t, a["k_group"][g][:, 1], ":", label=f"k_y from {g} (A_g columns x v)")
     ax[1].set_ylabel("centroidal angular\nmomentum (N m s)")
     ax[1].legend(fontsize=8)
     top = [r["joint"] for r in res["joints_push_window"][:6]]
     for name in top:
         k = robot.joint_names.index(name)
         qa = robot.mj_qpos_index[k]
-        ax[2].plot(t, np.degrees(rec["qpos"][:, qa] - rec["qpos"][0, qa]), label=name)
+        k0 = int(np.argmax(t >= 1.0))
+        ax[2].plot(t, np.degrees(rec["qpos"][:, qa] - rec["qpos"][k0, qa]), label=name)
     ax[2].axvspan(1.0, 1.15, color="r", alpha=0.1)
-    ax[2].set_ylabel("joint angle change (deg)")
+    ax[2].set_ylabel("joint angle change\nfrom t = 1 s (deg)")
     ax[2].set_xlabel("t (s)")
     ax[2].legend(fontsize=8, ncol=2)
     fig.tight_layout()
@@ -365,13 +399,13 @@ def main() -> None:
     b.add_argument("--pairs", type=int, default=10)
     b.add_argument("--duration", type=float, default=4.0)
     p = sub.add_parser("push")
-    p.add_argument("--gains", nargs="+", default=["shipped", "tuned"])
+    p.add_argument("--gains", nargs="+", default=["shipped", "tuned", "tuned_tc1e-4"])
     p.add_argument("--lo", type=float, default=0.0)
     p.add_argument("--hi", type=float, default=1.0)
     p.add_argument("--tol", type=float, default=0.008)
     m = sub.add_parser("mechanism")
-    m.add_argument("--impulse", type=float, default=0.40625)
-    m.add_argument("--gain", default="tuned")
+    m.add_argument("--impulse", type=float, required=True, help="normalized impulse (m/s)")
+    m.add_argument("--gain", default="shipped", help="a preset of placo_peer.GAINS")
     args = ap.parse_args()
     res = {"bench": cmd_bench, "push": cmd_push, "mechanism": cmd_mechanism}[args.cmd](args)
     print(json.dumps({k: v for k, v in res.items() if k not in ("history",)}, indent=1,

@@ -100,6 +100,7 @@ class PlacoStanding:
         self.q = np.zeros(robot.state.q.shape[0])
         self.qd = np.zeros(robot.state.qd.shape[0])
         self.tau = np.zeros(m.nu)
+        self.solve_s = 0.0
         self.gains = gains
         self.cfg = cfg
 
@@ -156,14 +157,16 @@ class PlacoStanding:
         self.trunk_task = solver.add_orientation_task(trunk, robot.get_T_world_frame(trunk)[:3, :3])
         self.trunk_task.configure("trunk", "soft", g["trunk_weight"])
         self.posture_task = solver.add_joints_task()
-        self.posture_task.set_joints({n: float(qpos[a]) for n, a in zip(self.joint_names, self.mj_q)})
+        self.posture_task.set_joints({n: float(qpos[a]) for n, a in zip(self.joint_names, self.mj_q, strict=True)})
         self.posture_task.configure("posture", "soft", g["posture_weight"])
         self.solver = solver
 
     def tick(self, qpos: np.ndarray, qvel: np.ndarray) -> bool:
         """One control tick: self.tau (MuJoCo actuator order) from the MuJoCo state."""
         self.set_state(qpos, qvel)
+        t0 = time.perf_counter()
         result = self.solver.solve(False)
+        self.solve_s = time.perf_counter() - t0
         if not result.success:
             return False
         self.tau[self.act] = result.tau[self.pl_v]
@@ -232,6 +235,7 @@ class PeerTrial:
         n = int(round(duration_s / CONTROL_DT_S))
         force = np.array([impulse_mps * self.mass / PUSH_DURATION_S, 0.0, 0.0])  # from behind: +x
         ticks = np.zeros(n)
+        solves = np.zeros(n)
         foot0 = d.xpos[self.feet, :2].copy()
         fall = None
         rec = {}
@@ -247,6 +251,7 @@ class PeerTrial:
             t0 = clock()
             ok = ctrl.tick(d.qpos, d.qvel)
             ticks[k] = clock() - t0
+            solves[k] = ctrl.solve_s
             if not ok:
                 fall = "qp_failure"
                 k_done = k
@@ -275,7 +280,8 @@ class PeerTrial:
         wall = clock() - wall0
         mujoco.mj_subtreeVel(m, d)
         com_speed = float(np.linalg.norm(d.subtree_linvel[0]))
-        out = {"ticks_s": ticks[:k_done], "sim_s": float(d.time), "wall_s": wall, "fall": fall,
+        out = {"ticks_s": ticks[:k_done], "solve_s": solves[:k_done], "sim_s": float(d.time),
+               "wall_s": wall, "fall": fall,
                "com_speed_end_mps": com_speed,
                "recovered": fall is None and com_speed < self.cfg["settle_speed_mps"]}
         if log:
@@ -320,7 +326,8 @@ def bisect(cfg: dict, gains: str, lo: float, hi: float, tol: float) -> dict:
 
 def summary(r: dict) -> dict:
     t = r["ticks_s"]
-    return {"ticks_s": t.tolist(), "sim_s": r["sim_s"], "wall_s": r["wall_s"], "fall": r["fall"],
+    return {"ticks_s": t.tolist(), "solve_s": r["solve_s"].tolist(), "sim_s": r["sim_s"],
+            "wall_s": r["wall_s"], "fall": r["fall"],
             "recovered": r["recovered"], "com_speed_end_mps": r["com_speed_end_mps"]}
 
 
