@@ -192,7 +192,7 @@ def cmd_bench(args) -> dict:
         "command": " ".join(["python", "experiments/peers/bench_peer.py", *sys.argv[1:]]),
         "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
     }
-    _write(RESULTS / "bench.json", res)
+    _write(Path(args.out), res)
     return res
 
 
@@ -252,6 +252,8 @@ def analyse(rec: dict, robot: RobotModel) -> dict:
     cols = group_columns(robot)
     com, vcom, hg = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 6))
     k_group = {g: np.zeros((n, 3)) for g in cols}
+    tau_push = np.zeros((n, 3))  # moment of the push about the CoM (N m)
+    pitch = np.zeros((n, 2))  # world pitch of the pelvis and of the chest (rad)
     for k in range(n):
         q = robot.q_pin(rec["qpos"][k])
         v = robot.v_pin(rec["qpos"][k], rec["qvel"][k])
@@ -259,6 +261,11 @@ def analyse(rec: dict, robot: RobotModel) -> dict:
         com[k], vcom[k] = data.com[0], data.vcom[0]
         hg[k, :3], hg[k, 3:] = h.linear, h.angular
         ag = pin.computeCentroidalMap(model, data, q)
+        pin.framesForwardKinematics(model, data, q)
+        tau_push[k] = np.cross(data.oMf[robot.push_frame].translation - data.com[0], rec["push"][k])
+        for j, frame in enumerate((robot.pelvis_frame, robot.chest_frame)):
+            r = data.oMf[frame].rotation
+            pitch[k, j] = np.arctan2(r[0, 2], r[2, 2])
         for g, c in cols.items():
             k_group[g][k] = ag[3:, c] @ v[c]
     f = rec["grf"]
@@ -270,7 +277,7 @@ def analyse(rec: dict, robot: RobotModel) -> dict:
                             else np.nan for k in range(n)])
             for name, pt in (("cmp", cmp_xy), ("cop", rec["cop"]), ("icp", icp))}
     return {"com": com, "vcom": vcom, "hg": hg, "cmp": cmp_xy, "icp": icp, "dist": dist,
-            "k_group": k_group}
+            "k_group": k_group, "tau_push": tau_push, "pitch": pitch}
 
 
 def joint_motion(rec: dict, robot: RobotModel, t0: float, t1: float) -> list[dict]:
@@ -286,6 +293,11 @@ def joint_motion(rec: dict, robot: RobotModel, t0: float, t1: float) -> list[dic
                      "peak_speed_dps": round(float(np.degrees(np.abs(rec["qvel"][w, va]).max())), 1)})
     rows.sort(key=lambda r: -r["max_excursion_deg"])
     return rows
+
+
+def _range_deg(x: np.ndarray, t: np.ndarray, t0: float, t1: float) -> list[float]:
+    w = (t >= t0) & (t <= t1)
+    return [round(float(np.degrees(x[w].min())), 2), round(float(np.degrees(x[w].max())), 2)]
 
 
 def cmd_mechanism(args) -> dict:
@@ -329,6 +341,11 @@ def cmd_mechanism(args) -> dict:
         "peak_k_y_by_group_push_window_Nms": {
             g: float(np.abs(kg[(t >= 1.0) & (t <= 2.0), 1]).max()) for g, kg in a["k_group"].items()},
         "k_y_at_push_start_Nms": float(L[int(np.argmax(t >= 1.0)), 1]),
+        # the push acts 0.2-0.4 m above the CoM: its own moment about the CoM, integrated
+        "push_angular_impulse_y_Nms": float(a["tau_push"][:, 1].sum() * 0.002),
+        "pelvis_pitch_deg_push_window": _range_deg(a["pitch"][:, 0], t, 1.0, 2.5),
+        "chest_pitch_deg_push_window": _range_deg(a["pitch"][:, 1], t, 1.0, 2.5),
+        "pelvis_pitch_deg_at_push_start": float(np.degrees(a["pitch"][int(np.argmax(t >= 1.0)), 0])),
         "joints_push_window": joint_motion(rec, robot, 1.0, 2.0)[:10],
         "joints_before_push": joint_motion(rec, robot, 0.0, 1.0)[:6],
         "push_ticks": int(push_on.sum()),
@@ -381,6 +398,26 @@ def plot(rec, a, robot, res, path: Path) -> None:
     fig.savefig(path, dpi=110)
 
 
+def cmd_table(args) -> dict:
+    """The README's markdown table of a bench JSON."""
+    r = json.loads(Path(args.json).read_text())
+    a, b, q = r["project"], r["peer_placo"], r["ratio_project_over_peer"]
+    print(f"| | project (StandingController) | peer (placo DynamicsSolver) | project / peer |\n"
+          f"|---|---:|---:|---:|\n"
+          f"| tick median (ms) | {a['tick_median_ms']:.3f} | {b['tick_median_ms']:.3f} | {q['tick_median']:.2f} |\n"
+          f"| tick p99 (ms) | {a['tick_p99_ms']:.3f} | {b['tick_p99_ms']:.3f} | {q['tick_p99']:.2f} |\n"
+          f"| closed-loop RTF (median of {r['pairs']}) | {a['rtf_median']:.2f} | {b['rtf_median']:.2f} "
+          f"| {q['rtf']:.2f} |\n"
+          f"| RTF range | {min(a['rtf_per_trial']):.2f}-{max(a['rtf_per_trial']):.2f} "
+          f"| {min(b['rtf_per_trial']):.2f}-{max(b['rtf_per_trial']):.2f} | |\n"
+          f"| placo solve() alone, median / p99 (ms) | | {b['solve_median_ms']:.3f} / "
+          f"{b['solve_p99_ms']:.3f} | |\n\n"
+          f"`{r['command']}` ({r['date']}, {r['pairs']} pairs of {r['trial_sim_s']:g} s trials, "
+          f"{a['ticks']} ticks per side, nproc {r['nproc']})  \n"
+          f"uptime before: `{r['uptime_before']}`  \nuptime after: `{r['uptime_after']}`")
+    return {}
+
+
 def _uptime() -> str:
     return subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
 
@@ -398,6 +435,7 @@ def main() -> None:
     b = sub.add_parser("bench")
     b.add_argument("--pairs", type=int, default=10)
     b.add_argument("--duration", type=float, default=4.0)
+    b.add_argument("--out", default=str(RESULTS / "bench.json"))
     p = sub.add_parser("push")
     p.add_argument("--gains", nargs="+", default=["shipped", "tuned", "tuned_tc1e-4"])
     p.add_argument("--lo", type=float, default=0.0)
@@ -406,8 +444,13 @@ def main() -> None:
     m = sub.add_parser("mechanism")
     m.add_argument("--impulse", type=float, required=True, help="normalized impulse (m/s)")
     m.add_argument("--gain", default="shipped", help="a preset of placo_peer.GAINS")
+    tb = sub.add_parser("table")
+    tb.add_argument("json", nargs="?", default=str(RESULTS / "bench.json"))
     args = ap.parse_args()
-    res = {"bench": cmd_bench, "push": cmd_push, "mechanism": cmd_mechanism}[args.cmd](args)
+    res = {"bench": cmd_bench, "push": cmd_push, "mechanism": cmd_mechanism,
+           "table": cmd_table}[args.cmd](args)
+    if args.cmd == "table":
+        return
     print(json.dumps({k: v for k, v in res.items() if k not in ("history",)}, indent=1,
                      default=lambda o: None)[:6000])
 
