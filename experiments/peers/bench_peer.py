@@ -155,7 +155,7 @@ def cmd_bench(args) -> dict:
     peer = PeerProcess(args.placo_python, config)
     try:
         project_standing_trial(args.robot, 0.5)  # warm-up of both sides
-        peer.trial(0.5)
+        peer.trial(0.5, gains=args.peer_gains)
         load_before = os.getloadavg()
         uptime_before = _uptime()
         a_ticks, a_rtf, b_ticks, b_rtf, b_solve = [], [], [], [], []
@@ -163,7 +163,7 @@ def cmd_bench(args) -> dict:
             a = project_standing_trial(args.robot, args.duration)
             a_ticks.append(a["ticks_s"])
             a_rtf.append(a["sim_s"] / a["wall_s"])
-            b = peer.trial(args.duration)
+            b = peer.trial(args.duration, gains=args.peer_gains)
             b_ticks.append(b["ticks_s"])
             b_solve.append(b["solve_s"])
             b_rtf.append(b["sim_s"] / b["wall_s"])
@@ -179,6 +179,7 @@ def cmd_bench(args) -> dict:
     pb["solve_p99_ms"] = float(np.percentile(solve_ms, 99))
     res = {
         "robot": args.robot, "pairs": args.pairs, "trial_sim_s": args.duration,
+        "peer_gains": args.peer_gains,
         "order": "interleaved project, peer, project, peer, ...",
         "project": pa, "peer_placo": pb,
         "ratio_project_over_peer": {
@@ -436,6 +437,7 @@ def main() -> None:
     b.add_argument("--pairs", type=int, default=10)
     b.add_argument("--duration", type=float, default=4.0)
     b.add_argument("--out", default=str(RESULTS / "bench.json"))
+    b.add_argument("--peer-gains", default="shipped", help="a preset of placo_peer.GAINS")
     p = sub.add_parser("push")
     p.add_argument("--gains", nargs="+", default=["shipped", "tuned", "tuned_tc1e-4"])
     p.add_argument("--lo", type=float, default=0.0)
