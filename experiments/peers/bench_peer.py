@@ -15,7 +15,7 @@ Subcommands:
   the project's Pinocchio model (centroidal angular momentum, CMP vs CoP vs ICP, joint
   motion) → ``results/mechanism.json`` and ``results/mechanism.png``.
 
-Only :func:`project_standing_trial` touches the project's controller; it uses today's
+Only :func:`project_trial` touches the project's controller; it uses today's
 StandingController + Simulator (as vhip_wbc/bench.py does) and is the one function to swap
 when the public controller contract lands.
 """
@@ -41,19 +41,23 @@ RESULTS = HERE / "results"
 PEER = HERE / "placo_peer.py"
 DEFAULT_PLACO_PYTHON = "/work/venv-placo/bin/python"
 GRAVITY = 9.81
+PUSH_S = 0.15
+PUSH_START_S = 1.0
 
 
-def project_standing_trial(robot_name: str, duration_s: float) -> dict:
-    """One unpushed standing trial of the project's controller: per-tick control time
-    (state conversion + controller tick, s), sim time and loop wall time (tick + mj_step).
+def project_trial(robot_name: str, duration_s: float, impulse_mps: float = 0.0, *,
+                  log: bool = False) -> dict:
+    """One standing trial of the project's controller: per-tick control time (state
+    conversion + controller tick, s), sim time and loop wall time (tick + mj_step); with
+    ``impulse_mps`` a push from behind at the push site (0.15 s from t = 1 s), with ``log``
+    the per-tick record ``analyse`` reads (no fall checks: the bench and the log only).
 
-    The only project-specific code of this benchmark (swap it for the new public
-    controller contract): today's StandingController with the Simulator, as
-    vhip_wbc/bench.py drives them.
+    The only project-specific code here (swap it for the new public controller contract):
+    today's StandingController with the Simulator, as vhip_wbc/bench.py drives them.
     """
     from vhip_wbc.bench import bench_scenario
     from vhip_wbc.control.standing import StandingController
-    from vhip_wbc.sim.simulator import Simulator
+    from vhip_wbc.sim.simulator import Simulator, measured_cop
 
     scenario = bench_scenario(robot_name, duration_s)
     robot = load_robot(robot_name)
@@ -64,16 +68,31 @@ def project_standing_trial(robot_name: str, duration_s: float) -> dict:
     ctrl.reset(robot.q_pin(d.qpos), robot.v_pin(d.qpos, d.qvel))
     n = int(round(duration_s / scenario.control_dt_s))
     ticks = np.zeros(n)
+    push, no_push = np.array([impulse_mps * robot.total_mass_kg / PUSH_S, 0.0, 0.0]), np.zeros(3)
+    geoms = np.concatenate(robot.mj_foot_geom_ids)
+    rec = None
+    if log:
+        rec = {"t": np.zeros(n), "qpos": np.zeros((n, d.qpos.size)), "qvel": np.zeros((n, d.qvel.size)),
+               "grf": np.zeros((n, 3)), "cop": np.zeros((n, 2)), "spheres": np.zeros((n, 8, 3)),
+               "push": np.zeros((n, 3))}
     clock = time.perf_counter
     wall0 = clock()
     for k in range(n):
+        if impulse_mps > 0.0:
+            on = PUSH_START_S <= d.time < PUSH_START_S + PUSH_S - 1e-9
+            sim.push_force_world = push if on else no_push
         t0 = clock()
         out = ctrl.tick(float(d.time), robot.q_pin(d.qpos), robot.v_pin(d.qpos, d.qvel))
         ticks[k] = clock() - t0
         sim.step(out.tau_nm)
+        if rec is not None:
+            forces, points, _, _ = sim.contacts()
+            rec["t"][k], rec["qpos"][k], rec["qvel"][k] = d.time, d.qpos, d.qvel
+            rec["grf"][k], rec["cop"][k] = forces.sum(axis=0), measured_cop(forces, points)
+            rec["spheres"][k], rec["push"][k] = d.geom_xpos[geoms], sim.push_force_world
     wall = clock() - wall0
     return {"ticks_s": ticks, "sim_s": float(d.time), "wall_s": wall,
-            "pelvis_z_end_m": float(d.qpos[2])}
+            "pelvis_z_end_m": float(d.qpos[2]), "rec": rec}
 
 
 def peer_config(robot: RobotModel) -> dict:
@@ -154,13 +173,13 @@ def cmd_bench(args) -> dict:
     config = write_config(robot)
     peer = PeerProcess(args.placo_python, config)
     try:
-        project_standing_trial(args.robot, 0.5)  # warm-up of both sides
+        project_trial(args.robot, 0.5)  # warm-up of both sides
         peer.trial(0.5, gains=args.peer_gains)
         load_before = os.getloadavg()
         uptime_before = _uptime()
         a_ticks, a_rtf, b_ticks, b_rtf, b_solve = [], [], [], [], []
         for _ in range(args.pairs):
-            a = project_standing_trial(args.robot, args.duration)
+            a = project_trial(args.robot, args.duration)
             a_ticks.append(a["ticks_s"])
             a_rtf.append(a["sim_s"] / a["wall_s"])
             b = peer.trial(args.duration, gains=args.peer_gains)
@@ -303,15 +322,20 @@ def _range_deg(x: np.ndarray, t: np.ndarray, t0: float, t1: float) -> list[float
 
 def cmd_mechanism(args) -> dict:
     robot = load_robot(args.robot)
-    config = write_config(robot)
-    npz = RESULTS / f"mechanism_{args.gain}.npz"
-    try:
-        subprocess.run([args.placo_python, str(PEER), "--config", config, "--gains", args.gain,
-                        "--log-trial", str(args.impulse), "--out", str(npz)], check=True)
-    finally:
-        os.unlink(config)
-    z = np.load(npz)
-    rec = {k: z[k] for k in ("t", "qpos", "qvel", "grf", "cop", "spheres", "push")}
+    if args.project:  # the project's controller, for comparison (no fall checks)
+        args.gain = "project"
+        rec = project_trial(args.robot, 4.0, args.impulse, log=True)["rec"]
+        z = {"fall": "not checked", "recovered": "not checked"}
+    else:
+        config = write_config(robot)
+        npz = RESULTS / f"mechanism_{args.gain}.npz"
+        try:
+            subprocess.run([args.placo_python, str(PEER), "--config", config, "--gains", args.gain,
+                            "--log-trial", str(args.impulse), "--out", str(npz)], check=True)
+        finally:
+            os.unlink(config)
+        z = np.load(npz)
+        rec = {k: z[k] for k in ("t", "qpos", "qvel", "grf", "cop", "spheres", "push")}
     a = analyse(rec, robot)
     t = rec["t"]
     L = a["hg"][:, 3:]
@@ -323,8 +347,8 @@ def cmd_mechanism(args) -> dict:
     res = {
         "robot": args.robot, "gains": args.gain, "impulse_mps": args.impulse,
         "force_n": float(args.impulse * robot.total_mass_kg / 0.15),
-        "fall": str(z["fall"]), "recovered": bool(z["recovered"]),
-        "com_speed_end_mps": float(z["com_speed_end_mps"]),
+        "fall": str(z["fall"]), "recovered": str(z["recovered"]),
+        "com_speed_end_mps": float(np.linalg.norm(a["vcom"][-1])),
         "peak_angular_momentum_Nms": {ax: float(np.abs(L[:, i]).max()) for i, ax in enumerate("xyz")},
         "peak_angular_momentum_t_s": float(t[np.argmax(np.abs(L[:, 1]))]),
         "peak_linear_momentum_x_Ns": float(np.abs(a["hg"][:, 0]).max()),
@@ -376,7 +400,8 @@ def plot(rec, a, robot, res, path: Path) -> None:
     ax[0].set_ylabel("x (m)")
     ax[0].set_ylim(-0.3, 0.5)
     ax[0].legend(fontsize=8, loc="upper right")
-    ax[0].set_title(f"placo peer ({res['gains']} gains), Talos, push i = {res['impulse_mps']:.3f} m/s "
+    who = "project (default controller)" if res["gains"] == "project" else f"placo peer ({res['gains']} gains)"
+    ax[0].set_title(f"{who}, Talos, push i = {res['impulse_mps']:.3f} m/s "
                     f"({res['force_n']:.0f} N x 0.15 s) from behind")
     for i, lab in enumerate("xyz"):
         ax[1].plot(t, a["hg"][:, 3 + i], label=f"k_{lab}")
@@ -446,6 +471,7 @@ def main() -> None:
     m = sub.add_parser("mechanism")
     m.add_argument("--impulse", type=float, required=True, help="normalized impulse (m/s)")
     m.add_argument("--gain", default="shipped", help="a preset of placo_peer.GAINS")
+    m.add_argument("--project", action="store_true", help="log the project's controller instead")
     tb = sub.add_parser("table")
     tb.add_argument("json", nargs="?", default=str(RESULTS / "bench.json"))
     args = ap.parse_args()
