@@ -10,10 +10,12 @@ Subcommands:
   per-tick control computation (median, p99) and the closed-loop real-time factor
   (sim time / wall time of the loop including mj_step) of both, and the ratios
   project / peer → ``results/bench.json``;
-* ``push``: the peer's push-recovery bisection (shipped and tuned gains) → ``results/push.json``;
-* ``mechanism``: one logged peer trial at the tuned peer's maximum push, analysed here with
-  the project's Pinocchio model (centroidal angular momentum, CMP vs CoP vs ICP, joint
-  motion) → ``results/mechanism.json`` and ``results/mechanism.png``.
+* ``push``: the peer's push-recovery bisection per gain preset → ``results/push.json``;
+* ``mechanism``: one logged peer trial (``--gain``, ``--impulse``; or ``--project`` for the
+  project's controller), analysed here with the project's Pinocchio model (centroidal
+  angular momentum and its split by joint group, CMP vs CoP vs ICP, joint motion) →
+  ``results/mechanism_<gain>.json`` and ``results/mechanism_<gain>.png``;
+* ``table``: the README's markdown table of a bench JSON.
 
 Only :func:`project_trial` touches the project's controller; it uses today's
 StandingController + Simulator (as vhip_wbc/bench.py does) and is the one function to swap
