@@ -1,7 +1,7 @@
 """The peer benchmark driver: the project's tick vs placo's DynamicsSolver on Talos.
 
 Run with the project's Python from the repository root (PYTHONPATH=$PWD); it launches
-``placo_peer.py`` with the placo venv's Python (``--placo-python``, default
+``placo_peer.py`` with the placo venv's Python (``--placo-python``, default $PLACO_PYTHON or
 /work/venv-placo/bin/python; see README.md for the venv recipe).
 
 Subcommands:
@@ -41,7 +41,7 @@ from vhip_wbc.robot.urdf_import import resolve_uri
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results"
 PEER = HERE / "placo_peer.py"
-DEFAULT_PLACO_PYTHON = "/work/venv-placo/bin/python"
+DEFAULT_PLACO_PYTHON = os.environ.get("PLACO_PYTHON", "/work/venv-placo/bin/python")
 GRAVITY = 9.81
 PUSH_S = 0.15
 PUSH_START_S = 1.0
