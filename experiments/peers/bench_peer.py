@@ -17,9 +17,8 @@ Subcommands:
   ``results/mechanism_<gain>.json`` and ``results/mechanism_<gain>.png``;
 * ``table``: the README's markdown table of a bench JSON.
 
-Only :func:`project_trial` touches the project's controller; it uses today's
-StandingController + Simulator (as vhip_wbc/bench.py does) and is the one function to swap
-when the public controller contract lands.
+Only :func:`project_trial` touches the project's controller, through the public controller
+contract (`vhip_wbc.trial.assemble`, `controller.step`).
 """
 
 from __future__ import annotations
@@ -49,49 +48,46 @@ PUSH_START_S = 1.0
 
 def project_trial(robot_name: str, duration_s: float, impulse_mps: float = 0.0, *,
                   log: bool = False) -> dict:
-    """One standing trial of the project's controller: per-tick control time (state
-    conversion + controller tick, s), sim time and loop wall time (tick + mj_step); with
-    ``impulse_mps`` a push from behind at the push site (0.15 s from t = 1 s), with ``log``
-    the per-tick record ``analyse`` reads (no fall checks: the bench and the log only).
+    """One standing trial of the project's ``default`` controller through the public
+    contract: per-tick control time (state conversion + ``controller.step``, s), sim time
+    and loop wall time (tick + physics); with ``impulse_mps`` a push from behind at the push
+    site (0.15 s from t = 1 s, the project's force perturbation), with ``log`` the per-tick
+    record ``analyse`` reads (no fall checks: the bench and the log only)."""
+    from vhip_wbc.scenario import parse_scenario
+    from vhip_wbc.sim.simulator import measured_cop
+    from vhip_wbc.trial import assemble
 
-    The only project-specific code here (swap it for the new public controller contract):
-    today's StandingController with the Simulator, as vhip_wbc/bench.py drives them.
-    """
-    from vhip_wbc.bench import bench_scenario
-    from vhip_wbc.control.standing import StandingController
-    from vhip_wbc.sim.simulator import Simulator, measured_cop
-
-    scenario = bench_scenario(robot_name, duration_s)
-    robot = load_robot(robot_name)
-    ctrl = StandingController(robot, scenario.controller, scenario.control_dt_s)
-    sim = Simulator(robot, scenario.physics_dt_s, scenario.control_dt_s)
-    sim.reset(*robot.standing_state())
+    mapping: dict = {"robot": robot_name, "controller": {"type": "default"}, "duration_s": duration_s}
+    if impulse_mps > 0.0:
+        mapping["push"] = {"direction_deg": 0.0, "normalized_impulse": impulse_mps,
+                           "duration_s": PUSH_S, "start_s": PUSH_START_S}
+    trial = assemble(parse_scenario(mapping, source="<peer bench>"))
+    robot, ctrl, sim, state = trial.robot, trial.controller, trial.sim, trial.state
     d = sim.data
-    ctrl.reset(robot.q_pin(d.qpos), robot.v_pin(d.qpos, d.qvel))
-    n = int(round(duration_s / scenario.control_dt_s))
+    ctrl.reset(float(d.time), state)
+    n = int(round(duration_s / 0.002))
     ticks = np.zeros(n)
-    push, no_push = np.array([impulse_mps * robot.total_mass_kg / PUSH_S, 0.0, 0.0]), np.zeros(3)
     geoms = np.concatenate(robot.mj_foot_geom_ids)
     rec = None
     if log:
         rec = {"t": np.zeros(n), "qpos": np.zeros((n, d.qpos.size)), "qvel": np.zeros((n, d.qvel.size)),
-               "grf": np.zeros((n, 3)), "cop": np.zeros((n, 2)), "spheres": np.zeros((n, 8, 3)),
+               "grf": np.zeros((n, 3)), "cop": np.zeros((n, 2)), "spheres": np.zeros((n, len(geoms), 3)),
                "push": np.zeros((n, 3))}
     clock = time.perf_counter
     wall0 = clock()
     for k in range(n):
-        if impulse_mps > 0.0:
-            on = PUSH_START_S <= d.time < PUSH_START_S + PUSH_S - 1e-9
-            sim.push_force_world = push if on else no_push
         t0 = clock()
-        out = ctrl.tick(float(d.time), robot.q_pin(d.qpos), robot.v_pin(d.qpos, d.qvel))
+        state.q[:] = robot.q_pin(d.qpos)
+        state.v[:] = robot.v_pin(d.qpos, d.qvel)
+        out = ctrl.step(float(d.time), state)
         ticks[k] = clock() - t0
+        push = sum((p.force_world_n(float(d.time)) for p in trial.perturbations), np.zeros(3))
         sim.step(out.tau_nm)
         if rec is not None:
             forces, points, _, _ = sim.contacts()
             rec["t"][k], rec["qpos"][k], rec["qvel"][k] = d.time, d.qpos, d.qvel
             rec["grf"][k], rec["cop"][k] = forces.sum(axis=0), measured_cop(forces, points)
-            rec["spheres"][k], rec["push"][k] = d.geom_xpos[geoms], sim.push_force_world
+            rec["spheres"][k], rec["push"][k] = d.geom_xpos[geoms], push
     wall = clock() - wall0
     return {"ticks_s": ticks, "sim_s": float(d.time), "wall_s": wall,
             "pelvis_z_end_m": float(d.qpos[2]), "rec": rec}
@@ -101,7 +97,7 @@ def peer_config(robot: RobotModel) -> dict:
     """Everything the placo peer needs, taken from the project's robot description."""
     desc = robot.description
     urdf = resolve_uri(desc.urdf.file, desc.urdf.distribution, desc.folder, str(desc.yaml_path))
-    pts = np.asarray(desc.contact_points_in_foot_m)
+    pts = np.asarray(desc.feet[0].contact_points_in_foot_m)
     qpos0, _ = robot.standing_state()
     m = robot.mj_model
     import mujoco
