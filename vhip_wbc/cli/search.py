@@ -6,18 +6,22 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
+# Only light modules at import time: `vhip-wbc --help` must not pull in matplotlib,
+# MuJoCo or Pinocchio (the session, results and plots are imported by run()).
 from vhip_wbc.exceptions import SearchInputError
-from vhip_wbc.search.bisection import Bracket
 from vhip_wbc.search.directions import KNOWN_CONTROLLERS, parse_controllers, parse_directions
 from vhip_wbc.search.executors import (
     DEFAULT_SCENARIO_LOADER,
     DEFAULT_TRIAL_FN,
     EXECUTORS,
+    check_ray_address,
     default_workers,
 )
-from vhip_wbc.search.results import gains_markdown, results_table
-from vhip_wbc.search.session import SearchRequest, execute, prepare
+
+if TYPE_CHECKING:
+    from vhip_wbc.search.session import PreparedSearch, SearchRequest
 
 DESCRIPTION = """\
 Find, for every push direction and controller, the largest normalized impulse
@@ -41,11 +45,16 @@ d<deg>/ with the MCAP logs of the last recovered and first failed trial of each 
 
 EPILOG = """\
 examples:
-  vhip-wbc search scenarios/valkyrie_scale_push.yaml --directions 0:360:5 \\
+  vhip-wbc search scenarios/valkyrie_rear_default.yaml --directions 0:360:5 \\
       --resolution 0.005 --out runs/fig5-1
-  vhip-wbc search S.yaml --directions 0,90,180,270 --controllers default --json
-  vhip-wbc search S.yaml --directions 0:360:45 --out runs/x --resume   # after a kill
-  vhip-wbc search S.yaml --executor ray --ray-address ray://head:10001 --out runs/y
+  vhip-wbc search valkyrie_rear_default --directions 0,90,180,270 --controllers default --json
+  vhip-wbc search valkyrie_rear_default --out runs/x --resume   # after a kill
+  vhip-wbc search valkyrie_rear_default --executor ray --ray-address auto --out runs/y
+
+SCENARIO.yaml is a path (relative to the working directory) or, if no such file exists,
+a built-in scenario: scenarios/NAME.yaml or NAME (see `vhip-wbc trial --help`).
+--out is made absolute before the search starts, so Ray workers write there too (on a
+cluster, --out must be on a filesystem that every node sees).
 """
 
 
@@ -61,7 +70,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "instead of the tables")
     p.add_argument("--save-baseline", type=Path, default=None, metavar="FILE.json",
                    help="also write a regression baseline of this search for "
-                        "`vhip-wbc regress` (scenario path stored relative to the repo)")
+                        "`vhip-wbc regress` (scenario path stored relative to the "
+                        "baseline file)")
     p.set_defaults(func=run)
 
 
@@ -69,7 +79,8 @@ def add_search_arguments(p: argparse.ArgumentParser, *, scenario: bool) -> None:
     """Arguments shared by ``search`` (all) and ``regress`` (how to run, not what)."""
     if scenario:
         p.add_argument("scenario", type=Path, metavar="SCENARIO.yaml",
-                       help="trial scenario; the search sets push.direction_deg, "
+                       help="trial scenario (a path, or a built-in name such as "
+                            "valkyrie_rear_default); the search sets push.direction_deg, "
                             "push.normalized_impulse and controller.type")
         p.add_argument("--set", dest="overrides", action="append", default=[],
                        metavar="KEY=VALUE",
@@ -109,8 +120,10 @@ def add_search_arguments(p: argparse.ArgumentParser, *, scenario: bool) -> None:
     p.add_argument("--executor", choices=EXECUTORS, default="local",
                    help="local process pool (default) or ray")
     p.add_argument("--ray-address", default=None, metavar="ADDR",
-                   help="Ray cluster to join (e.g. ray://head:10001 or auto); without it "
-                        "--executor ray starts a private local Ray")
+                   help="Ray cluster to join: HOST:PORT of the head (ray start --head "
+                        "--port PORT), 'auto' (the cluster started on this machine) or "
+                        "ray://HOST:10001 (Ray Client); without it --executor ray starts a "
+                        "private local Ray")
     p.add_argument("--no-boundary-logs", dest="boundary_logs", action="store_false",
                    help="write no MCAP logs (default: keep the boundary trials' logs)")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
@@ -122,13 +135,17 @@ def add_search_arguments(p: argparse.ArgumentParser, *, scenario: bool) -> None:
 
 
 def request_from_args(args: argparse.Namespace) -> SearchRequest:
+    from vhip_wbc.paths import resolve_scenario
+    from vhip_wbc.search.bisection import Bracket
+    from vhip_wbc.search.session import SearchRequest
+
     bracket = Bracket(resolution=args.resolution, min_normalized_impulse=args.min_impulse,
                       max_normalized_impulse=args.max_impulse,
                       cap_normalized_impulse=args.impulse_cap,
                       verify_lower=args.verify_lower, rechecks=args.rechecks)
-    out = args.out or Path(f"search_{args.scenario.stem}")
+    out = (args.out or Path(f"search_{args.scenario.stem}")).absolute()
     return SearchRequest(
-        scenario_path=args.scenario,
+        scenario_path=resolve_scenario(args.scenario),
         overrides=tuple(args.overrides),
         directions_deg=parse_directions(args.directions),
         controllers=parse_controllers(args.controllers),
@@ -153,14 +170,15 @@ def warn_non_monotone(records: list[dict]) -> None:
             + "\n")
 
 
-def save_baseline(path: Path, prep, records: list[dict]) -> None:
+def save_baseline(path: Path, prep: PreparedSearch, records: list[dict]) -> None:
     import dataclasses
 
-    from vhip_wbc.search.baseline import baseline_document, repo_relative
+    from vhip_wbc.search.baseline import baseline_document, relative_to_baseline
     from vhip_wbc.search.runner import write_atomic
     from vhip_wbc.search.spec import robot_name
 
-    spec = dataclasses.replace(prep.spec, scenario=repo_relative(prep.request.scenario_path))
+    spec = dataclasses.replace(
+        prep.spec, scenario=relative_to_baseline(prep.request.scenario_path, path))
     doc = baseline_document(spec, robot_name(prep.base_mapping), prep.request.scenario_loader,
                             records)
     write_atomic(path, json.dumps(doc, indent=2) + "\n")
@@ -168,10 +186,18 @@ def save_baseline(path: Path, prep, records: list[dict]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from vhip_wbc.search.executors import connect
+    from vhip_wbc.search.results import gains_markdown, results_table
+    from vhip_wbc.search.session import execute, prepare
+
     req = request_from_args(args)
     if args.save_baseline is not None and not args.save_baseline.parent.is_dir():
         raise SearchInputError("its folder does not exist", source=str(args.save_baseline))
+    check_ray_address(req.executor, req.ray_address)
     prep = prepare(req)
+    # Join the cluster (or start the pool) before --out is touched: a bad or unreachable
+    # --ray-address is one line and leaves no search.json behind.
+    connect(req.executor, req.workers, req.ray_address)
     report, doc = execute(prep, progress=not args.quiet)
     records = doc["results"]
     warn_non_monotone(records)

@@ -1,7 +1,8 @@
 """CI regression baselines of the maximum recoverable push.
 
-A baseline (JSON) describes a search — scenario path relative to the repository,
-its digest, overrides, directions, controllers, bracket and resolution — and stores its
+A baseline (JSON) describes a search — scenario path relative to the baseline file
+(so that a baseline and its scenario can move together, and the built-in baseline works
+from an installed wheel), its digest, overrides, directions, controllers, bracket and resolution — and stores its
 results. :func:`compare` re-checks a new search against it.
 
 Tolerance: by default one resolution step (m/s), the bisection's own uncertainty; a
@@ -14,11 +15,12 @@ number ``T`` means ``T`` m/s, ``"5%"`` means 5 % of the baseline value. A result
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from vhip_wbc import paths
 from vhip_wbc.exceptions import SearchInputError
-from vhip_wbc.paths import REPO_ROOT
 from vhip_wbc.search.bisection import Bracket
 from vhip_wbc.search.directions import parse_controllers
 from vhip_wbc.search.executors import DEFAULT_SCENARIO_LOADER, DEFAULT_TRIAL_FN
@@ -39,20 +41,35 @@ class Baseline:
 
     @property
     def scenario_path(self) -> Path:
+        """The scenario file: relative to the baseline file; older baselines stored it
+        relative to the repository root (``scenarios/x.yaml``), which still resolves
+        against the shipped data, then as a built-in scenario name."""
         p = Path(self.spec.scenario)
-        return p if p.is_absolute() else REPO_ROOT / p
+        if p.is_absolute():
+            return p
+        beside = (self.path.resolve().parent / p)
+        if beside.is_file():
+            return beside.resolve()
+        legacy = paths.DATA_ROOT / p
+        if legacy.is_file():
+            return legacy.resolve()
+        by_name = paths.resolve_scenario(p.name)
+        return by_name if by_name.is_file() else beside
 
     def result_map(self) -> dict[tuple[float, str], dict]:
         return {(float(r["direction_deg"]), str(r["controller"])): r for r in self.results}
 
 
-def repo_relative(path: Path) -> str:
-    """``path`` relative to the repository root if it is inside it, else absolute."""
-    resolved = path.resolve()
+def relative_to_baseline(scenario: Path, baseline: Path) -> str:
+    """How a baseline at ``baseline`` stores ``scenario``: a POSIX path relative to the
+    baseline's folder (``../../scenarios/x.yaml``), absolute only if no relative path
+    exists (another drive)."""
+    target = Path(scenario).resolve()
     try:
-        return str(resolved.relative_to(REPO_ROOT))
+        rel = os.path.relpath(target, Path(baseline).resolve().parent)
     except ValueError:
-        return str(resolved)
+        return target.as_posix()
+    return Path(rel).as_posix()
 
 
 def load_baseline(path: Path) -> Baseline:

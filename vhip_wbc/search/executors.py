@@ -11,16 +11,32 @@ from each pair's own outcomes only.
 - ``local``: :class:`concurrent.futures.ProcessPoolExecutor` with spawned workers
   (default; workers = cores); 70-140 µs per task plus a one-off import per worker;
 - ``ray``: ``ray.remote`` tasks, one CPU each. ``--ray-address`` joins a cluster; without
-  it a local Ray is started with the dashboard off, usage stats off, auth disabled and a
-  private ``_temp_dir`` (DESIGN §8); ``ray.init`` costs ~3 s.
+  it a private local Ray is started with the dashboard off, usage stats off, token
+  authentication disabled and its own temporary folder (removed on close);
+  ``ray.init`` costs ~3 s, so Ray pays off for big searches or many machines.
+
+Ray facts this module relies on (Ray 2.x): ``RAY_AUTH_MODE`` is read when ``ray`` is
+imported, so it is set before the import; workers run in the head's working directory,
+so every path in a task is absolute; an unreachable address makes ``ray.init`` retry for
+minutes, so the address is checked (format, then a bounded TCP connect) first;
+``ray://`` addresses need Ray Client (``ray[client]``).
+
+:func:`connect` makes the executor up front (the CLI calls it before ``--out`` is
+written); :func:`make_executor` then hands that same executor out.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
 import importlib
+import importlib.util
 import multiprocessing
 import os
+import re
+import shutil
+import socket
+import sys
 import tempfile
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass
@@ -63,6 +79,13 @@ class TrialTask:
     source: str
     out_dir: str | None
     log: bool
+
+
+def absolute_task(task: TrialTask) -> TrialTask:
+    """``task`` with an absolute ``out_dir`` (workers may run in another directory)."""
+    if task.out_dir and not os.path.isabs(task.out_dir):
+        return dataclasses.replace(task, out_dir=os.path.abspath(task.out_dir))
+    return task
 
 
 def run_task(task: TrialTask) -> dict:
@@ -115,7 +138,7 @@ class LocalPoolExecutor(Executor):
         self._futures: dict[cf.Future, Hashable] = {}
 
     def submit(self, tag: Hashable, task: TrialTask) -> None:
-        self._futures[self._pool.submit(run_task, task)] = tag
+        self._futures[self._pool.submit(run_task, absolute_task(task))] = tag
 
     def wait(self) -> list[tuple[Hashable, dict]]:
         done, _ = cf.wait(list(self._futures), return_when=cf.FIRST_COMPLETED)
@@ -129,23 +152,90 @@ class LocalPoolExecutor(Executor):
         self._pool.shutdown(wait=not cancel, cancel_futures=cancel)
 
 
+#: Seconds a TCP connect to the Ray head (or Ray Client server) may take.
+RAY_CONNECT_TIMEOUT_S = 5.0
+_HOST_PORT = re.compile(r"^(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(?P<port>\d{1,5})$")
+
+
+def _split_address(address: str) -> tuple[str, int, bool] | None:
+    """``(host, port, is_client)`` of ``HOST:PORT`` or ``ray://HOST:PORT``; None if malformed."""
+    client = address.startswith("ray://")
+    m = _HOST_PORT.match(address[len("ray://"):] if client else address)
+    if m is None or not 0 < int(m["port"]) < 65536:
+        return None
+    return m["host"].strip("[]"), int(m["port"]), client
+
+
+def check_ray_address(kind: str, address: str | None) -> None:
+    """Check ``--executor``/``--ray-address`` without importing Ray or touching the network
+    (one-line :class:`SearchInputError`)."""
+    if address is None or address == "":
+        if address == "":
+            raise SearchInputError("empty address", source="--ray-address")
+        if kind == "ray" and importlib.util.find_spec("ray") is None:
+            raise SearchInputError("ray is not installed (pip install 'vhip_wbc[ray]')",
+                                   source="--executor")
+        return
+    if kind != "ray":
+        raise SearchInputError("only meaningful with --executor ray", source="--ray-address")
+    if address != "auto":
+        parts = _split_address(address)
+        if parts is None:
+            raise SearchInputError(
+                f"expected HOST:PORT (the head's GCS port, 6379 by default), 'auto' or "
+                f"ray://HOST:PORT (Ray Client, 10001 by default), got {address!r}",
+                source="--ray-address")
+        if parts[2] and importlib.util.find_spec("grpc") is None:
+            raise SearchInputError("ray:// addresses need Ray Client: pip install 'ray[client]' "
+                                   "(included in vhip_wbc[ray])", source="--ray-address")
+    if importlib.util.find_spec("ray") is None:
+        raise SearchInputError("ray is not installed (pip install 'vhip_wbc[ray]')",
+                               source="--executor")
+
+
+def _probe(address: str) -> None:
+    """A bounded TCP connect to the address (ray.init alone would retry for minutes)."""
+    parts = _split_address(address)
+    if parts is None:
+        return
+    host, port, _ = parts
+    try:
+        with socket.create_connection((host, port), timeout=RAY_CONNECT_TIMEOUT_S):
+            pass
+    except OSError as exc:
+        reason = exc.strerror or exc.__class__.__name__
+        raise SearchInputError(
+            f"cannot reach a Ray head at {address} within {RAY_CONNECT_TIMEOUT_S:g} s "
+            f"({reason}); start one with `ray start --head --port {port}`",
+            source="--ray-address") from None
+
+
+def _ray_error_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or exc.__class__.__name__
+    return text if len(text) <= 240 else text[:237] + "..."
+
+
 class RayExecutor(Executor):
-    """Ray tasks (one CPU each); a local Ray if ``address`` is None."""
+    """Ray tasks (one CPU each); a private local Ray if ``address`` is None."""
 
     def __init__(self, workers: int, address: str | None):
-        try:
-            import ray
-        except ImportError:
-            raise SearchInputError(
-                "ray is not installed (pip install 'vhip_wbc[ray]')", source="--executor"
-            ) from None
-        self._ray = ray
+        check_ray_address("ray", address)
         self._owns = False
-        if not ray.is_initialized():
+        self._temp_dir: str | None = None
+        if "ray" not in sys.modules:
             os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+            if address is None:
+                # Read at import time: set first, or a private Ray fails with an
+                # AuthenticationError (and writes a token under the home folder).
+                os.environ.setdefault("RAY_AUTH_MODE", "disabled")
+        if address is not None:
+            _probe(address)
+        import ray
+
+        self._ray = ray
+        if not ray.is_initialized():
             kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
             if address is None:
-                os.environ.setdefault("RAY_AUTH_MODE", "disabled")
                 self._temp_dir = tempfile.mkdtemp(prefix="vhip_ray_")
                 kwargs.update(num_cpus=workers, _temp_dir=self._temp_dir)
                 # Workers of a local Ray inherit the environment: let them import what
@@ -153,8 +243,15 @@ class RayExecutor(Executor):
                 paths = [p for p in (os.getcwd(), os.environ.get("PYTHONPATH")) if p]
                 os.environ["PYTHONPATH"] = os.pathsep.join(paths)
             else:
-                kwargs.update(address=address)
-            ray.init(**kwargs)
+                kwargs = {"address": address, "log_to_driver": False}
+            try:
+                ray.init(**kwargs)
+            except Exception as exc:  # ConnectionError, RuntimeError, auth errors, ...
+                self._remove_temp_dir()
+                where = f"Ray at {address}" if address else "a local Ray"
+                raise SearchInputError(f"cannot start or join {where}: {_ray_error_line(exc)}",
+                                       source="--ray-address" if address else "--executor") \
+                    from None
             self._owns = True
         total = int(ray.cluster_resources().get("CPU", workers))
         self.slots = max(1, min(workers, total)) if address is None else max(1, total)
@@ -162,11 +259,16 @@ class RayExecutor(Executor):
         self._refs: dict[Any, Hashable] = {}
 
     def submit(self, tag: Hashable, task: TrialTask) -> None:
-        self._refs[self._remote.remote(task)] = tag
+        self._refs[self._remote.remote(absolute_task(task))] = tag
 
     def wait(self) -> list[tuple[Hashable, dict]]:
         ready, _ = self._ray.wait(list(self._refs), num_returns=1)
         return [(self._refs.pop(ref), self._ray.get(ref)) for ref in ready]
+
+    def _remove_temp_dir(self) -> None:
+        if self._temp_dir is not None:
+            shutil.rmtree(self._temp_dir, ignore_errors=True)
+            self._temp_dir = None
 
     def close(self, *, cancel: bool = False) -> None:
         if cancel:
@@ -175,9 +277,23 @@ class RayExecutor(Executor):
         self._refs.clear()
         if self._owns:
             self._ray.shutdown()
+            self._owns = False
+        self._remove_temp_dir()
 
 
-def make_executor(kind: str, workers: int, ray_address: str | None = None) -> Executor:
+_CONNECTED: dict[tuple[str, int, str | None], Executor] = {}
+
+
+def connect(kind: str, workers: int, ray_address: str | None = None) -> Executor:
+    """Make the executor now (join the Ray cluster, start the pool) and keep it for the
+    next :func:`make_executor` call with the same arguments; errors are one line."""
+    key = (kind, workers, ray_address)
+    if key not in _CONNECTED:
+        _CONNECTED[key] = _new_executor(kind, workers, ray_address)
+    return _CONNECTED[key]
+
+
+def _new_executor(kind: str, workers: int, ray_address: str | None) -> Executor:
     if kind not in EXECUTORS:
         raise SearchInputError(f"unknown executor {kind!r}; expected one of "
                                f"{', '.join(EXECUTORS)}", source="--executor")
@@ -186,6 +302,12 @@ def make_executor(kind: str, workers: int, ray_address: str | None = None) -> Ex
     if workers == 1:
         return SerialExecutor()
     return LocalPoolExecutor(workers)
+
+
+def make_executor(kind: str, workers: int, ray_address: str | None = None) -> Executor:
+    """The executor :func:`connect` made for these arguments, else a new one."""
+    pre = _CONNECTED.pop((kind, workers, ray_address), None)
+    return pre if pre is not None else _new_executor(kind, workers, ray_address)
 
 
 def default_workers() -> int:
