@@ -42,6 +42,10 @@ class LogFileError(InputError):
     """A missing, truncated or foreign MCAP log."""
 
 
+class OptionError(InputError):
+    """A command-line option whose value cannot be used (e.g. a solver that is not installed)."""
+
+
 class ControllerFailure(VhipWbcError):
     """The whole-body QP failed or produced non-finite values (trial ends 'controller_failure')."""
 

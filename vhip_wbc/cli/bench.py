@@ -16,20 +16,59 @@ def register(sub: argparse._SubParsersAction) -> None:
             "median and p99, and the closed-loop real-time factor (sim time / wall time of the "
             "real trial loop, median of --repeats runs). Run it on an idle machine."
         ),
-        epilog="example: vhip-wbc bench --robot valkyrie_scale --json",
+        epilog=(
+            "examples:\n"
+            "  vhip-wbc bench --robot valkyrie_scale --json\n"
+            "  vhip-wbc bench --qp-cross-check daqp --json\n"
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--robot", default="valkyrie_scale", help="robot folder under robots/")
+    p.add_argument("--robot", default="valkyrie_scale",
+                   help="built-in robot name (see robots/) or a robot folder / yaml path")
     p.add_argument("--duration", type=float, default=4.0, help="simulated seconds per run (4)")
     p.add_argument("--repeats", type=int, default=3, help="closed-loop runs for the median (3)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--qp-cross-check", metavar="SOLVER", default=None,
+                   help="instead of timing: capture one whole-body QP of the robot standing "
+                        "under a push-like momentum demand and solve it again with this "
+                        "qpsolvers backend (daqp, quadprog, clarabel, osqp, ...; "
+                        "pip install 'vhip_wbc[qp]'), comparing it with proxsuite's answer")
     p.set_defaults(func=run)
 
 
+def run_cross_check(args: argparse.Namespace) -> int:
+    import dataclasses
+
+    import qpsolvers
+
+    from vhip_wbc.control.qp_export import cross_check, standing_problem
+    from vhip_wbc.exceptions import OptionError
+
+    if args.qp_cross_check not in qpsolvers.available_solvers:
+        raise OptionError(f"qpsolvers backend {args.qp_cross_check!r} is not installed; "
+                         f"available: {', '.join(qpsolvers.available_solvers)} "
+                         "(pip install 'vhip_wbc[qp]' adds daqp and quadprog)",
+                         source="--qp-cross-check")
+    problem, x = standing_problem(args.robot)
+    check = cross_check(problem, x, args.qp_cross_check)
+    res = {**dataclasses.asdict(check), "objective_gap": check.objective_gap,
+           "robot": args.robot, "variables": problem.n}
+    if args.json:
+        print(json.dumps(res))
+    else:
+        for k, v in res.items():
+            print(f"{k:<20} {v:.6g}" if isinstance(v, float) else f"{k:<20} {v}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
-    from vhip_wbc.bench import run_benchmark
     from vhip_wbc.robot.description import load_description
 
     load_description(args.robot)  # RobotError (exit 2) for an unknown robot
+    if args.qp_cross_check is not None:
+        return run_cross_check(args)
+    from vhip_wbc.bench import run_benchmark
+
     res = run_benchmark(args.robot, args.duration, args.repeats)
     if args.json:
         print(json.dumps(res))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -35,7 +36,7 @@ EPILOG = """\
 examples:
   vhip-wbc plot runs/*_0deg_0.271_*.mcap runs/*_0deg_0.295_*.mcap --out figures/
   vhip-wbc plot --results runs/fig5-1/results.json --out figures/
-  vhip-wbc plot A.mcap B.mcap --only time --window 1.5 --out figures/
+  vhip-wbc plot A.mcap B.mcap --only time --window 1.5 --out figures/ --json
 """
 
 
@@ -54,6 +55,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help=f"draw only this figure ({', '.join(KINDS)}; repeatable)")
     p.add_argument("--window", type=float, default=2.0, metavar="S",
                    help="time-response length after the push start, s (default 2.0)")
+    p.add_argument("--json", action="store_true",
+                   help='print one JSON object {"written": {KIND: PATH}} instead of lines')
     p.set_defaults(func=run)
 
 
@@ -71,15 +74,18 @@ def run(args: argparse.Namespace) -> int:
     if not args.window > 0:
         raise LogFileError(f"--window must be > 0 s, got {args.window}")
     trials = plots.load_plot_trials(args.logs) if args.logs else []
-    written = []
+    written: dict[str, Path] = {}
     for kind in kinds:
         path = args.out / FILES[kind]
         if kind == "phase":
-            written.append(plots.plot_phase(trials, path))
+            written[kind] = plots.plot_phase(trials, path)
         elif kind == "time":
-            written.append(plots.plot_time_responses(trials, path, window_s=args.window))
+            written[kind] = plots.plot_time_responses(trials, path, window_s=args.window)
         else:
-            written.append(plots.plot_polar_results(args.results, path))
-    for p in written:
+            written[kind] = plots.plot_polar_results(args.results, path)
+    if args.json:
+        sys.stdout.write(json.dumps({"written": {k: str(p) for k, p in written.items()}}) + "\n")
+        return 0
+    for p in written.values():
         sys.stdout.write(f"wrote {p}\n")
     return 0

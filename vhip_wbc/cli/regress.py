@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import shutil
 import sys
@@ -10,17 +11,7 @@ import tempfile
 from pathlib import Path
 
 from vhip_wbc.exceptions import RegressionFailure, SearchInputError
-from vhip_wbc.search.baseline import (
-    baseline_document,
-    compare,
-    comparison_table,
-    load_baseline,
-    parse_tolerance,
-)
-from vhip_wbc.search.executors import default_workers, resolve_callable
-from vhip_wbc.search.runner import write_atomic
-from vhip_wbc.search.session import SearchRequest, execute, prepare
-from vhip_wbc.search.spec import robot_name, scenario_digest
+from vhip_wbc.search.executors import EXECUTORS, check_ray_address, default_workers
 
 DESCRIPTION = """\
 Re-run the search a baseline describes (scenario, overrides, directions, controllers,
@@ -40,8 +31,15 @@ stored; if the scenario changed, the baseline is refused (exit 2) until re-made 
 EPILOG = """\
 examples:
   vhip-wbc regress experiments/baselines/valkyrie_scale.json
-  vhip-wbc regress experiments/baselines/valkyrie_scale.json --tolerance 5% --workers 2
+  vhip-wbc regress valkyrie_scale --tolerance 5% --workers 2 --json
   vhip-wbc regress experiments/baselines/valkyrie_scale.json --update
+
+BASELINE.json is a path (relative to the working directory) or, if no such file exists,
+a built-in baseline: experiments/baselines/NAME.json or NAME. The baseline stores its
+scenario relative to itself (../../scenarios/x.yaml), so it moves with its scenario.
+--json prints one object: {"baseline", "tolerance", "rows": [{direction_deg, controller,
+baseline, now, allowed, verdict, note}], "regressed", "improved", "same", "trials",
+"wall_s", "updated"}; the exit code is the same as without it.
 """
 
 
@@ -61,16 +59,48 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="keep the re-run search here (default: a temporary folder, removed)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help=f"trials in parallel (default: cores, here {default_workers()})")
-    p.add_argument("--executor", choices=("local", "ray"), default="local",
+    p.add_argument("--executor", choices=EXECUTORS, default="local",
                    help="local process pool (default) or ray")
     p.add_argument("--ray-address", default=None, metavar="ADDR",
                    help="Ray cluster to join with --executor ray")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--json", action="store_true",
+                   help="print the comparison as one JSON object instead of the table")
     p.set_defaults(func=run)
 
 
+def _json_doc(src: str, tol, rows, report, *, updated: bool) -> dict:
+    verdicts = [r.verdict for r in rows]
+    return {
+        "baseline": src,
+        "tolerance": {"value": tol.value, "relative": tol.relative},
+        "rows": [dataclasses.asdict(r) for r in rows],
+        "regressed": verdicts.count("regressed"),
+        "improved": verdicts.count("improved"),
+        "same": verdicts.count("same"),
+        "trials": report.trials_run,
+        "wall_s": round(report.wall_s, 3),
+        "updated": updated,
+    }
+
+
 def run(args: argparse.Namespace) -> int:
-    base = load_baseline(args.baseline)
+    from vhip_wbc.paths import resolve_baseline
+    from vhip_wbc.search.baseline import (
+        baseline_document,
+        compare,
+        comparison_table,
+        load_baseline,
+        parse_tolerance,
+        relative_to_baseline,
+    )
+    from vhip_wbc.search.executors import connect, resolve_callable
+    from vhip_wbc.search.runner import write_atomic
+    from vhip_wbc.search.session import SearchRequest, execute, prepare
+    from vhip_wbc.search.spec import robot_name, scenario_digest
+
+    baseline_path = resolve_baseline(args.baseline)
+    base = load_baseline(baseline_path)
     src = str(args.baseline)
     tol = parse_tolerance(args.tolerance, base.spec.bracket.resolution)
     scenario = base.scenario_path
@@ -94,8 +124,9 @@ def run(args: argparse.Namespace) -> int:
             f"does not match the scenario: baseline robot {base.robot!r}, scenario robot "
             f"{robot!r}", source=src, field="robot")
 
+    check_ray_address(args.executor, args.ray_address)
     tmp = None
-    out = args.out
+    out = args.out.absolute() if args.out is not None else None
     if out is None:
         tmp = Path(tempfile.mkdtemp(prefix="vhip_regress_"))
         out = tmp / "search"
@@ -117,6 +148,7 @@ def run(args: argparse.Namespace) -> int:
     )
     try:
         prep = prepare(req)
+        connect(req.executor, req.workers, req.ray_address)
         report, doc = execute(prep, progress=not args.quiet)
     finally:
         if tmp is not None:
@@ -124,25 +156,37 @@ def run(args: argparse.Namespace) -> int:
     records = doc["results"]
 
     if args.update:
-        new = baseline_document(prep.spec, robot, base.scenario_loader, records)
-        write_atomic(args.baseline, json.dumps(new, indent=2) + "\n")
-        if base.results:
-            sys.stdout.write(comparison_table(compare(base, records, tol)))
+        spec = dataclasses.replace(prep.spec,
+                                   scenario=relative_to_baseline(scenario, baseline_path))
+        new = baseline_document(spec, robot, base.scenario_loader, records)
+        write_atomic(baseline_path, json.dumps(new, indent=2) + "\n")
+        rows = compare(base, records, tol) if base.results else []
+        if args.json:
+            sys.stdout.write(json.dumps(_json_doc(src, tol, rows, report, updated=True),
+                                        indent=2) + "\n")
+            return 0
+        if rows:
+            sys.stdout.write(comparison_table(rows))
         sys.stdout.write(f"baseline {src} updated: {len(records)} results, "
                          f"{report.trials_run} trials, {report.wall_s:.1f} s\n")
         return 0
 
     rows = compare(base, records, tol)
     table = comparison_table(rows)
-    sys.stdout.write(table)
+    if args.json:
+        sys.stdout.write(json.dumps(_json_doc(src, tol, rows, report, updated=False),
+                                    indent=2) + "\n")
+    else:
+        sys.stdout.write(table)
     regressed = [r for r in rows if r.verdict == "regressed"]
     improved = [r for r in rows if r.verdict == "improved"]
-    sys.stdout.write(
-        f"{len(regressed)} regressed, {len(improved)} improved, "
-        f"{len(rows) - len(regressed) - len(improved)} same (tolerance {tol.describe()}); "
-        f"{report.trials_run} trials, {report.wall_s:.1f} s\n")
-    if improved:
-        sys.stdout.write("improvements: run with --update to raise the baseline\n")
+    if not args.json:
+        sys.stdout.write(
+            f"{len(regressed)} regressed, {len(improved)} improved, "
+            f"{len(rows) - len(regressed) - len(improved)} same (tolerance {tol.describe()}); "
+            f"{report.trials_run} trials, {report.wall_s:.1f} s\n")
+        if improved:
+            sys.stdout.write("improvements: run with --update to raise the baseline\n")
     if regressed:
         worst = ", ".join(
             f"{r.direction_deg:g} deg {r.controller} {r.baseline or 0:.4f} -> {r.now or 0:.4f}"

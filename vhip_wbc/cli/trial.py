@@ -11,6 +11,10 @@ examples:
   vhip-wbc trial scenarios/valkyrie_rear_default.yaml
   vhip-wbc trial scenarios/valkyrie_rear_default.yaml --set push.normalized_impulse=0.25 --json
   vhip-wbc trial scenarios/valkyrie_rear_vertical.yaml --out runs/ --json
+  vhip-wbc trial valkyrie_rear_default --no-log --json
+
+SCENARIO is a path (relative to the working directory) or, if no such file exists, a
+built-in scenario: scenarios/NAME.yaml or NAME. Built-in scenarios: {scenarios}.
 
 The scenario's push is a constant horizontal force at the chest push point:
 direction_deg 0 = from behind, 90 = from the robot's right, 180 = front, 270 = left;
@@ -21,15 +25,22 @@ not fall and ends at rest with the ICP inside the support polygon.
 """
 
 
+def _builtin_names() -> str:
+    from vhip_wbc.paths import available_scenarios
+
+    return ", ".join(available_scenarios()) or "none"
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "trial",
         help="run one push trial from a scenario YAML",
         description="Simulate one scenario (MuJoCo, 500 Hz whole-body QP) and report the outcome.",
-        epilog=EPILOG,
+        epilog=EPILOG.replace("{scenarios}", _builtin_names()),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("scenario", type=Path, help="scenario YAML file")
+    p.add_argument("scenario", type=Path, metavar="SCENARIO",
+                   help="scenario YAML file, or a built-in scenario name")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
                    help="override a scenario value, e.g. --set push.direction_deg=90 (repeatable)")
     p.add_argument("--out", type=Path, default=None,
@@ -40,10 +51,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from vhip_wbc.paths import resolve_scenario
     from vhip_wbc.scenario import load_scenario
     from vhip_wbc.trial import run_trial
 
-    scenario = load_scenario(args.scenario, args.overrides)
+    scenario = load_scenario(resolve_scenario(args.scenario), args.overrides)
     result = run_trial(scenario, out_dir=args.out, log=not args.no_log).to_dict()
     if args.json:
         print(json.dumps(result))
