@@ -100,6 +100,10 @@ def cache_dir() -> Path:
     return Path(base) / "vhip_wbc" / "robots"
 
 
+#: Robot-data distributions that ship in an optional extra of vhip_wbc, not by default.
+OPTIONAL_EXTRAS = {"example-robot-data": "robots"}
+
+
 @functools.cache
 def share_dir(distribution: str, package: str) -> Path:
     """``share/<package>`` inside the installed Python distribution ``distribution``.
@@ -109,8 +113,11 @@ def share_dir(distribution: str, package: str) -> Path:
     try:
         dist = importlib.metadata.distribution(distribution)
     except importlib.metadata.PackageNotFoundError:
+        hint = OPTIONAL_EXTRAS.get(distribution)
+        how = (f"install the optional extra: pip install 'vhip_wbc[{hint}]'" if hint
+               else f"pip install {distribution}")
         raise LookupError(f"the Python distribution {distribution!r} is not installed "
-                          f"(pip install {distribution})") from None
+                          f"({how})") from None
     for f in dist.files or ():
         parts = PurePosixPath(str(f)).parts
         for i in range(len(parts) - 1):
