@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 DESCRIPTION = """\
-Replay trial logs (.mcap, written by `vhip-wbc trial --log` and by searches) in Rerun.
+Replay trial logs (.mcap, written by `vhip-wbc trial` unless --no-log, and by searches) in Rerun.
 
 Everything comes from the logs: the robot model is compiled from the MJCF stored in
 each log's metadata, so a log replays without the robot files. On the `sim_time`

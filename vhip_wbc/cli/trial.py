@@ -14,7 +14,8 @@ examples:
   vhip-wbc trial valkyrie_rear_default --no-log --json
 
 SCENARIO is a path (relative to the working directory) or, if no such file exists, a
-built-in scenario: scenarios/NAME.yaml or NAME. Built-in scenarios: {scenarios}.
+built-in scenario: scenarios/NAME.yaml or NAME. Built-in scenarios:
+{scenarios}.
 
 The scenario's push is a constant horizontal force at the chest push point:
 direction_deg 0 = from behind, 90 = from the robot's right, 180 = front, 270 = left;
@@ -26,9 +27,12 @@ not fall and ends at rest with the ICP inside the support polygon.
 
 
 def _builtin_names() -> str:
+    import textwrap
+
     from vhip_wbc.paths import available_scenarios
 
-    return ", ".join(available_scenarios()) or "none"
+    names = ", ".join(available_scenarios()) or "none"
+    return "\n".join(textwrap.wrap(names, 84, initial_indent="  ", subsequent_indent="  "))
 
 
 def register(sub: argparse._SubParsersAction) -> None:

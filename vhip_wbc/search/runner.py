@@ -102,6 +102,7 @@ class Progress:
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.start = time.monotonic()
         self._last = 0.0
+        self._width = 0
 
     def update(self, run: int, reused: int, remaining: int, pairs_done: int, pairs: int,
                final: bool = False) -> None:
@@ -122,7 +123,10 @@ class Progress:
         line = (f"[{bar:<{width}}] {done}/~{total} trials ({reused} reused)  "
                 f"{pairs_done}/{pairs} pairs  {elapsed:.0f} s  ETA {eta_text}")
         if self.tty:
-            self.stream.write("\r" + line + ("\n" if final else ""))
+            # pad over the previous, possibly longer, line ("ETA 10 s" -> "ETA 9 s")
+            pad = " " * max(0, self._width - len(line))
+            self._width = len(line)
+            self.stream.write("\r" + line + pad + ("\n" if final else ""))
         else:
             self.stream.write(line + "\n")
         self.stream.flush()
