@@ -30,17 +30,17 @@ def _env() -> dict[str, str]:
             "RAY_USAGE_STATS_ENABLED": "0"}
 
 
-def _search(argv: list[str], cwd: Path, timeout: float = 240) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "vhip_wbc", *argv], cwd=cwd, env=_env(),
-                          capture_output=True, text=True, timeout=timeout)
+def _search(argv: list[str], cwd: Path, timeout: float = 240,
+            env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "vhip_wbc", *argv], cwd=cwd,
+                          env=env or _env(), capture_output=True, text=True, timeout=timeout)
 
 
-@pytest.fixture
-def ray_head(tmp_path):
+@pytest.fixture(scope="module")
+def ray_head(tmp_path_factory):
     """A head node of our own (its own ports and temp dir), stopped by its process group."""
     port = _free_port()
-    head_cwd = tmp_path / "head_cwd"
-    head_cwd.mkdir()
+    head_cwd = tmp_path_factory.mktemp("head_cwd")
     temp_dir = Path(f"/tmp/vr_{os.getpid()}_{port}")  # short: Ray's socket paths are limited
     proc = subprocess.Popen(
         ["ray", "start", "--head", "--port", str(port), "--node-ip-address", "127.0.0.1",
@@ -100,6 +100,18 @@ def test_search_on_a_real_cluster_writes_into_the_drivers_out(tmp_path, ray_head
                     cwd=work)
     assert local.returncode == 0, local.stderr[-3000:]
     assert (out / "results.csv").read_text() == (work / "local_out" / "results.csv").read_text()
+
+
+def test_auth_mode_mismatch_is_one_line(tmp_path, ray_head):
+    address, _ = ray_head
+    scen = write_scenario(tmp_path, sleep_s=0)
+    env = {**_env(), "RAY_AUTH_MODE": "token"}  # the head runs with auth disabled
+    proc = _search(search_argv(scen, tmp_path / "out", "--executor", "ray", "--ray-address",
+                               address), cwd=tmp_path, timeout=120, env=env)
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert "RAY_AUTH_MODE" in proc.stderr
+    assert not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize(("address", "message"), [

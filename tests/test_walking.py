@@ -189,7 +189,7 @@ def test_step_beyond_reach_is_a_scenario_error():
 
     robot = load_robot("valkyrie_scale")
     z = walking_height(robot, WalkingSpec(), "t.yaml")
-    assert robot.description.z0_m - 0.05 < z < robot.description.z0_m  # DESIGN §10: walk lower
+    assert robot.description.z0_m - 0.05 < z < robot.description.z0_m  # the CoM walks lower
     with pytest.raises(ScenarioError) as e:
         walking_height(robot, WalkingSpec(step_length_m=1.0), "t.yaml")
     assert e.value.field == "walking.step_length_m"

@@ -12,6 +12,7 @@ from __future__ import annotations
 import importlib.metadata
 import json
 import os
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -31,10 +32,23 @@ def _setuptools_is_new_enough() -> bool:
         return False
 
 
+#: What a build reads; copied so that the build leaves no build/ or egg-info in the checkout.
+BUILD_INPUTS = ("pyproject.toml", "setup.py", "MANIFEST.in", "LICENSE", "README.md",
+                "vhip_wbc", "robots", "scenarios", "experiments/baselines")
+
+
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> Path:
+    assert REPO_ROOT is not None
+    src = tmp_path_factory.mktemp("src")
+    for name in BUILD_INPUTS:
+        if (REPO_ROOT / name).is_dir():
+            shutil.copytree(REPO_ROOT / name, src / name,
+                            ignore=shutil.ignore_patterns("__pycache__", "_data", "*.mcap"))
+        else:
+            shutil.copy2(REPO_ROOT / name, src / name)
     dist = tmp_path_factory.mktemp("dist")
-    cmd = [sys.executable, "-m", "pip", "wheel", str(REPO_ROOT), "--no-deps", "-q", "-w",
+    cmd = [sys.executable, "-m", "pip", "wheel", str(src), "--no-deps", "-q", "-w",
            str(dist)]
     if _setuptools_is_new_enough():
         cmd.append("--no-build-isolation")  # offline and ~2x faster

@@ -2,7 +2,7 @@
 
 The trial loop records into preallocated arrays and hands them over once, as a
 :class:`TrialLog`; :func:`write_trial_log` writes the whole file at the end of the trial
-and :func:`read_trial_log` gives the arrays back (DESIGN.md §7).
+and :func:`read_trial_log` gives the arrays back (no per-tick I/O during the trial).
 
 File layout:
 

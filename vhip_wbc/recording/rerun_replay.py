@@ -18,7 +18,7 @@ external files). Entities, per trial ``T`` (its label, e.g. ``default``):
                               view per plot, every trial in it
 
 All per-tick data goes in with one ``send_columns`` per entity on the ``sim_time``
-timeline (a duration in seconds); nothing is logged per tick from Python (DESIGN.md §6:
+timeline (a duration in seconds); nothing is logged per tick from Python (measured:
 ``log`` per frame costs ~4 ms, a column a fraction of that for the whole trial).
 Colours follow the thesis (default black, vertical motion blue) adapted to the viewer's
 dark background: default is drawn light grey.

@@ -1,7 +1,7 @@
 """Parsing of ``--directions`` and ``--controllers``.
 
 Directions are push directions in degrees, 0° = push from behind, 90° = from the right,
-180° = frontal, 270° = from the left (DESIGN §4). The syntax is a comma-separated list
+180° = frontal, 270° = from the left (the CLI's convention). The syntax is a comma-separated list
 whose items are either a number (``90``) or a half-open range ``start:stop:step``
 (``0:360:5`` → 0, 5, …, 355; ``stop`` is excluded as in Python's ``range``).
 """

@@ -28,9 +28,11 @@ written); :func:`make_executor` then hands that same executor out.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import dataclasses
 import importlib
 import importlib.util
+import logging
 import multiprocessing
 import os
 import re
@@ -38,7 +40,7 @@ import shutil
 import socket
 import sys
 import tempfile
-from collections.abc import Callable, Hashable
+from collections.abc import Callable, Hashable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -210,6 +212,22 @@ def _probe(address: str) -> None:
             source="--ray-address") from None
 
 
+@contextlib.contextmanager
+def _stderr_captured() -> Iterator[None]:
+    """Send file descriptor 2 to a temporary file while Ray connects: its C++ core logs
+    connection retries and errors there, which would surround our one-line error."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield
+        finally:
+            sys.stderr.flush()
+            os.dup2(saved, 2)
+            os.close(saved)
+
+
 def _ray_error_line(exc: BaseException) -> str:
     text = " ".join(str(exc).split()) or exc.__class__.__name__
     return text if len(text) <= 240 else text[:237] + "..."
@@ -244,12 +262,19 @@ class RayExecutor(Executor):
                 os.environ["PYTHONPATH"] = os.pathsep.join(paths)
             else:
                 kwargs = {"address": address, "log_to_driver": False}
+            kwargs["logging_level"] = logging.WARNING
             try:
-                ray.init(**kwargs)
+                with _stderr_captured():
+                    ray.init(**kwargs)
             except Exception as exc:  # ConnectionError, RuntimeError, auth errors, ...
                 self._remove_temp_dir()
                 where = f"Ray at {address}" if address else "a local Ray"
-                raise SearchInputError(f"cannot start or join {where}: {_ray_error_line(exc)}",
+                why = _ray_error_line(exc)
+                if type(exc).__name__ == "AuthenticationError":
+                    why = ("authentication failed: set RAY_AUTH_MODE=disabled here too if the "
+                           "head was started with it, else put the cluster's token (`ray "
+                           "get-auth-token` on the head) in ~/.ray/auth_token")
+                raise SearchInputError(f"cannot start or join {where}: {why}",
                                        source="--ray-address" if address else "--executor") \
                     from None
             self._owns = True

@@ -23,7 +23,7 @@ knot to the next foothold's heel knot. Measured here (10 × 0.5 m): with a singl
 at the sole centre the last step came down 4 cm short and footstep errors reached 2 cm;
 with these knots the worst footstep error was 1.1 cm.
 
-**Walking height.** The CoM walks lower than it stands (DESIGN.md §10): a first estimate
+**Walking height.** The CoM walks lower than it stands (see walking/reach.py): a first estimate
 is the highest height (≤ z0) at which the double-support leg, hip to ankle with the feet
 half a step length before and behind the hip, is at most 92 % of its straight length
 (:mod:`vhip_wbc.walking.reach`); a step that cannot be reached raises ScenarioError. At

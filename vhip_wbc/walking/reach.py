@@ -1,6 +1,6 @@
 """Kinematic reach of the legs: the walking CoM height and the steps that can be walked.
 
-DESIGN.md §10: on this 127.3 kg biped 0.5 m steps were only walkable with the CoM
+Found in the walking experiments: on this 127.3 kg biped 0.5 m steps were only walkable with the CoM
 5-8 cm below its standing height, the legs otherwise near full extension. Planning the
 walking height for reach (as IHMC does): the hip is modelled as the CoM minus its
 nominal-posture offset, the foot half a step length before and behind it in double
