@@ -131,3 +131,18 @@ def test_example_is_valid(source, argv, tmp_path, monkeypatch, capsys):
     rc = main(run)
     out = capsys.readouterr()
     assert rc == 0, out.err[-2000:]
+
+
+def test_help_imports_no_heavy_module():
+    """`vhip-wbc --help` builds every parser without numpy, matplotlib, MuJoCo, Pinocchio
+    or Ray (measured: 0.83 s -> 0.15 s median wall time on the 2-core machine)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, vhip_wbc.cli as c; c.build_parser(); "
+            "print(','.join(m for m in ('numpy', 'matplotlib', 'mujoco', 'pinocchio', 'ray', "
+            "'yaml', 'proxsuite') if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=60, cwd=paths.REPO_ROOT or None)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == ""
