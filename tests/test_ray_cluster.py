@@ -130,13 +130,16 @@ def test_bad_ray_address_is_one_line_and_writes_nothing(tmp_path, address, messa
     assert not (tmp_path / "out").exists()
 
 
-def test_private_local_ray_leaves_no_temp_dir(tmp_path):
+def test_private_local_ray_leaves_no_temp_dir_or_token(tmp_path):
     """No address: a private Ray with auth disabled before the import, cleaned up after."""
     import tempfile
 
     before = set(Path(tempfile.gettempdir()).glob("vhip_ray_*"))
     scen = write_scenario(tmp_path, sleep_s=0)
     env = {k: v for k, v in _env().items() if k != "RAY_AUTH_MODE"}  # the code must set it
+    home = tmp_path / "home"
+    home.mkdir()
+    env["HOME"] = str(home)  # Ray would write ~/.ray/auth_token in token mode
     proc = subprocess.run(
         [sys.executable, "-m", "vhip_wbc", *search_argv(
             scen, tmp_path / "out", "--directions", "0", "--controllers", "default",
@@ -144,3 +147,4 @@ def test_private_local_ray_leaves_no_temp_dir(tmp_path):
         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=240)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert set(Path(tempfile.gettempdir()).glob("vhip_ray_*")) == before
+    assert not list(home.rglob("auth_token")), "no auth token may be written under home"
