@@ -148,8 +148,11 @@ def run(args: argparse.Namespace) -> int:
     )
     try:
         prep = prepare(req)
-        connect(req.executor, req.workers, req.ray_address)
-        report, doc = execute(prep, progress=not args.quiet)
+        executor = connect(req.executor, req.workers, req.ray_address)
+        try:
+            report, doc = execute(prep, progress=not args.quiet)
+        finally:
+            executor.close()  # normally closed by the search already; a no-op then
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)

@@ -197,8 +197,11 @@ def run(args: argparse.Namespace) -> int:
     prep = prepare(req)
     # Join the cluster (or start the pool) before --out is touched: a bad or unreachable
     # --ray-address is one line and leaves no search.json behind.
-    connect(req.executor, req.workers, req.ray_address)
-    report, doc = execute(prep, progress=not args.quiet)
+    executor = connect(req.executor, req.workers, req.ray_address)
+    try:
+        report, doc = execute(prep, progress=not args.quiet)
+    finally:
+        executor.close()  # normally closed by the search already; a no-op then
     records = doc["results"]
     warn_non_monotone(records)
     if args.save_baseline is not None:
