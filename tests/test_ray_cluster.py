@@ -40,11 +40,12 @@ def _search(argv: list[str], cwd: Path, timeout: float = 240,
 def ray_head(tmp_path_factory):
     """A head node of our own (its own ports and temp dir), stopped by its process group."""
     port = _free_port()
+    client_port = _free_port()
     head_cwd = tmp_path_factory.mktemp("head_cwd")
     temp_dir = Path(f"/tmp/vr_{os.getpid()}_{port}")  # short: Ray's socket paths are limited
     proc = subprocess.Popen(
         ["ray", "start", "--head", "--port", str(port), "--node-ip-address", "127.0.0.1",
-         "--ray-client-server-port", str(_free_port()),
+         "--ray-client-server-port", str(client_port),
          "--node-manager-port", str(_free_port()), "--object-manager-port", str(_free_port()),
          "--min-worker-port", "0", "--max-worker-port", "0", "--dashboard-agent-listen-port",
          str(_free_port()), "--metrics-export-port", str(_free_port()),
@@ -62,7 +63,7 @@ def ray_head(tmp_path_factory):
                 if time.monotonic() > deadline or proc.poll() is not None:
                     pytest.fail("ray start --head did not come up")
                 time.sleep(0.2)
-        yield f"127.0.0.1:{port}", head_cwd
+        yield f"127.0.0.1:{port}", head_cwd, f"ray://127.0.0.1:{client_port}"
     finally:
         for sig, wait in ((signal.SIGTERM, 10), (signal.SIGKILL, 10)):
             try:
@@ -82,7 +83,7 @@ def ray_head(tmp_path_factory):
 
 
 def test_search_on_a_real_cluster_writes_into_the_drivers_out(tmp_path, ray_head):
-    address, head_cwd = ray_head
+    address, head_cwd, _ = ray_head
     work = tmp_path / "driver"
     work.mkdir()
     scen = write_scenario(work, sleep_s=0)
@@ -103,7 +104,7 @@ def test_search_on_a_real_cluster_writes_into_the_drivers_out(tmp_path, ray_head
 
 
 def test_auth_mode_mismatch_is_one_line(tmp_path, ray_head):
-    address, _ = ray_head
+    address, _, _ = ray_head
     scen = write_scenario(tmp_path, sleep_s=0)
     env = {**_env(), "RAY_AUTH_MODE": "token"}  # the head runs with auth disabled
     proc = _search(search_argv(scen, tmp_path / "out", "--executor", "ray", "--ray-address",
@@ -146,5 +147,39 @@ def test_private_local_ray_leaves_no_temp_dir_or_token(tmp_path):
             "--executor", "ray", "--workers", "2", "--quiet")],
         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=240)
     assert proc.returncode == 0, proc.stderr[-3000:]
+    time.sleep(2)  # Ray's helpers could still write there after the driver exits
     assert set(Path(tempfile.gettempdir()).glob("vhip_ray_*")) == before
     assert not list(home.rglob("auth_token")), "no auth token may be written under home"
+
+
+def test_auto_address_joins_the_cluster_in_ray_address(tmp_path, ray_head):
+    address, head_cwd, _ = ray_head
+    scen = write_scenario(tmp_path, sleep_s=0)
+    env = {**_env(), "RAY_ADDRESS": address}
+    proc = _search(search_argv(scen, Path("out"), "--directions", "90", "--controllers",
+                               "default", "--executor", "ray", "--ray-address", "auto"),
+                   cwd=tmp_path, env=env)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert len(list((tmp_path / "out").glob("boundary/**/*.mcap"))) == 2
+    assert not list(head_cwd.rglob("*"))
+
+
+def test_auto_address_to_a_dead_cluster_is_bounded(tmp_path):
+    scen = write_scenario(tmp_path, sleep_s=0)
+    env = {**_env(), "RAY_ADDRESS": "127.0.0.1:9"}
+    proc = _search(search_argv(scen, tmp_path / "out", "--executor", "ray", "--ray-address",
+                               "auto"), cwd=tmp_path, timeout=60, env=env)
+    assert proc.returncode == 2 and "cannot reach a Ray head at 127.0.0.1:9" in proc.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_ray_client_address(tmp_path, ray_head):
+    """ray://HOST:PORT (Ray Client, from the `ray` extra) runs the same search."""
+    pytest.importorskip("grpc")
+    _, head_cwd, client_address = ray_head
+    scen = write_scenario(tmp_path, sleep_s=0)
+    proc = _search(search_argv(scen, Path("out"), "--directions", "180", "--controllers",
+                               "default", "--executor", "ray", "--ray-address",
+                               client_address), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert len(list((tmp_path / "out").glob("boundary/**/*.mcap"))) == 2

@@ -27,6 +27,7 @@ written); :func:`make_executor` then hands that same executor out.
 
 from __future__ import annotations
 
+import atexit
 import concurrent.futures as cf
 import contextlib
 import dataclasses
@@ -40,6 +41,7 @@ import shutil
 import socket
 import sys
 import tempfile
+import time
 from collections.abc import Callable, Hashable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -195,21 +197,40 @@ def check_ray_address(kind: str, address: str | None) -> None:
                                source="--executor")
 
 
+def _auto_address() -> str | None:
+    """What ``address="auto"`` will join: ``RAY_ADDRESS``, else the address file that
+    ``ray start`` leaves in Ray's default temporary folder (None if there is neither)."""
+    env = os.environ.get("RAY_ADDRESS")
+    if env:
+        return env
+    path = Path(tempfile.gettempdir()) / "ray" / "ray_current_cluster"
+    try:
+        return path.read_text(encoding="utf-8").split()[0]
+    except (OSError, IndexError):
+        return None
+
+
 def _probe(address: str) -> None:
     """A bounded TCP connect to the address (ray.init alone would retry for minutes)."""
+    if address == "auto":
+        found = _auto_address()
+        if found is None or found == "auto":
+            return  # ray.init says at once that there is no cluster
+        address = found
     parts = _split_address(address)
     if parts is None:
         return
-    host, port, _ = parts
+    host, port, client = parts
     try:
         with socket.create_connection((host, port), timeout=RAY_CONNECT_TIMEOUT_S):
             pass
     except OSError as exc:
         reason = exc.strerror or exc.__class__.__name__
+        hint = (f"`ray start --head --ray-client-server-port {port}` serves Ray Client there"
+                if client else f"start one with `ray start --head --port {port}`")
         raise SearchInputError(
             f"cannot reach a Ray head at {address} within {RAY_CONNECT_TIMEOUT_S:g} s "
-            f"({reason}); start one with `ray start --head --port {port}`",
-            source="--ray-address") from None
+            f"({reason}); {hint}", source="--ray-address") from None
 
 
 @contextlib.contextmanager
@@ -291,9 +312,20 @@ class RayExecutor(Executor):
         return [(self._refs.pop(ref), self._ray.get(ref)) for ref in ready]
 
     def _remove_temp_dir(self) -> None:
-        if self._temp_dir is not None:
-            shutil.rmtree(self._temp_dir, ignore_errors=True)
-            self._temp_dir = None
+        """Remove the private Ray's folder. Ray's helper processes (log monitor, agents)
+        may still write into it for a moment after ``ray.shutdown()``: remove it until it
+        stays away, for up to 10 s, then once more at exit."""
+        path, self._temp_dir = self._temp_dir, None
+        if path is None:
+            return
+        deadline = time.monotonic() + 10.0
+        while True:
+            shutil.rmtree(path, ignore_errors=True)
+            time.sleep(0.3)
+            if not os.path.exists(path) or time.monotonic() > deadline:
+                break
+        if os.path.exists(path):
+            atexit.register(shutil.rmtree, path, True)
 
     def close(self, *, cancel: bool = False) -> None:
         if cancel:
