@@ -54,15 +54,16 @@ def ray_head(tmp_path_factory):
         cwd=head_cwd, env=_env(), start_new_session=True, stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL)
     try:
-        deadline = time.monotonic() + 60
-        while True:
-            try:
-                socket.create_connection(("127.0.0.1", port), timeout=1).close()
-                break
-            except OSError:
-                if time.monotonic() > deadline or proc.poll() is not None:
-                    pytest.fail("ray start --head did not come up")
-                time.sleep(0.2)
+        deadline = time.monotonic() + 90
+        for p in (port, client_port):  # the GCS, then the (slower) Ray Client server
+            while True:
+                try:
+                    socket.create_connection(("127.0.0.1", p), timeout=1).close()
+                    break
+                except OSError:
+                    if time.monotonic() > deadline or proc.poll() is not None:
+                        pytest.fail(f"ray start --head did not open port {p}")
+                    time.sleep(0.2)
         yield f"127.0.0.1:{port}", head_cwd, f"ray://127.0.0.1:{client_port}"
     finally:
         for sig, wait in ((signal.SIGTERM, 10), (signal.SIGKILL, 10)):
