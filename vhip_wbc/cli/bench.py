@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+
+from vhip_wbc.exceptions import InputError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -11,8 +14,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "bench",
         help="time the 500 Hz control tick and the closed loop",
         description=(
-            "Time an unpushed stand: per-tick breakdown (state conversion, Pinocchio, ICP and "
-            "height law, QP build, QP solve, inverse dynamics, mj_step, contact read-out) as "
+            "Time an unpushed stand in the trial loop: per-tick breakdown (state conversion, the "
+            "controller's step, the harness's measurements and checks, mj_step; inside the thesis "
+            "controller: Pinocchio, ICP and height law, QP build, QP solve, inverse dynamics) as "
             "median and p99, and the closed-loop real-time factor (sim time / wall time of the "
             "real trial loop, median of --repeats runs). Run it on an idle machine."
         ),
@@ -67,6 +71,9 @@ def run(args: argparse.Namespace) -> int:
     load_description(args.robot)  # RobotError (exit 2) for an unknown robot
     if args.qp_cross_check is not None:
         return run_cross_check(args)
+    if args.repeats < 1 or not (math.isfinite(args.duration) and 0 < args.duration <= 600):
+        raise InputError("--repeats must be an integer >= 1 and --duration in (0, 600] s, got "
+                         f"{args.repeats} and {args.duration:g}")
     from vhip_wbc.bench import run_benchmark
 
     res = run_benchmark(args.robot, args.duration, args.repeats)

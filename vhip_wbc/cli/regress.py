@@ -5,13 +5,24 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import shutil
 import sys
 import tempfile
+import time
 from pathlib import Path
 
+# Only light modules at import time (`vhip-wbc --help` stays fast); run() imports the rest.
 from vhip_wbc.exceptions import RegressionFailure, SearchInputError
-from vhip_wbc.search.executors import EXECUTORS, check_ray_address, default_workers
+from vhip_wbc.interrupt import report_interrupt, sigterm_as_interrupt
+from vhip_wbc.outputs import FolderLock, check_output_dir, check_output_file, is_locked
+from vhip_wbc.search.executors import (
+    DEFAULT_SCENARIO_LOADER,
+    DEFAULT_TRIAL_FN,
+    EXECUTORS,
+    check_ray_address,
+    default_workers,
+)
 
 DESCRIPTION = """\
 Re-run the search a baseline describes (scenario, overrides, directions, controllers,
@@ -66,7 +77,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     p.add_argument("--json", action="store_true",
                    help="print the comparison as one JSON object instead of the table")
+    p.add_argument("--trial-fn", default=DEFAULT_TRIAL_FN, metavar="MODULE:FUNCTION",
+                   help="advanced: the trial function; a baseline naming another one is "
+                        "refused unless it is given here (a data file does not choose code "
+                        "to run; default %(default)s)")
+    p.add_argument("--scenario-loader", default=DEFAULT_SCENARIO_LOADER,
+                   metavar="MODULE:FUNCTION", help=argparse.SUPPRESS)
     p.set_defaults(func=run)
+
+
+def _check_code(base_value: str, given: str, field: str, option: str, src: str) -> None:
+    """The baseline may only name the code the command line names (default or explicit)."""
+    if base_value != given:
+        raise SearchInputError(
+            f"names {base_value!r}, not {given!r}; a data file does not choose code to run: "
+            f"pass {option} {base_value} on the command line if you mean it",
+            source=src, field=field)
 
 
 def _json_doc(src: str, tol, rows, report, *, updated: bool) -> dict:
@@ -82,6 +108,24 @@ def _json_doc(src: str, tol, rows, report, *, updated: bool) -> dict:
         "wall_s": round(report.wall_s, 3),
         "updated": updated,
     }
+
+
+STALE_TEMP_S = 60.0  # an unlocked vhip_regress_* folder older than this is a killed run's
+
+
+def _temp_search_dir() -> tuple[Path, FolderLock]:
+    """A locked temporary folder; removes those killed regress runs left behind."""
+    root = Path(tempfile.gettempdir())
+    now = time.time()
+    for old in root.glob("vhip_regress_*"):
+        try:
+            stale = old.is_dir() and now - old.stat().st_mtime > STALE_TEMP_S
+        except OSError:
+            continue
+        if stale and not is_locked(old):
+            shutil.rmtree(old, ignore_errors=True)
+    tmp = Path(tempfile.mkdtemp(prefix="vhip_regress_"))
+    return tmp, FolderLock(tmp, what="temporary folder").acquire()
 
 
 def run(args: argparse.Namespace) -> int:
@@ -102,6 +146,11 @@ def run(args: argparse.Namespace) -> int:
     baseline_path = resolve_baseline(args.baseline)
     base = load_baseline(baseline_path)
     src = str(args.baseline)
+    _check_code(base.spec.trial_fn, args.trial_fn, "trial_fn", "--trial-fn", src)
+    _check_code(base.scenario_loader, args.scenario_loader, "scenario_loader",
+                "--scenario-loader", src)
+    if args.update:
+        check_output_file(baseline_path, option="--update")
     tol = parse_tolerance(args.tolerance, base.spec.bracket.resolution)
     scenario = base.scenario_path
     if not scenario.is_file():
@@ -125,18 +174,20 @@ def run(args: argparse.Namespace) -> int:
             f"{robot!r}", source=src, field="robot")
 
     check_ray_address(args.executor, args.ray_address)
-    tmp = None
-    out = args.out.absolute() if args.out is not None else None
-    if out is None:
-        tmp = Path(tempfile.mkdtemp(prefix="vhip_regress_"))
-        out = tmp / "search"
+    tmp = tmp_lock = None
+    out = args.out.absolute() if args.out is not None else None  # Ray workers: absolute
+    if out is not None:
+        check_output_dir(out)
     req = SearchRequest(
         scenario_path=scenario,
         overrides=base.spec.overrides,
         directions_deg=base.spec.directions_deg,
         controllers=base.spec.controllers,
         bracket=base.spec.bracket,
-        out_dir=out,
+        # without --out: checked against a path that does not exist, run in a locked
+        # temporary folder made after every check passed
+        out_dir=out if out is not None else Path(tempfile.gettempdir()) / f"vhip_regress_"
+        f"{os.getpid()}_unused",
         resume=False,
         executor=args.executor,
         workers=args.workers if args.workers is not None else default_workers(),
@@ -146,19 +197,29 @@ def run(args: argparse.Namespace) -> int:
         scenario_loader=base.scenario_loader,
         scenario_label=base.spec.scenario,
     )
+    prep = prepare(req)  # every input checked before anything is created or run
+    # join the Ray cluster (or start the pool) before any folder is made: a bad
+    # --ray-address is one line with nothing left behind
+    executor = connect(req.executor, req.workers, req.ray_address)
     try:
-        prep = prepare(req)
-        executor = connect(req.executor, req.workers, req.ray_address)
-        try:
+        with sigterm_as_interrupt():
+            if out is None:
+                tmp, tmp_lock = _temp_search_dir()
+                prep = dataclasses.replace(
+                    prep, request=dataclasses.replace(req, out_dir=tmp / "search"))
             report, doc = execute(prep, progress=not args.quiet)
-        finally:
-            executor.close()  # normally closed by the search already; a no-op then
+    except KeyboardInterrupt as exc:
+        return report_interrupt("regress", exc, "the baseline is unchanged")
     finally:
+        executor.close()  # normally closed by the search already; a no-op then
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
+        if tmp_lock is not None:
+            tmp_lock.release()
     records = doc["results"]
 
     if args.update:
+        # the scenario is stored relative to the baseline file, so that they move together
         spec = dataclasses.replace(prep.spec,
                                    scenario=relative_to_baseline(scenario, baseline_path))
         new = baseline_document(spec, robot, base.scenario_loader, records)
@@ -176,14 +237,13 @@ def run(args: argparse.Namespace) -> int:
 
     rows = compare(base, records, tol)
     table = comparison_table(rows)
+    regressed = [r for r in rows if r.verdict == "regressed"]
+    improved = [r for r in rows if r.verdict == "improved"]
     if args.json:
         sys.stdout.write(json.dumps(_json_doc(src, tol, rows, report, updated=False),
                                     indent=2) + "\n")
     else:
         sys.stdout.write(table)
-    regressed = [r for r in rows if r.verdict == "regressed"]
-    improved = [r for r in rows if r.verdict == "improved"]
-    if not args.json:
         sys.stdout.write(
             f"{len(regressed)} regressed, {len(improved)} improved, "
             f"{len(rows) - len(regressed) - len(improved)} same (tolerance {tol.describe()}); "

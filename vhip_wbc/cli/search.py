@@ -186,20 +186,29 @@ def save_baseline(path: Path, prep: PreparedSearch, records: list[dict]) -> None
 
 
 def run(args: argparse.Namespace) -> int:
+    from vhip_wbc.interrupt import report_interrupt, sigterm_as_interrupt
+    from vhip_wbc.outputs import check_output_file
     from vhip_wbc.search.executors import connect
     from vhip_wbc.search.results import gains_markdown, results_table
     from vhip_wbc.search.session import execute, prepare
 
     req = request_from_args(args)
-    if args.save_baseline is not None and not args.save_baseline.parent.is_dir():
-        raise SearchInputError("its folder does not exist", source=str(args.save_baseline))
+    if args.save_baseline is not None:
+        if not args.save_baseline.parent.is_dir():
+            raise SearchInputError("its folder does not exist", source=str(args.save_baseline))
+        check_output_file(args.save_baseline, option="--save-baseline")
     check_ray_address(req.executor, req.ray_address)
     prep = prepare(req)
     # Join the cluster (or start the pool) before --out is touched: a bad or unreachable
     # --ray-address is one line and leaves no search.json behind.
     executor = connect(req.executor, req.workers, req.ray_address)
     try:
-        report, doc = execute(prep, progress=not args.quiet)
+        with sigterm_as_interrupt():
+            report, doc = execute(prep, progress=not args.quiet)
+    except KeyboardInterrupt as exc:
+        return report_interrupt(
+            "search", exc, f"finished trials are in {req.out_dir / 'trials.jsonl'}; "
+            "continue with --resume")
     finally:
         executor.close()  # normally closed by the search already; a no-op then
     records = doc["results"]

@@ -9,7 +9,7 @@
   torques, CoP x (desired dashed, measured solid), height-law phase. Time from the push
   start.
 * :func:`plot_polar_results` — Fig. 5-1 from a search's ``results.json``, drawn by
-  :func:`vhip_wbc.search.polar.plot_polar` (one polar plot in the package).
+  :func:`vhip_wbc.recording.polar.plot_polar` (one polar plot in the package).
 
 Colours as in the thesis: default black, vertical motion blue.
 """
@@ -92,10 +92,13 @@ def _push_time(t: PlotTrial) -> float:
 def _save(fig: plt.Figure, path: Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=DPI)
-    plt.close(fig)
-    tmp.replace(path)
+    from vhip_wbc.outputs import temp_path
+
+    try:
+        with temp_path(path) as tmp:  # a unique name in the same folder
+            fig.savefig(tmp, dpi=DPI, format="png")
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -242,7 +245,7 @@ def read_search_records(path: Path) -> list[dict]:
 
 def plot_polar_results(results_paths: Sequence[Path], path: Path) -> Path:
     """Fig. 5-1 polar plot of the records of one or more ``results.json`` files."""
-    from vhip_wbc.search.polar import plot_polar
+    from vhip_wbc.recording.polar import plot_polar
 
     records = [r for p in results_paths for r in read_search_records(p)]
     if not records:

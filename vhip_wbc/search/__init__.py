@@ -12,6 +12,6 @@ Modules, one concept each:
 - :mod:`~vhip_wbc.search.executors` — serial, local process pool and Ray executors;
 - :mod:`~vhip_wbc.search.runner` — the scheduler tying them together;
 - :mod:`~vhip_wbc.search.results` — results/gains tables, CSV, JSON, Markdown;
-- :mod:`~vhip_wbc.search.polar` — the Fig. 5-1 style polar plot;
+- the Fig. 5-1 style polar plot is :mod:`vhip_wbc.recording.polar`;
 - :mod:`~vhip_wbc.search.baseline` — CI regression baselines.
 """

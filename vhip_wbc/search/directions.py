@@ -13,6 +13,7 @@ import math
 from vhip_wbc.exceptions import SearchInputError
 
 #: Controllers a search may compare (``controller.type`` in a scenario).
+#: the thesis's two controllers (the default of ``--controllers``)
 KNOWN_CONTROLLERS = ("default", "vertical_motion")
 
 _MAX_DIRECTIONS = 3600
@@ -77,16 +78,16 @@ def parse_directions(text: str, *, source: str = "--directions") -> tuple[float,
 
 
 def parse_controllers(text: str, *, source: str = "--controllers") -> tuple[str, ...]:
-    """Parse ``'default,vertical_motion'``; each must be one of :data:`KNOWN_CONTROLLERS`."""
+    """Parse ``'default,vertical_motion'``: registered controller names or
+    ``package.module:factory`` plug-ins (resolved, with their parameters checked, when the
+    search validates its scenario variants)."""
     names = [name.strip() for name in str(text).split(",")]
-    if not any(names):
-        raise SearchInputError(f"expected one or more of {', '.join(KNOWN_CONTROLLERS)}",
-                               source=source)
+    if not all(names):
+        raise SearchInputError(f"expected a comma-separated list of controllers, e.g. "
+                               f"{','.join(KNOWN_CONTROLLERS)}, got {text!r}", source=source)
     for name in names:
-        if name not in KNOWN_CONTROLLERS:
-            raise SearchInputError(
-                f"unknown controller {name!r}; expected one of {', '.join(KNOWN_CONTROLLERS)}",
-                source=source)
+        if any(ch.isspace() for ch in name):
+            raise SearchInputError(f"a controller name has no spaces, got {name!r}", source=source)
     if len(set(names)) != len(names):
         raise SearchInputError(f"a controller is given twice in {text!r}", source=source)
     return tuple(names)

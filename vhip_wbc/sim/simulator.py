@@ -1,5 +1,8 @@
 """MuJoCo side of a trial: physics steps, the push, contact forces, floor contacts.
 
+The ground is the robot's ``mj_ground_geom_ids`` (the description's ``floor_geoms``, else
+every geom of MuJoCo's world body): a contact counts when one of its geoms is ground.
+
 Physics runs at ``physics_dt_s`` (default 1 ms, implicitfast): the feet touch the floor
 through 5 mm spheres with MuJoCo's default contact softness (solref time constant
 0.02 s), which needs a step of at most a tenth of that time constant to stay stiff and
@@ -13,43 +16,55 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from vhip_wbc.exceptions import RobotError
 from vhip_wbc.robot.model import RobotModel
 
 
 class Simulator:
-    """``model``: an augmented MjModel (e.g. :class:`vhip_wbc.sim.ball.BallPush`'s) that
-    extends the robot's: same bodies, joints and actuators first; ``geom_id`` maps the
-    robot's geom ids into it. ``hooks``: objects with ``before_step(data)`` and
-    ``after_step(model, data)``, called around every physics step."""
+    """The MuJoCo side of a trial: the robot's model, or one a perturbation extends (same
+    bodies, joints and actuators first; ``geom_id`` maps the robot's geom ids into it), and
+    the perturbations called around every physics step
+    (:class:`vhip_wbc.contract.Perturbation`)."""
 
     def __init__(self, robot: RobotModel, physics_dt_s: float, control_dt_s: float, *,
-                 model: mujoco.MjModel | None = None, geom_id=None, hooks: tuple = ()):
+                 perturbations: tuple = (), qpos0: np.ndarray | None = None):
         self.robot = robot
-        self.model = robot.mj_model if model is None else model
+        model = robot.mj_model
+        model.opt.timestep = physics_dt_s
+        geom_id = None
+        if qpos0 is None:
+            qpos0 = robot.standing_state()[0]
+        for p in perturbations:
+            extended = p.extend_model(model, qpos0)
+            if extended is not None:
+                if geom_id is not None:
+                    raise RobotError("two perturbations extend the MuJoCo model; at most one may")
+                model, geom_id = extended, p.geom_id
+        self.model = model
         self.model.opt.timestep = physics_dt_s
-        self.hooks = tuple(hooks)
+        self.perturbations = tuple(perturbations)
         self.data = mujoco.MjData(self.model)
         self.substeps = int(round(control_dt_s / physics_dt_s))
         self.ctrl_index = np.asarray(robot.ctrl_index, dtype=int)
-        self.push_site = robot.mj_push_site_id
-        self.push_body = int(self.model.site_bodyid[self.push_site])
-        self.push_force_world = np.zeros(3)
-        self._push_applied = False  # whether xfrc_applied holds a push to clear
         foot_geoms = np.concatenate(robot.mj_foot_geom_ids)
-        floor = robot.mj_floor_geom_id
+        ground = np.asarray(robot.mj_ground_geom_ids, dtype=int)
         if geom_id is not None:
             foot_geoms = np.array([geom_id(g) for g in foot_geoms], dtype=int)
-            floor = geom_id(floor)
-        self._slot_of_geom = np.full(self.model.ngeom, -1, dtype=int)  # geom -> sphere 0..7
+            ground = np.array([geom_id(g) for g in ground], dtype=int)
+        self.n_points = robot.n_contact_points
+        self._slot_of_geom = np.full(self.model.ngeom, -1, dtype=int)  # geom -> point 0..P-1
         self._slot_of_geom[foot_geoms] = np.arange(len(foot_geoms))
-        self.floor = floor
+        self._is_ground = np.zeros(self.model.ngeom, dtype=bool)
+        self._is_ground[ground] = True
         self._ft = np.zeros(6)
         self._pyramid_rows = np.arange(4)
         self._torque = np.zeros(3)
 
     def reset(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
+        """The robot's state (MuJoCo convention), extended by the perturbations."""
         mujoco.mj_resetData(self.model, self.data)
-        self._push_applied = False
+        for p in self.perturbations:
+            qpos, qvel = p.initial_state(qpos, qvel)
         self.data.qpos[: len(qpos)] = qpos
         self.data.qvel[: len(qvel)] = qvel
         mujoco.mj_forward(self.model, self.data)
@@ -58,55 +73,41 @@ class Simulator:
     def time_s(self) -> float:
         return float(self.data.time)
 
-    def push_point_world(self) -> np.ndarray:
-        return self.data.site_xpos[self.push_site].copy()
-
-    def _apply_push(self) -> None:
-        d = self.data
-        if not self.push_force_world.any():
-            if self._push_applied:
-                d.xfrc_applied[self.push_body] = 0.0
-                self._push_applied = False
-            return
-        self._push_applied = True
-        # xfrc_applied acts at the body's CoM: move the force from the push point there
-        arm = d.site_xpos[self.push_site] - d.xipos[self.push_body]
-        d.xfrc_applied[self.push_body, :3] = self.push_force_world
-        d.xfrc_applied[self.push_body, 3:] = np.cross(arm, self.push_force_world)
-
     def step(self, tau_nm: np.ndarray) -> None:
         """One control period: torques held over ``substeps`` physics steps."""
-        self.data.ctrl[self.ctrl_index] = tau_nm
+        m, d = self.model, self.data
+        d.ctrl[self.ctrl_index] = tau_nm
+        perturbations = self.perturbations
         for _ in range(self.substeps):
-            self._apply_push()
-            for h in self.hooks:
-                h.before_step(self.data)
-            mujoco.mj_step(self.model, self.data)
-            for h in self.hooks:
-                h.after_step(self.model, self.data)
+            for p in perturbations:
+                p.before_step(m, d)
+            mujoco.mj_step(m, d)
+            for p in perturbations:
+                p.after_step(m, d)
 
     def contacts(self) -> tuple[np.ndarray, np.ndarray, bool, float]:
-        """Floor contact forces on the 8 foot spheres (world, N), their positions, whether
-        any other geom touches the floor, and the worst friction-cone ratio |f_t|/(μ f_n).
+        """Ground contact forces on the P foot spheres (world, N; (P, 3) in the robot's
+        contact-point order), their positions ((P, 3), NaN without contact), whether any
+        other geom touches the ground, and the worst friction-cone ratio |f_t|/(μ f_n).
 
         Vectorized over contacts; for MuJoCo's pyramidal cone with condim 3 the contact-frame
         force is decoded from the 4 pyramid-edge multipliers as ``mj_contactForce`` does
         (f_n = Σ f_k, f_t,j = μ_j (f_2j − f_2j+1)); other cones go through ``mj_contactForce``.
         """
         m, d = self.model, self.data
-        forces = np.zeros((8, 3))
-        points = np.full((8, 3), np.nan)
+        forces = np.zeros((self.n_points, 3))
+        points = np.full((self.n_points, 3), np.nan)
         ncon = d.ncon
         if ncon == 0:
             return forces, points, False, 0.0
         con = d.contact
         geom = con.geom[:ncon]
         efc_address = con.efc_address[:ncon]  # this accessor is slow (~13 µs): read once
-        floor_first = geom[:, 0] == self.floor
-        on_floor = floor_first | (geom[:, 1] == self.floor)
-        slot = self._slot_of_geom[np.where(floor_first, geom[:, 1], geom[:, 0])]
-        body_contact = bool(np.any(on_floor & (slot < 0) & (con.dist[:ncon] < 0.0)))
-        idx = np.flatnonzero(on_floor & (slot >= 0) & (efc_address >= 0))
+        ground_first = self._is_ground[geom[:, 0]]
+        on_ground = ground_first | self._is_ground[geom[:, 1]]
+        slot = self._slot_of_geom[np.where(ground_first, geom[:, 1], geom[:, 0])]
+        body_contact = bool(np.any(on_ground & (slot < 0) & (con.dist[:ncon] < 0.0)))
+        idx = np.flatnonzero(on_ground & (slot >= 0) & (efc_address >= 0))
         if idx.size == 0:
             return forces, points, body_contact, 0.0
         friction = con.friction[idx]
@@ -122,7 +123,7 @@ class Simulator:
                 f_local[k] = self._ft[:3]
         frames = con.frame[idx].reshape(-1, 3, 3)  # rows: normal, tangent 1, tangent 2
         f_world = np.einsum("kij,ki->kj", frames, f_local)  # force on geom2 from geom1
-        f_world[~floor_first[idx]] *= -1.0
+        f_world[~ground_first[idx]] *= -1.0
         np.add.at(forces, slot[idx], f_world)
         points[slot[idx]] = con.pos[idx]
         fn = f_local[:, 0]

@@ -1,0 +1,44 @@
+"""What the harness measures of the robot each tick, independently of the controller.
+
+A Pinocchio pass of its own (the controller's model is the controller's business):
+the CoM and its velocity, the feet's frames and the world positions of the contact
+points, for the fall criteria, the ICP (Eq. 2-9) and the support polygon of every
+controller alike.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from vhip_wbc.robot.model import RobotModel
+
+
+class Observer:
+    """``update(q, v)`` then read ``com_m``, ``com_vel_mps``, ``foot_pos_m`` (n_feet, 3),
+    ``foot_rot`` (n_feet, 3, 3) and ``contact_points_m`` (P, 3), world frame."""
+
+    def __init__(self, robot: RobotModel):
+        self.model = robot.pin_model
+        self.data = self.model.createData()
+        self.feet = (robot.left_foot_frame, robot.right_foot_frame)
+        self.slices = tuple(robot.contact_point_slices)
+        self.offsets = [np.asarray(f.contact_points_in_foot_m, dtype=float) for f in robot.description.feet]
+        start = robot.n_contact_points
+        n = len(self.feet)
+        self.com_m = np.zeros(3)
+        self.com_vel_mps = np.zeros(3)
+        self.foot_pos_m = np.zeros((n, 3))
+        self.foot_rot = np.zeros((n, 3, 3))
+        self.contact_points_m = np.zeros((start, 3))
+
+    def update(self, q: np.ndarray, v: np.ndarray) -> None:
+        model, data = self.model, self.data
+        pin.centerOfMass(model, data, q, v, False)  # also the joints' placements (forward pass)
+        self.com_m[:] = data.com[0]
+        self.com_vel_mps[:] = data.vcom[0]
+        for i, fid in enumerate(self.feet):
+            m = pin.updateFramePlacement(model, data, fid)
+            self.foot_pos_m[i] = m.translation
+            self.foot_rot[i] = m.rotation
+            self.contact_points_m[self.slices[i]] = m.translation + self.offsets[i] @ m.rotation.T
