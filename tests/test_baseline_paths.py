@@ -6,9 +6,11 @@ from __future__ import annotations
 import json
 import shutil
 
-from search_helpers import search_argv, write_scenario
+from search_helpers import FAKE_LOADER, FAKE_TRIAL, search_argv, write_scenario
 
 from vhip_wbc.cli import main
+
+REGRESS = ["--workers", "1", "--quiet", "--trial-fn", FAKE_TRIAL, "--scenario-loader", FAKE_LOADER]
 
 
 def _make(tmp_path, capsys):
@@ -30,10 +32,10 @@ def test_saved_and_updated_baselines_are_relative_and_movable(tmp_path, capsys, 
     shutil.move(tmp_path / "proj", moved)
     monkeypatch.chdir(tmp_path)  # neither the baseline's nor the scenario's folder
     base = moved / "ci" / "base.json"
-    assert main(["regress", str(base), "--workers", "1", "--quiet", "--update"]) == 0
+    assert main(["regress", str(base), *REGRESS, "--update"]) == 0
     assert json.loads(base.read_text())["scenario"] == "../scen/fake.yaml"
     capsys.readouterr()
-    assert main(["regress", str(base), "--workers", "1", "--quiet", "--json"]) == 0
+    assert main(["regress", str(base), *REGRESS, "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["same"] == 4 and doc["regressed"] == 0 and not doc["updated"]
     assert {r["verdict"] for r in doc["rows"]} == {"same"}
@@ -45,6 +47,6 @@ def test_regress_json_on_a_regression_exits_1(tmp_path, capsys):
     doc = json.loads(path.read_text())
     doc["results"][0]["max_normalized_impulse"] += 0.05
     path.write_text(json.dumps(doc))
-    assert main(["regress", str(path), "--workers", "1", "--quiet", "--json"]) == 1
+    assert main(["regress", str(path), *REGRESS, "--json"]) == 1
     cap = capsys.readouterr()
     assert json.loads(cap.out)["regressed"] == 1

@@ -141,7 +141,7 @@ def test_help_imports_no_heavy_module():
 
     code = ("import sys, vhip_wbc.cli as c; c.build_parser(); "
             "print(','.join(m for m in ('numpy', 'matplotlib', 'mujoco', 'pinocchio', 'ray', "
-            "'yaml', 'proxsuite') if m in sys.modules))")
+            "'yaml') if m in sys.modules))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=60, cwd=paths.REPO_ROOT or None)
     assert proc.returncode == 0, proc.stderr

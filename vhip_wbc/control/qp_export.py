@@ -147,20 +147,23 @@ def cross_check(problem: QpProblem, x_proxsuite: np.ndarray, solver: str,
     )
 
 
-def standing_problem(robot_name: str, ldot_extra_n: tuple[float, float, float] = (400.0, 300.0, 0.0)
+def standing_problem(robot_name: str, ldot_n: tuple[float, float, float] = (400.0, 300.0, 0.0)
                      ) -> tuple[QpProblem, np.ndarray]:
     """Capture one WBC problem of ``robot_name`` standing in its nominal posture, asked for
-    gravity compensation plus ``ldot_extra_n`` (a push-like momentum rate, N): the
-    exported problem and proxsuite's answer ``x = [q̈, ρ]``."""
-    from vhip_wbc.control.wbc import GRAVITY, WbcParams, WholeBodyController
+    the desired linear momentum rate ``ldot_n`` (world, N; gravity is compensated by the
+    QP itself; the default is a hard push-like demand): the exported problem and
+    proxsuite's answer ``x = [q̈, ρ]``."""
+    from vhip_wbc.control.wbc import WbcParams, WholeBodyController
     from vhip_wbc.robot.model import load_robot
 
     robot = load_robot(robot_name)
-    wbc = WholeBodyController(robot, WbcParams(), 0.002)
+    wbc = WholeBodyController(robot, WbcParams(friction_mu=robot.description.friction_mu),
+                              0.002)
     qpos, qvel = robot.standing_state()
     q, v = robot.q_pin(qpos), robot.v_pin(qpos, qvel)
     wbc.set_references_from_state(q)
     wbc.update_kinematics(q, v)
-    demand = np.array(ldot_extra_n, dtype=float) + np.array([0.0, 0.0, wbc.mass * GRAVITY])
-    sol = wbc.solve(demand)
+    sol = wbc.solve(np.array(ldot_n, dtype=float))
+    if sol.status != 0:
+        raise ValueError(f"proxsuite did not solve the captured problem (status {sol.status})")
     return export_qp(wbc), np.concatenate([sol.qdd, sol.rho])
