@@ -174,13 +174,19 @@ def test_auto_address_to_a_dead_cluster_is_bounded(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow  # Ray Client's proxy takes 10-60 s to start a server on the loaded 2 cores
 def test_ray_client_address(tmp_path, ray_head):
     """ray://HOST:PORT (Ray Client, from the `ray` extra) runs the same search."""
     pytest.importorskip("grpc")
     _, head_cwd, client_address = ray_head
     scen = write_scenario(tmp_path, sleep_s=0)
-    proc = _search(search_argv(scen, Path("out"), "--directions", "180", "--controllers",
-                               "default", "--executor", "ray", "--ray-address",
-                               client_address), cwd=tmp_path)
+    for _attempt in range(3):  # Ray Client's proxy sometimes fails to start its server
+        proc = _search(search_argv(scen, Path("out"), "--directions", "180", "--controllers",
+                                   "default", "--executor", "ray", "--ray-address",
+                                   client_address), cwd=tmp_path)
+        if "client server failed" not in proc.stderr and "from server" not in proc.stderr:
+            break
+        assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr  # still one line
+        time.sleep(5)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert len(list((tmp_path / "out").glob("boundary/**/*.mcap"))) == 2

@@ -259,7 +259,12 @@ def _stderr_captured() -> Iterator[None]:
 
 
 def _ray_error_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split()) or exc.__class__.__name__
+    raw = str(exc)
+    if "Traceback" in raw:  # a server-side traceback inside the message: keep its last error
+        errors = re.findall(r"^\s*([A-Za-z_.]*(?:Error|Exception): .*)$", raw, re.M)
+        if errors:
+            raw = errors[-1]
+    text = " ".join(raw.split()) or exc.__class__.__name__
     return text if len(text) <= 240 else text[:237] + "..."
 
 
