@@ -54,6 +54,10 @@ class LogFileError(InputError):
     """A missing, truncated or foreign MCAP log."""
 
 
+class OptionError(InputError):
+    """A command-line option whose value cannot be used (e.g. a solver that is not installed)."""
+
+
 class ControllerFailure(VhipWbcError):
     """A controller could not produce torques this tick (trial ends 'controller_failure').
 

@@ -10,7 +10,7 @@ from vhip_wbc.exceptions import InputError
 from vhip_wbc.recording.viewer import HEADLESS_HINT, check_viewer_available  # noqa: E402,F401
 
 DESCRIPTION = """\
-Replay trial logs (.mcap, written by `vhip-wbc trial --log` and by searches) in Rerun.
+Replay trial logs (.mcap, written by `vhip-wbc trial` unless --no-log, and by searches) in Rerun.
 
 Everything comes from the logs: each log carries the robot's compiled geometry
 (primitives and meshes), so it replays on any machine, without the robot files. On the

@@ -11,6 +11,11 @@ examples:
   vhip-wbc trial scenarios/valkyrie_rear_default.yaml
   vhip-wbc trial scenarios/valkyrie_rear_default.yaml --set push.normalized_impulse=0.25 --json
   vhip-wbc trial scenarios/valkyrie_rear_vertical.yaml --out runs/ --json
+  vhip-wbc trial valkyrie_rear_default --no-log --json
+
+SCENARIO is a path (relative to the working directory) or, if no such file exists, a
+built-in scenario: scenarios/NAME.yaml or NAME. Built-in scenarios:
+{scenarios}.
 
 The scenario's push is a constant horizontal force at the chest push point:
 direction_deg 0 = from behind, 90 = from the robot's right, 180 = front, 270 = left;
@@ -21,15 +26,25 @@ not fall and ends at rest with the ICP inside the support polygon.
 """
 
 
+def _builtin_names() -> str:
+    import textwrap
+
+    from vhip_wbc.paths import available_scenarios
+
+    names = ", ".join(available_scenarios()) or "none"
+    return "\n".join(textwrap.wrap(names, 84, initial_indent="  ", subsequent_indent="  "))
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "trial",
         help="run one push trial from a scenario YAML",
         description="Simulate one scenario (MuJoCo, 500 Hz whole-body QP) and report the outcome.",
-        epilog=EPILOG,
+        epilog=EPILOG.replace("{scenarios}", _builtin_names()),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("scenario", type=Path, help="scenario YAML file")
+    p.add_argument("scenario", type=Path, metavar="SCENARIO",
+                   help="scenario YAML file, or a built-in scenario name")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
                    help="override a scenario value, e.g. --set push.direction_deg=90 (repeatable)")
     p.add_argument("--out", type=Path, default=None,
@@ -44,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
 
     from vhip_wbc.interrupt import report_interrupt, sigterm_as_interrupt
     from vhip_wbc.outputs import FolderLock, check_output_dir, remove_stale_temps
+    from vhip_wbc.paths import resolve_scenario
     from vhip_wbc.recording.trial_log import DEFAULT_RUNS_DIR
     from vhip_wbc.scenario import parse_scenario
     from vhip_wbc.trial import load_scenario_mapping, run_trial
@@ -52,8 +68,9 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_log:  # checked before the trial runs, not when its log is written
         check_output_dir(folder)
     # the scenario and its robot checked before the log folder is created or locked
-    mapping = load_scenario_mapping(args.scenario, args.overrides)
-    scenario = parse_scenario(mapping, source=str(args.scenario))
+    path = resolve_scenario(args.scenario)  # a file here wins, else a built-in name
+    mapping = load_scenario_mapping(path, args.overrides)
+    scenario = parse_scenario(mapping, source=str(path))
     try:
         with sigterm_as_interrupt(), \
                 (nullcontext() if args.no_log else FolderLock(folder, what="trial folder")):

@@ -11,18 +11,38 @@ from each pair's own outcomes only.
 - ``local``: :class:`concurrent.futures.ProcessPoolExecutor` with spawned workers
   (default; workers = cores); 70-140 µs per task plus a one-off import per worker;
 - ``ray``: ``ray.remote`` tasks, one CPU each. ``--ray-address`` joins a cluster; without
-  it a local Ray is started with the dashboard off, usage stats off, auth disabled and a
-  private ``_temp_dir`` (DESIGN §8); ``ray.init`` costs ~3 s.
+  it a private local Ray is started with the dashboard off, usage stats off, token
+  authentication disabled and its own temporary folder (removed on close);
+  ``ray.init`` costs ~3 s, so Ray pays off for big searches or many machines.
+
+Ray facts this module relies on (Ray 2.x): ``RAY_AUTH_MODE`` is read when ``ray`` is
+imported, so it is set before the import; workers run in the head's working directory,
+so every path in a task is absolute; an unreachable address makes ``ray.init`` retry for
+minutes, so the address is checked (format, then a bounded TCP connect) first;
+``ray://`` addresses need Ray Client (``ray[client]``).
+
+:func:`connect` makes the executor up front (the CLI calls it before ``--out`` is
+written); :func:`make_executor` then hands that same executor out.
 """
 
 from __future__ import annotations
 
+import atexit
 import concurrent.futures as cf
+import contextlib
+import dataclasses
 import importlib
+import importlib.util
+import logging
 import multiprocessing
 import os
+import re
+import shutil
+import socket
+import sys
 import tempfile
-from collections.abc import Callable, Hashable
+import time
+from collections.abc import Callable, Hashable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -63,6 +83,13 @@ class TrialTask:
     source: str
     out_dir: str | None
     log: bool
+
+
+def absolute_task(task: TrialTask) -> TrialTask:
+    """``task`` with an absolute ``out_dir`` (workers may run in another directory)."""
+    if task.out_dir and not os.path.isabs(task.out_dir):
+        return dataclasses.replace(task, out_dir=os.path.abspath(task.out_dir))
+    return task
 
 
 def run_task(task: TrialTask) -> dict:
@@ -115,7 +142,7 @@ class LocalPoolExecutor(Executor):
         self._futures: dict[cf.Future, Hashable] = {}
 
     def submit(self, tag: Hashable, task: TrialTask) -> None:
-        self._futures[self._pool.submit(run_task, task)] = tag
+        self._futures[self._pool.submit(run_task, absolute_task(task))] = tag
 
     def wait(self) -> list[tuple[Hashable, dict]]:
         done, _ = cf.wait(list(self._futures), return_when=cf.FIRST_COMPLETED)
@@ -138,25 +165,130 @@ class LocalPoolExecutor(Executor):
         self._pool.shutdown(wait=True)
 
 
+#: Seconds a TCP connect to the Ray head (or Ray Client server) may take.
+RAY_CONNECT_TIMEOUT_S = 5.0
+_HOST_PORT = re.compile(r"^(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(?P<port>\d{1,5})$")
+
+
+def _split_address(address: str) -> tuple[str, int, bool] | None:
+    """``(host, port, is_client)`` of ``HOST:PORT`` or ``ray://HOST:PORT``; None if malformed."""
+    client = address.startswith("ray://")
+    m = _HOST_PORT.match(address[len("ray://"):] if client else address)
+    if m is None or not 0 < int(m["port"]) < 65536:
+        return None
+    return m["host"].strip("[]"), int(m["port"]), client
+
+
+def check_ray_address(kind: str, address: str | None) -> None:
+    """Check ``--executor``/``--ray-address`` without importing Ray or touching the network
+    (one-line :class:`SearchInputError`)."""
+    if address is None or address == "":
+        if address == "":
+            raise SearchInputError("empty address", source="--ray-address")
+        if kind == "ray" and importlib.util.find_spec("ray") is None:
+            raise SearchInputError("ray is not installed (pip install 'vhip_wbc[ray]')",
+                                   source="--executor")
+        return
+    if kind != "ray":
+        raise SearchInputError("only meaningful with --executor ray", source="--ray-address")
+    if address != "auto":
+        parts = _split_address(address)
+        if parts is None:
+            raise SearchInputError(
+                f"expected HOST:PORT (the head's GCS port, 6379 by default), 'auto' or "
+                f"ray://HOST:PORT (Ray Client, 10001 by default), got {address!r}",
+                source="--ray-address")
+        if parts[2] and importlib.util.find_spec("grpc") is None:
+            raise SearchInputError("ray:// addresses need Ray Client: pip install 'ray[client]' "
+                                   "(included in vhip_wbc[ray])", source="--ray-address")
+    if importlib.util.find_spec("ray") is None:
+        raise SearchInputError("ray is not installed (pip install 'vhip_wbc[ray]')",
+                               source="--executor")
+
+
+def _auto_address() -> str | None:
+    """What ``address="auto"`` will join: ``RAY_ADDRESS``, else the address file that
+    ``ray start`` leaves in Ray's default temporary folder (None if there is neither)."""
+    env = os.environ.get("RAY_ADDRESS")
+    if env:
+        return env
+    path = Path(tempfile.gettempdir()) / "ray" / "ray_current_cluster"
+    try:
+        return path.read_text(encoding="utf-8").split()[0]
+    except (OSError, IndexError):
+        return None
+
+
+def _probe(address: str) -> None:
+    """A bounded TCP connect to the address (ray.init alone would retry for minutes)."""
+    if address == "auto":
+        found = _auto_address()
+        if found is None or found == "auto":
+            return  # ray.init says at once that there is no cluster
+        address = found
+    parts = _split_address(address)
+    if parts is None:
+        return
+    host, port, client = parts
+    try:
+        with socket.create_connection((host, port), timeout=RAY_CONNECT_TIMEOUT_S):
+            pass
+    except OSError as exc:
+        reason = exc.strerror or exc.__class__.__name__
+        hint = (f"`ray start --head --ray-client-server-port {port}` serves Ray Client there"
+                if client else f"start one with `ray start --head --port {port}`")
+        raise SearchInputError(
+            f"cannot reach a Ray head at {address} within {RAY_CONNECT_TIMEOUT_S:g} s "
+            f"({reason}); {hint}", source="--ray-address") from None
+
+
+@contextlib.contextmanager
+def _stderr_captured() -> Iterator[None]:
+    """Send file descriptor 2 to a temporary file while Ray connects: its C++ core logs
+    connection retries and errors there, which would surround our one-line error."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield
+        finally:
+            sys.stderr.flush()
+            os.dup2(saved, 2)
+            os.close(saved)
+
+
+def _ray_error_line(exc: BaseException) -> str:
+    raw = str(exc)
+    if "Traceback" in raw:  # a server-side traceback inside the message: keep its last error
+        errors = re.findall(r"^\s*([A-Za-z_.]*(?:Error|Exception): .*)$", raw, re.M)
+        if errors:
+            raw = errors[-1]
+    text = " ".join(raw.split()) or exc.__class__.__name__
+    return text if len(text) <= 240 else text[:237] + "..."
+
+
 class RayExecutor(Executor):
-    """Ray tasks (one CPU each); a local Ray if ``address`` is None."""
+    """Ray tasks (one CPU each); a private local Ray if ``address`` is None."""
 
     def __init__(self, workers: int, address: str | None):
-        if address is None:  # Ray 2.61 reads it when ray is imported (DESIGN §8)
-            os.environ.setdefault("RAY_AUTH_MODE", "disabled")
-        try:
-            import ray
-        except ImportError:
-            raise SearchInputError(
-                "ray is not installed (pip install 'vhip_wbc[ray]')", source="--executor"
-            ) from None
-        self._ray = ray
+        check_ray_address("ray", address)
         self._owns = False
-        if not ray.is_initialized():
+        self._temp_dir: str | None = None
+        if "ray" not in sys.modules:
             os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+            if address is None:
+                # Read at import time: set first, or a private Ray fails with an
+                # AuthenticationError (and writes a token under the home folder).
+                os.environ.setdefault("RAY_AUTH_MODE", "disabled")
+        if address is not None:
+            _probe(address)
+        import ray
+
+        self._ray = ray
+        if not ray.is_initialized():
             kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
             if address is None:
-                os.environ.setdefault("RAY_AUTH_MODE", "disabled")
                 self._temp_dir = tempfile.mkdtemp(prefix="vhip_ray_")
                 kwargs.update(num_cpus=workers, _temp_dir=self._temp_dir)
                 # Workers of a local Ray inherit the environment: let them import what
@@ -164,8 +296,22 @@ class RayExecutor(Executor):
                 paths = [p for p in (os.getcwd(), os.environ.get("PYTHONPATH")) if p]
                 os.environ["PYTHONPATH"] = os.pathsep.join(paths)
             else:
-                kwargs.update(address=address)
-            ray.init(**kwargs)
+                kwargs = {"address": address, "log_to_driver": False}
+            kwargs["logging_level"] = logging.WARNING
+            try:
+                with _stderr_captured():
+                    ray.init(**kwargs)
+            except Exception as exc:  # ConnectionError, RuntimeError, auth errors, ...
+                self._remove_temp_dir()
+                where = f"Ray at {address}" if address else "a local Ray"
+                why = _ray_error_line(exc)
+                if type(exc).__name__ == "AuthenticationError":
+                    why = ("authentication failed: set RAY_AUTH_MODE=disabled here too if the "
+                           "head was started with it, else put the cluster's token (`ray "
+                           "get-auth-token` on the head) in ~/.ray/auth_token")
+                raise SearchInputError(f"cannot start or join {where}: {why}",
+                                       source="--ray-address" if address else "--executor") \
+                    from None
             self._owns = True
         total = int(ray.cluster_resources().get("CPU", workers))
         self.slots = max(1, min(workers, total)) if address is None else max(1, total)
@@ -173,11 +319,27 @@ class RayExecutor(Executor):
         self._refs: dict[Any, Hashable] = {}
 
     def submit(self, tag: Hashable, task: TrialTask) -> None:
-        self._refs[self._remote.remote(task)] = tag
+        self._refs[self._remote.remote(absolute_task(task))] = tag
 
     def wait(self) -> list[tuple[Hashable, dict]]:
         ready, _ = self._ray.wait(list(self._refs), num_returns=1)
         return [(self._refs.pop(ref), self._ray.get(ref)) for ref in ready]
+
+    def _remove_temp_dir(self) -> None:
+        """Remove the private Ray's folder. Ray's helper processes (log monitor, agents)
+        may still write into it for a moment after ``ray.shutdown()``: remove it until it
+        stays away, for up to 10 s, then once more at exit."""
+        path, self._temp_dir = self._temp_dir, None
+        if path is None:
+            return
+        deadline = time.monotonic() + 10.0
+        while True:
+            shutil.rmtree(path, ignore_errors=True)
+            time.sleep(0.3)
+            if not os.path.exists(path) or time.monotonic() > deadline:
+                break
+        if os.path.exists(path):
+            atexit.register(shutil.rmtree, path, True)
 
     def close(self, *, cancel: bool = False) -> None:
         if cancel:
@@ -186,9 +348,23 @@ class RayExecutor(Executor):
         self._refs.clear()
         if self._owns:
             self._ray.shutdown()
+            self._owns = False
+        self._remove_temp_dir()
 
 
-def make_executor(kind: str, workers: int, ray_address: str | None = None) -> Executor:
+_CONNECTED: dict[tuple[str, int, str | None], Executor] = {}
+
+
+def connect(kind: str, workers: int, ray_address: str | None = None) -> Executor:
+    """Make the executor now (join the Ray cluster, start the pool) and keep it for the
+    next :func:`make_executor` call with the same arguments; errors are one line."""
+    key = (kind, workers, ray_address)
+    if key not in _CONNECTED:
+        _CONNECTED[key] = _new_executor(kind, workers, ray_address)
+    return _CONNECTED[key]
+
+
+def _new_executor(kind: str, workers: int, ray_address: str | None) -> Executor:
     if kind not in EXECUTORS:
         raise SearchInputError(f"unknown executor {kind!r}; expected one of "
                                f"{', '.join(EXECUTORS)}", source="--executor")
@@ -197,6 +373,12 @@ def make_executor(kind: str, workers: int, ray_address: str | None = None) -> Ex
     if workers == 1:
         return SerialExecutor()
     return LocalPoolExecutor(workers)
+
+
+def make_executor(kind: str, workers: int, ray_address: str | None = None) -> Executor:
+    """The executor :func:`connect` made for these arguments, else a new one."""
+    pre = _CONNECTED.pop((kind, workers, ray_address), None)
+    return pre if pre is not None else _new_executor(kind, workers, ray_address)
 
 
 def default_workers() -> int:
