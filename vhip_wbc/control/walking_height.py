@@ -29,7 +29,7 @@ support once it has returned to the walking height)::
 
 Decisions the thesis leaves open, made here:
 
-* The switching test is the paper's Eq. (27) (α once, as Eqs. 6-9, 6-12; DESIGN §10).
+* The switching test is the paper's Eq. (27) (α once, as Eqs. 6-9 and 6-12 print it; chapter 5 prints α squared).
 * z_max(t) (Fig. 6-5): the standing z_max over the first half of single support, then
   linear to z_max,end at its end, z_max,end the CoM height at which the stance leg would
   be at ``reach.REACH_LIMIT`` over the planned end-of-support CoM (capped at z_max), and
