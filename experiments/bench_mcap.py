@@ -1,4 +1,4 @@
-"""Benchmark of the MCAP trial log (DESIGN.md §7): write and read a synthetic 2000-tick log.
+"""Benchmark of the MCAP trial log: write and read a synthetic 2000-tick log.
 
 A 4 s trial at 500 Hz with the topics and fields a standing trial records (qpos 37, qvel
 36, 30 actuated joints, 8 contact points, 25 bodies) and, with ``--robot``, that robot's
