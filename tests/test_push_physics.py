@@ -8,6 +8,7 @@ mass is MuJoCo's own ``Σ body_mass``, the CoM velocity MuJoCo's ``subtree_linve
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -157,3 +158,27 @@ def test_push_is_applied_at_the_push_site_with_its_moment(monkeypatch):
     np.testing.assert_allclose(qfrc_b, qfrc_a, atol=1e-9)
     np.testing.assert_allclose(f, 80.0 * np.array([math.cos(math.radians(30)), math.sin(math.radians(30)), 0]),
                                atol=1e-9)
+
+
+def test_logged_push_and_com_in_the_mcap(tmp_path):
+    """The MCAP log's /push force integrates to the reported impulse, in the push's
+    direction, and its /com velocity is the time derivative of its /com position."""
+    from vhip_wbc.recording.trial_log import read_trial_recording
+    from vhip_wbc.trial import run_trial
+
+    res = run_trial(parse_scenario(_mapping("talos", {
+        "direction_deg": 90.0, "normalized_impulse": 0.08, "duration_s": 0.1, "start_s": 0.1}, 0.3),
+        source="<test>"), out_dir=tmp_path, log=True)
+    log = read_trial_recording(res.mcap)
+    dt = float(np.median(np.diff(log.time_s)))
+    f = log.channels["/push"]["force"]
+    j = f.sum(axis=0) * dt
+    assert j[1] == pytest.approx(res.impulse_ns, rel=1e-6)
+    assert abs(j[0]) < 1e-9 and j[2] == 0.0
+    assert np.count_nonzero(np.linalg.norm(f, axis=1)) * dt == pytest.approx(0.1, abs=1e-9)
+    pushed_t = log.time_s[np.linalg.norm(f, axis=1) > 0]
+    assert pushed_t[0] == pytest.approx(0.1, abs=1e-9)
+    com, vel = log.channels["/com"]["position"], log.channels["/com"]["velocity"]
+    np.testing.assert_allclose(np.gradient(com, log.time_s, axis=0)[5:-5], vel[5:-5], atol=2e-3)
+    name = Path(res.mcap).name
+    assert "_90deg_0.080_" in name  # the log's name carries the normalized impulse

@@ -101,7 +101,7 @@ def _stand(monkeypatch, *, com_vel_bias=None, icp_bias=None, foot_bias=None, cri
         class Shifted(Observer):
             def update(self, q, v):
                 super().update(q, v)
-                if com_vel_bias is not None:
+                if com_vel_bias is not None and self._n >= 100:  # the last 0.1 s only
                     self.com_vel_mps[:2] += com_vel_bias
                 if foot_bias is not None:
                     self.foot_pos_m[0, :2] += foot_bias * min(1.0, self._n / 50.0)
