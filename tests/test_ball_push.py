@@ -24,7 +24,10 @@ def _mapping(**push):
 def test_eq_5_11_5_12():
     dz = drop_height_m(6.12, 2.54)
     assert dz == pytest.approx(6.12 - math.sqrt(6.12**2 - 2.54**2))
-    assert 13.6 * dead_point_speed_mps(6.12, 2.54) == pytest.approx(13.6 * math.sqrt(2 * 9.81 * dz))
+    # energy: ½ v² = g δz with δz from the geometry l (1 − cos θ), sin θ = l_ball / l
+    dz_geom = 6.12 * (1.0 - math.cos(math.asin(2.54 / 6.12)))
+    assert dead_point_speed_mps(6.12, 2.54) == pytest.approx(math.sqrt(2 * 9.81 * dz_geom), rel=1e-12)
+    assert 13.6 * dead_point_speed_mps(6.12, 2.54) == pytest.approx(44.76, abs=0.01)
 
 
 def test_time_to_reach_small_amplitude_is_quarter_period():

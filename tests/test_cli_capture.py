@@ -52,7 +52,9 @@ def test_bangbang_and_velocity_json(capsys):
             "--json",
         ],
     )
-    assert out["capture_position"] == pytest.approx(pendulum.capture_position(1.0, 1.065, 2.4, 1.0))
+    # the thesis method (RK4 + bisection), not the closed form the CLI itself calls
+    assert out["capture_position"] == pytest.approx(
+        pendulum.capture_position_search(1.0, 1.065, 2.4, 1.0, dt=1e-3), rel=1e-4)
     back = _json(
         capsys,
         [

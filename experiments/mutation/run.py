@@ -10,8 +10,9 @@ there with ``PYTHONPATH`` set to the copy. A mutant is *killed* when a test fail
 
 Tests run: by default the fast subset :data:`FAST_SUBSET` with ``-x`` (the test files
 that guard the answer, cheapest first, the CI regression last); ``--full`` runs the whole
-default suite (``-m 'not slow'``) with ``-x`` instead. The unmutated copy is run first and
-must pass. Mutants marked ``equivalent = true`` are listed but not run nor counted.
+default suite (``-m 'not slow'``) with ``-x`` instead. The unmutated copy is run first
+(beside the first mutant with ``--jobs 2``) and must pass. Mutants marked
+``equivalent = true`` are listed but neither run nor counted.
 
 Usage::
 
@@ -173,23 +174,25 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     tests = ["-m", "not slow", "tests"] if args.full else [t for t in FAST_SUBSET if (ROOT / t).exists()]
     t0 = time.monotonic()
-    clean = run_one(None, tests, args.timeout)
-    print(f"unmutated copy: {'passed' if clean['outcome'] == 'survived' else 'FAILED'} "
-          f"({clean['seconds']:.0f} s)", flush=True)
-    if clean["outcome"] != "survived":
-        print(f"the unmutated suite fails ({clean['first_failure']}); fix that first", file=sys.stderr)
-        return 2
     live = [m for m in mutants if not m.equivalent]
-    results: list[dict] = []
 
-    def job(m: Mutant) -> dict:
+    def job(m: Mutant | None) -> dict:
         r = run_one(m, tests, args.timeout)
+        if m is None:
+            print(f"unmutated copy: {'passed' if r['outcome'] == 'survived' else 'FAILED'} "
+                  f"({r['seconds']:.0f} s) {r['first_failure']}", flush=True)
+            return r
         r.update(file=m.file, breaks=m.breaks)
         print(f"{r['outcome']:>8}  {r['seconds']:6.0f} s  {m.id:<36} {r['first_failure']}", flush=True)
         return r
 
+    # the unmutated copy runs first (beside the first mutant with --jobs 2) and must pass
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        results = list(pool.map(job, live))
+        clean, *results = list(pool.map(job, [None, *live]))
+    if clean["outcome"] != "survived":
+        print(f"the unmutated suite fails ({clean['first_failure']}); the mutants' outcomes mean "
+              "nothing until it passes", file=sys.stderr)
+        return 2
     killed = sum(r["outcome"] in ("killed", "timeout") for r in results)
     rate = killed / len(results) if results else 1.0
     survived = [r["id"] for r in results if r["outcome"] == "survived"]
