@@ -135,10 +135,10 @@ def run_tests(copy: Path, tests: list[str], timeout_s: float) -> tuple[str, floa
     return "failed", dt, failed[0] if failed else out.strip().splitlines()[-1][-200:]
 
 
-def run_one(m: Mutant | None, tests: list[str], timeout_s: float) -> dict:
+def run_one(m: Mutant | None, tests: list[str], timeout_s: float, snapshot: Path) -> dict:
     with tempfile.TemporaryDirectory(prefix="vhip_mutant_") as tmp:
-        copy = Path(tmp)
-        make_copy(copy)
+        copy = Path(tmp) / "p"
+        shutil.copytree(snapshot, copy)
         if m is not None:
             target = copy / m.file
             target.write_text(apply(target.read_text(encoding="utf-8"), m), encoding="utf-8")
@@ -177,7 +177,7 @@ def main(argv: list[str] | None = None) -> int:
     live = [m for m in mutants if not m.equivalent]
 
     def job(m: Mutant | None) -> dict:
-        r = run_one(m, tests, args.timeout)
+        r = run_one(m, tests, args.timeout, snapshot)
         if m is None:
             print(f"unmutated copy: {'passed' if r['outcome'] == 'survived' else 'FAILED'} "
                   f"({r['seconds']:.0f} s) {r['first_failure']}", flush=True)
@@ -186,9 +186,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{r['outcome']:>8}  {r['seconds']:6.0f} s  {m.id:<36} {r['first_failure']}", flush=True)
         return r
 
-    # the unmutated copy runs first (beside the first mutant with --jobs 2) and must pass
-    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        clean, *results = list(pool.map(job, [None, *live]))
+    # the unmutated copy runs first (beside the first mutant with --jobs 2) and must pass;
+    # every run copies one snapshot of the project taken now (edits made meanwhile do not count)
+    with tempfile.TemporaryDirectory(prefix="vhip_mutation_snapshot_") as snap:
+        snapshot = Path(snap) / "p"
+        make_copy(snapshot)
+        with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+            clean, *results = list(pool.map(job, [None, *live]))
     if clean["outcome"] != "survived":
         print(f"the unmutated suite fails ({clean['first_failure']}); the mutants' outcomes mean "
               "nothing until it passes", file=sys.stderr)
