@@ -46,9 +46,11 @@ def _trial(controller: str, direction_deg: float, normalized_impulse: float):
 
 def test_committed_boundaries_are_consistent():
     """The baseline's coarse maximum lies within its resolution below the fine boundary."""
-    res = json.loads(BASELINE.read_text())["bracket"]["resolution"]
-    for c in ("default", "vertical_motion"):
-        for d in (0.0, 90.0, 180.0, 270.0):
+    base = json.loads(BASELINE.read_text())
+    res = base["bracket"]["resolution"]
+    assert 0.0 in base["directions_deg"]
+    for c in base["controllers"]:
+        for d in base["directions_deg"]:
             fine = _polar(d, c)
             coarse = _baseline_max(d, c)
             assert coarse <= fine["min_failed_normalized_impulse"]
