@@ -53,3 +53,33 @@ def test_rope_pendulum_eq_5_11_5_12_from_geometry():
     v = dead_point_speed_mps(rope, offset)
     assert v == pytest.approx(3.2909, abs=1e-4)
     assert 13.6 * v == pytest.approx(44.4, rel=0.01)
+
+
+@pytest.mark.parametrize(("zr", "zddr"), [(1.065, 0.25), (0.935, 0.25), (1.1, 0.5)])
+def test_dimensionless_capture_against_dimensional_integration(zr, zddr):
+    """x'_cp = x_cp / (ẋ0 √(z0/g)) for any z0, ẋ0 (section 3-4), with x_cp integrated (RK4 +
+    bisection) for z0 = 1.2 m, ẋ0 = 0.6 m/s; the capture velocity is its reciprocal."""
+    from vhip_wbc.pendulum import dimensionless
+
+    z0, xd0 = 1.2, 0.6
+    x_cp = capture_position_search(z0, zr * z0, zddr * G, xd0, g=G, dt=1e-3)
+    x_prime = x_cp / (xd0 * math.sqrt(z0 / G))
+    assert dimensionless.capture_position(zr, zddr, 1.0) == pytest.approx(x_prime, rel=1e-4)
+    assert dimensionless.capture_velocity(zr, zddr, 1.0) == pytest.approx(1.0 / x_prime, rel=1e-4)
+
+
+def test_initial_com_velocity_is_mujocos():
+    """``initial.com_velocity_mps`` is the CoM velocity MuJoCo starts with (subtree_linvel)."""
+    import mujoco
+
+    from vhip_wbc.scenario import parse_scenario
+    from vhip_wbc.trial import assemble
+
+    trial = assemble(parse_scenario({"robot": "atlas_scale", "duration_s": 0.02,
+                                     "initial": {"com_velocity_mps": [0.2, -0.05]}}, source="<test>"))
+    m, d = trial.sim.model, trial.sim.data
+    mujoco.mj_forward(m, d)
+    mujoco.mj_subtreeVel(m, d)
+    v = d.subtree_linvel[1]
+    assert v[0] == pytest.approx(0.2, abs=1e-6) and v[1] == pytest.approx(-0.05, abs=1e-6)
+    assert trial.initial_com_velocity_mps[:2] == pytest.approx([0.2, -0.05], abs=1e-6)
