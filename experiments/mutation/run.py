@@ -60,6 +60,7 @@ FAST_SUBSET = (
     "tests/test_push_physics.py",
     "tests/test_trial_log.py",
     "tests/test_search_cli.py",
+    "tests/test_wbc_mujoco_oracles.py",
     "tests/test_standing.py",
     "tests/test_fast_counterparts.py",
     "tests/test_push_boundary.py",
