@@ -158,7 +158,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--timeout", type=float, default=900.0, help="per mutant (s), default 900")
     ap.add_argument("--target", type=float, default=0.9, help="required kill rate (default 0.9)")
     ap.add_argument("--check", action="store_true", help="only check that every mutant applies")
-    ap.add_argument("--no-write", action="store_true", help="do not write last_run.json")
+    ap.add_argument("--no-write", action="store_true", help="do not write the results file")
+    ap.add_argument("--output", type=Path, default=HERE / "last_run.json", help="results file (JSON)")
     args = ap.parse_args(argv)
 
     mutants = load_mutants(args.mutants)
@@ -210,7 +211,7 @@ def main(argv: list[str] | None = None) -> int:
                "non_equivalent": len(results), "kill_rate": round(rate, 4),
                "equivalent": [m.id for m in mutants if m.equivalent], "unmutated_seconds": clean["seconds"],
                "results": results}
-        (HERE / "last_run.json").write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
+        args.output.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
     return 0 if rate >= args.target else 1
 
 
