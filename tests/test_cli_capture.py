@@ -117,7 +117,11 @@ def test_human_readable_output(capsys):
         main(["capture", "bounds", "--z0", "1", "--zmin", "0.9", "--zmax", "1.1", "--xd0", "1"])
         == 0
     )
-    assert "zmax_bound" in capsys.readouterr().out
+    printed = {k: float(v) for k, v, _ in (line.split() for line in capsys.readouterr().out.splitlines())}
+    # LIP capture point √(z0/g)·ẋ0; ballistic: the unsupported CoM lands after √(2 z0/g)
+    assert printed["lip"] == pytest.approx((1 / 9.81) ** 0.5, abs=1e-6)
+    assert printed["ballistic"] == pytest.approx((2 / 9.81) ** 0.5, abs=1e-6)
+    assert printed["zmax_bound"] < printed["lip"] < printed["zmin_bound"] < printed["ballistic"]
 
 
 @pytest.mark.parametrize(
