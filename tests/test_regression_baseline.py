@@ -7,7 +7,7 @@ experiments/baselines/valkyrie_scale.json --update`).
 The baseline is chosen to catch a broken controller within the CI budget (issue 19):
 rear, side and front (0°, 90°, 180°; 270° mirrors 90° on these symmetric robots) for
 both thesis controllers, bracket [0.2, 0.6] m/s at 0.00625 m/s resolution without
-re-checks (6 trials per pair, 36 in all), tolerance one resolution step. At that
+re-checks (7 trials per pair, 42 in all), tolerance one resolution step. At that
 resolution the rear gain of vertical motion (0.356 vs 0.3375 m/s) is resolved, so an
 inverted lower-first condition, an ICP without its square root or a halved k_ξ fail it
 (measured in experiments/mutation/README.md).
