@@ -52,7 +52,9 @@ def test_bangbang_and_velocity_json(capsys):
             "--json",
         ],
     )
-    assert out["capture_position"] == pytest.approx(pendulum.capture_position(1.0, 1.065, 2.4, 1.0))
+    # the thesis method (RK4 + bisection), not the closed form the CLI itself calls
+    assert out["capture_position"] == pytest.approx(
+        pendulum.capture_position_search(1.0, 1.065, 2.4, 1.0, dt=1e-3), rel=1e-4)
     back = _json(
         capsys,
         [
@@ -115,7 +117,11 @@ def test_human_readable_output(capsys):
         main(["capture", "bounds", "--z0", "1", "--zmin", "0.9", "--zmax", "1.1", "--xd0", "1"])
         == 0
     )
-    assert "zmax_bound" in capsys.readouterr().out
+    printed = {k: float(v) for k, v, _ in (line.split() for line in capsys.readouterr().out.splitlines())}
+    # LIP capture point √(z0/g)·ẋ0; ballistic: the unsupported CoM lands after √(2 z0/g)
+    assert printed["lip"] == pytest.approx((1 / 9.81) ** 0.5, abs=1e-6)
+    assert printed["ballistic"] == pytest.approx((2 / 9.81) ** 0.5, abs=1e-6)
+    assert printed["zmax_bound"] < printed["lip"] < printed["zmin_bound"] < printed["ballistic"]
 
 
 @pytest.mark.parametrize(
