@@ -277,3 +277,81 @@ def test_z_max_end_keeps_the_swing_leg_within_reach():
     assert law.z_max_at(SingleSupportInfo(0.5, 0.6, alone.planned_com_end_xy_m, stance)) == p.z_max_m
     assert law.z_max_at(SingleSupportInfo(0.0, 0.6, far.planned_com_end_xy_m, stance,
                                           far.swing_events_hip_to_ankle_xy_m)) == pytest.approx(z_far)
+
+
+def test_reach_height_profile_keeps_both_legs_within_reach_at_its_knots():
+    """Issue 17: the CoM height follows the legs' reach. At every liftoff / touchdown knot
+    the swing leg (and the stance leg) is within REACH_SWING, at every mid-stance knot
+    the stance leg within REACH_PLANNED, and the height never exceeds z0; the
+    profile's derivatives are those of its own values (finite differences)."""
+    from vhip_wbc.trial import assemble
+    from vhip_wbc.walking.reach import REACH_PLANNED, REACH_SWING, leg_geometry
+
+    trial = assemble(_walk())
+    ctrl = trial.controller
+    ctrl.reset(0.0, trial.state)
+    prof, plan, tm, geo = ctrl.profile, ctrl.plan, ctrl.timing, leg_geometry(trial.robot)
+    assert prof is not None
+    assert prof.z_m.max() <= ctrl.z0 + 1e-12
+    assert prof.z_m.max() - prof.z_m[2:].min() > 0.03  # it really follows the step
+
+    def ext(t, foot, side):
+        lat = geo.hip_lateral_m if side == LEFT else -geo.hip_lateral_m
+        d = foot[:2] - ctrl.icp_plan.com_at(t) - np.array([0.0, lat])
+        return geo.extension(prof.evaluate(t)[0], d[0], d[1])
+
+    for k in range(plan.n_steps):
+        t0, t1 = tm.single_start_s(k), tm.single_end_s(k)
+        sw, st = plan.swing_side(k), plan.stance_side(k)
+        assert ext(t0, plan.liftoff_position(k), sw) <= REACH_SWING + 1e-6
+        assert ext(t1, plan.steps[k].position_in_world_m, sw) <= REACH_SWING + 1e-6
+        for t in np.linspace(t0, t1, 13):
+            assert ext(t, plan.stance_position(k), st) <= REACH_PLANNED + 0.03
+    h = 1e-5
+    for t in (2.0, 2.5, 3.0, 4.4):
+        z, zd, zdd = prof.evaluate(t)
+        assert zd == pytest.approx((prof.evaluate(t + h)[0] - prof.evaluate(t - h)[0]) / (2 * h), abs=1e-4)
+        assert zdd == pytest.approx((prof.evaluate(t + h)[1] - prof.evaluate(t - h)[1]) / (2 * h), abs=1e-3)
+    # walking.height_profile: constant keeps the old constant walking height
+    trial2 = assemble(_walk(walking={"height_profile": "constant"}))
+    trial2.controller.reset(0.0, trial2.state)
+    assert trial2.controller.profile is None
+
+
+def test_walking_law_uses_the_thesis_walking_parameters():
+    """Issue 17 item 2: section 6-3-1's walking values, not the robot's standing ones."""
+    from vhip_wbc.trial import assemble
+
+    trial = assemble(_walk(controller={"type": "vertical_motion"}))
+    trial.controller.reset(0.0, trial.state)
+    p = trial.controller.height_params
+    assert (p.icp_error_min_m, p.phi_min_rad, p.phi_max_rad, p.delta_min_m, p.zdd_c, p.jerk_max) == (
+        0.03, -0.85, 0.85, 0.04, 5.0, 200.0)
+    s = _walk(push={"direction_deg": 0, "normalized_impulse": 0.1, "step": 2})
+    assert s.push.duration_s == 0.03
+    assert s.walking.steps_needed(2) == 7  # the pushed step and four more
+
+
+def test_knee_budget_height_is_the_static_two_link_knee_torque():
+    """The height from which the knee lifts m (g + z̈): at that height and z̈ the static
+    knee torque F (L/2) sin β of a two-link leg equals the knee limit (independent
+    geometry); on valkyrie_scale it lies above the walking height for z̈_c = 5 m/s²,
+    so the prepare action is off (issue 17 item 3)."""
+    from vhip_wbc.trial import assemble
+    from vhip_wbc.walking.reach import knee_budget_height, leg_geometry
+
+    trial = assemble(_walk(controller={"type": "vertical_motion"}))
+    robot = trial.robot
+    geo = leg_geometry(robot)
+    tau = min(robot.torque_limit_nm[k] for k, n in enumerate(robot.joint_names) if "knee" in n)
+    for zdd in (0.0, 2.4, 5.0):
+        z = knee_budget_height(geo, robot, zdd)
+        d = z - geo.com_above_hip_m - geo.ankle_height_m  # hip-ankle distance
+        half = geo.leg_length_m / 2
+        sin_b = math.sqrt(max(0.0, 1 - (d / (2 * half)) ** 2))
+        assert robot.total_mass_kg * (9.81 + zdd) * half * sin_b == pytest.approx(tau, rel=1e-6)
+    trial.controller.reset(0.0, trial.state)
+    assert not trial.controller.height_params.prepare_enabled
+    off = assemble(_walk(controller={"type": "vertical_motion", "knee_budget": False}))
+    off.controller.reset(0.0, off.state)
+    assert off.controller.height_params.prepare_enabled

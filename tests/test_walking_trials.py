@@ -34,6 +34,7 @@ def test_ten_steps_unpushed(controller):
     assert r["steps_completed"] == 10
     assert r["max_footstep_error_m"] < FOOTSTEP_ERROR_BOUND_M
     assert r["max_com_drift_m"] > 4.5  # it really walked 10 × 0.5 m
+    assert r["tau_clamped_ticks"] == 0  # issue 17: reach height profile + k̇ objective
 
 
 @pytest.mark.slow

@@ -274,6 +274,7 @@ def _parse_walking(r: FieldReader | None) -> WalkingSpec:
         cmp_outside_polygon_m=r.number("cmp_outside_polygon_m", 0.0, lo=0.0, hi=0.5),
         phi_max_rad=r.number("phi_max_rad", 0.85, lo=0.0, hi=math.pi / 2, lo_open=True),
         delta_min_m=r.number("delta_min_m", 0.04, lo=0.0),
+        height_profile=r.choice("height_profile", ("reach", "constant"), default="reach"),
     )
     r.finish()
     return spec

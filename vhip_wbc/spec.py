@@ -108,6 +108,7 @@ class WalkingSpec:
     cmp_outside_polygon_m: float = 0.0
     phi_max_rad: float = 0.85
     delta_min_m: float = 0.04
+    height_profile: str = "reach"
 
     #: fixed parts of the walking timeline (s), see vhip_wbc.walking.state_machine
     HOLD_S = 0.5

@@ -105,6 +105,9 @@ class WalkingHeightParams:
     gains: HeightPdGains = HeightPdGains()
     rearm_height_tol_m: float = 0.01
     rearm_speed_tol_mps: float = 0.05
+    #: False when the stance knee cannot push the body up at z̈_c from below the walking
+    #: height (controllers.params.walking_height_params, issue 17): no PREPARE action
+    prepare_enabled: bool = True
 
     def __post_init__(self) -> None:
         if not self.z_min_m < self.z_walk_m < self.z_max_m:
@@ -237,6 +240,8 @@ class WalkingHeightLaw:
         z_m: float,
         zd_mps: float,
         z_ref_m: float,
+        zd_ref_mps: float = 0.0,
+        zdd_ref_mps2: float = 0.0,
         com_xy_m: np.ndarray,
         com_vel_xy_mps: np.ndarray,
         icp_error_xy_m: np.ndarray,
@@ -246,7 +251,7 @@ class WalkingHeightLaw:
         single_support: SingleSupportInfo | None,
     ) -> WalkingHeightCommand:
         p = self.p
-        pd = p.gains.kp * (z_ref_m - z_m) - p.gains.kd * zd_mps
+        pd = zdd_ref_mps2 + p.gains.kp * (z_ref_m - z_m) + p.gains.kd * (zd_ref_mps - zd_mps)
         ss = single_support
         phi = delta = phi_f = delta_f = 0.0
         sagittal = True
@@ -266,7 +271,7 @@ class WalkingHeightLaw:
             aligned = (p.phi_min_rad < phi < p.phi_max_rad) if sagittal else abs(phi) < 0.5 * math.pi
             if aligned and delta > p.delta_min_m:
                 action = WalkingAction.POSITIVE_ALIGNMENT
-            elif p.phi_min_rad < phi_f < p.phi_max_rad and delta_f > p.delta_min_m:
+            elif p.prepare_enabled and p.phi_min_rad < phi_f < p.phi_max_rad and delta_f > p.delta_min_m:
                 action = WalkingAction.PREPARE
         phase = self.phase
         if phase == WalkingHeightPhase.IDLE and action != WalkingAction.DEFAULT:
@@ -305,7 +310,7 @@ class WalkingHeightLaw:
         elif phase == WalkingHeightPhase.CIRCLE and ss is None:
             phase = WalkingHeightPhase.RETURN
         elif phase == WalkingHeightPhase.RETURN and (
-            abs(z_m - z_ref_m) < p.rearm_height_tol_m and abs(zd_mps) < p.rearm_speed_tol_mps
+            abs(z_m - z_ref_m) < p.rearm_height_tol_m and abs(zd_mps - zd_ref_mps) < p.rearm_speed_tol_mps
         ):
             phase = WalkingHeightPhase.IDLE
         self.phase = phase

@@ -50,6 +50,10 @@ class WbcParams:
     """
 
     momentum_linear_weight: tuple[float, float, float] = (0.05, 0.05, 0.01)
+    #: optional angular momentum rate objective k̇ = −kd k (world, about the CoM); off
+    #: (zero weights: no rows at all) in Table A-1 and for standing; walking uses it
+    momentum_angular_weight: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    momentum_angular_kd: float = 0.0
     pelvis_weight: tuple[float, float, float] = (5.0, 5.0, 5.0)
     pelvis_kp: float = 100.0
     pelvis_kd: float = 16.0
@@ -178,6 +182,8 @@ class WholeBodyController:
         self.r_spine = slice(21, 21 + ns)
         self.r_post = slice(21 + ns, 21 + ns + npo)
         n_rows = 21 + ns + npo
+        self.r_ang = slice(n_rows, n_rows + (3 if any(p.momentum_angular_weight) else 0))
+        n_rows = self.r_ang.stop
         self.J = np.zeros((n_rows, n))
         self.b = np.zeros(n_rows)
         w = np.zeros(n_rows)
@@ -189,11 +195,12 @@ class WholeBodyController:
             w[12 + 6 * i : 15 + 6 * i] = p.foot_angular_weight
         w[self.r_spine] = p.spine_weight
         w[self.r_post] = p.posture_weight
+        w[self.r_ang] = p.momentum_angular_weight[: self.r_ang.stop - self.r_ang.start]
         self.w = w
         # one row per joint: J[row_k, v_k] = 1 (a slice with an index array would fill
         # the whole block, i.e. every row would ask for the sum of the accelerations)
         self.J[np.arange(21, 21 + ns), self.spine_v] = 1.0
-        self.J[np.arange(21 + ns, n_rows), self.posture_v] = 1.0
+        self.J[np.arange(21 + ns, self.r_ang.start), self.posture_v] = 1.0
         # regularization: diagonal Hessian terms and the jerk / ρ-rate linear terms
         reg = np.empty(n)
         self.jerk_w = p.jerk_weight / dt_s**2
@@ -330,6 +337,10 @@ class WholeBodyController:
         J[self.r_mom, nv:] = lin.T
         b[self.r_mom] = ldot_desired_n
         b[2] += self.mass * GRAVITY_MPS2
+        # --- optional angular momentum rate, written on ρ: Q_ang ρ = −kd k
+        if self.r_ang.stop > self.r_ang.start:
+            J[self.r_ang, nv:] = Q[3:]
+            b[self.r_ang] = -p.momentum_angular_kd * (data.Ag[3:] @ v)
         # --- pelvis and chest orientation (angular rows of the frame Jacobians)
         for rows, fid, rref, kp, kd in (
             (self.r_pel, self.robot.pelvis_frame, self.pelvis_rot_ref, p.pelvis_kp, p.pelvis_kd),

@@ -20,7 +20,7 @@ from vhip_wbc.control.walking_height import WalkingHeightParams
 from vhip_wbc.exceptions import ParameterError
 from vhip_wbc.robot.model import RobotModel
 from vhip_wbc.spec import WalkingSpec
-from vhip_wbc.walking.reach import REACH_LIMIT, REACH_SWING, leg_geometry
+from vhip_wbc.walking.reach import REACH_LIMIT, REACH_SWING, knee_budget_height, leg_geometry
 
 _POS = {"lo": 0.0, "lo_open": True}
 
@@ -33,8 +33,11 @@ class ThesisParams:
     Eq. (2-18)/(5-5) [1/s², 1/s] (50, 14). z_max_m, zdd_c [m/s²], jerk_max [m/s³], alpha,
     icp_error_min_m (ξ_e,min), icp_error_off_m, z_min_m: the vertical-motion law's
     parameters (section 5-1; walking: 6-2). lower_first: standing, lower first when the
-    CoM is beyond the base. profile: emit per-phase wall times as ``profile/*`` signals
-    (the benchmark's breakdown). ``walking`` is filled by the harness for
+    CoM is beyond the base. knee_budget: walking, the prepare action lowers only to
+    the height from which the stance knee can push the body up at z̈_c within its
+    torque limit, and is off if that is not below the walking height (issue 17).
+    profile: emit per-phase wall times as ``profile/*`` signals (the benchmark's
+    breakdown). ``walking`` is filled by the harness for
     ``motion: walking``.
     """
 
@@ -49,6 +52,7 @@ class ThesisParams:
     icp_error_off_m: float | None = field(default=None, metadata=_POS)
     z_min_m: float | None = field(default=None, metadata=_POS)
     lower_first: bool = True
+    knee_budget: bool = True
     profile: bool = False
     walking: WalkingSpec | None = field(default=None, metadata={"injected": True})
 
@@ -99,11 +103,20 @@ def walking_height_params(robot: RobotModel, params: ThesisParams, walking: Walk
     robot_values = {"alpha": desc.vertical_motion.get("alpha"), "z_max_m": desc.z_max_m}
     kw = resolve(("zdd_c", "jerk_max", "alpha", "icp_error_min_m"), params, {"alpha": robot_values["alpha"]})
     z_max = resolve(("z_max_m",), params, robot_values)["z_max_m"]
+    z_min = float(desc.z_min_m)
+    prepare = True
+    if params.knee_budget:  # the prepare action's z_min: the stance knee must lift from it
+        z_knee = knee_budget_height(geo, robot, kw.get("zdd_c", WalkingHeightParams.zdd_c))
+        if z_knee > z_walk_m - 0.005:
+            prepare = False
+        else:
+            z_min = max(z_min, z_knee)
     try:
         return WalkingHeightParams(
             z_walk_m=z_walk_m,
-            z_min_m=float(desc.z_min_m),
+            z_min_m=z_min,
             z_max_m=z_max,
+            prepare_enabled=prepare,
             phi_min_rad=-walking.phi_max_rad,
             phi_max_rad=walking.phi_max_rad,
             delta_min_m=walking.delta_min_m,

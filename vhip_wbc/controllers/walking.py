@@ -68,8 +68,16 @@ from vhip_wbc.exceptions import ParameterError
 from vhip_wbc.robot.model import RobotModel
 from vhip_wbc.spec import WalkingSpec
 from vhip_wbc.walking.footsteps import LEFT, RIGHT, FootstepPlan, straight_line_plan
+from vhip_wbc.walking.height_profile import HeightProfile, reach_height_profile
 from vhip_wbc.walking.icp_plan import CmpSegment, IcpPlan
-from vhip_wbc.walking.reach import MAX_CROUCH_M, leg_geometry, swing_leg_height, walking_height
+from vhip_wbc.walking.reach import (
+    MAX_CROUCH_M,
+    REACH_PLANNED,
+    REACH_SWING,
+    leg_geometry,
+    swing_leg_height,
+    walking_height,
+)
 from vhip_wbc.walking.state_machine import WalkingTiming, WalkPhase
 from vhip_wbc.walking.swing import SwingTrajectory, _quintic
 
@@ -79,6 +87,9 @@ TOUCHDOWN_HEIGHT_M = 0.003
 TOUCHDOWN_RADIUS_M = 0.02
 LATE_DESCENT_MPS = 0.2
 LATE_MAX_S = 0.1
+SWING_HORIZONTAL_END = 0.95
+ANGULAR_MOMENTUM_WEIGHT = (0.05, 0.05, 0.05)
+ANGULAR_MOMENTUM_KD = 0.0
 
 
 class WalkingController:
@@ -107,7 +118,16 @@ class WalkingController:
         self.source = source
         self._hip_lateral = leg_geometry(robot).hip_lateral_m
         self.z_walk = walking_height(robot, walking, source)
-        self.wbc = WholeBodyController(robot, wbc_params or WbcParams(friction_mu=robot.description.friction_mu), dt_s)
+        self.wbc = WholeBodyController(
+            robot,
+            wbc_params
+            or WbcParams(
+                friction_mu=robot.description.friction_mu,
+                momentum_angular_weight=ANGULAR_MOMENTUM_WEIGHT,
+                momentum_angular_kd=ANGULAR_MOMENTUM_KD,
+            ),
+            dt_s,
+        )
         self.timing = WalkingTiming(walking)
         # mean of the two feet's contact-point centres, in the foot frame (feet kept level)
         self.sole_offset_xy = 0.5 * sum(
@@ -135,6 +155,9 @@ class WalkingController:
             self._cmp_segments(), self.z_walk, kin.com_m[:2].copy(), kin.com_m[:2].copy(), self.dt
         )
         self._swing_events = [self._swing_events_of(k) for k in range(self.plan.n_steps)]
+        self.profile: HeightProfile | None = None
+        if w.com_height_m is None and w.height_profile == "reach":
+            self.profile = self._reach_profile()
         self.in_contact = [True, True]
         self.touchdown_s: dict[int, float] = {}
         self.footstep_errors: list[float] = []
@@ -172,6 +195,27 @@ class WalkingController:
         self.z_walk = z
         self.height_params = walking_height_params(self.robot, self.spec, self.walk, z, self.source)
         self.height_law = WalkingHeightLaw(self.height_params, self.dt, vertical_motion=self.vertical_motion)
+
+    def _reach_profile(self) -> HeightProfile:
+        """The CoM height following the legs' reach (:mod:`vhip_wbc.walking.height_profile`)."""
+        plan, tm, icp_plan = self.plan, self.timing, self.icp_plan
+        assert plan is not None and icp_plan is not None
+        n = plan.n_steps
+        return reach_height_profile(
+            leg_geometry(self.robot),
+            z_start_m=self.z0,
+            z_cap_m=self.z0,
+            t_ramp_end_s=tm.hold_s + tm.initial_transfer_s,
+            single_starts_s=[tm.single_start_s(k) for k in range(n)],
+            single_support_s=tm.single_support_s,
+            stance_ankles_xy=[plan.stance_position(k)[:2] for k in range(n)],
+            liftoff_ankles_xy=[plan.liftoff_position(k)[:2] for k in range(n)],
+            touchdown_ankles_xy=[plan.steps[k].position_in_world_m[:2] for k in range(n)],
+            stance_sides=[plan.stance_side(k) for k in range(n)],
+            com_at=icp_plan.com_at,
+            stance_ratio=REACH_PLANNED,
+            swing_ratio=REACH_SWING,
+        )
 
     def _hip_to_ankle(self, t: float, side: int, foot: np.ndarray) -> np.ndarray:
         """Horizontal ankle − hip offset of leg ``side`` at ``t``, hip from the planned CoM."""
@@ -243,7 +287,8 @@ class WalkingController:
                 self._swing_step = k
                 start = kin.foot_pos_m[i].copy()
                 end = plan.steps[k].position_in_world_m.copy()
-                self._swing = SwingTrajectory(start, end, tm.single_support_s, self.walk.swing_height_m)
+                self._swing = SwingTrajectory(start, end, tm.single_support_s, self.walk.swing_height_m,
+                                             horizontal_end=SWING_HORIZONTAL_END)
                 self.in_contact[i] = False
             assert self._swing is not None
             frac = t_sw / tm.single_support_s
@@ -319,11 +364,14 @@ class WalkingController:
                 stance_ankle_in_world_m=kin.foot_pos_m[self.plan.stance_side(k)],
                 swing_events_hip_to_ankle_xy_m=self._swing_events[k],
             )
+        z_ref, zd_ref, zdd_ref = self._z_ref(t_s)
         height = self.height_law.update(
             t_s=t_s,
             z_m=float(c[2]),
             zd_mps=float(cd[2]),
-            z_ref_m=self._z_ref(t_s),
+            z_ref_m=z_ref,
+            zd_ref_mps=zd_ref,
+            zdd_ref_mps2=zdd_ref,
             com_xy_m=c[:2],
             com_vel_xy_mps=cd[:2],
             icp_error_xy_m=err,
@@ -363,11 +411,15 @@ class WalkingController:
         })
         return ControllerOutput(sol.tau_nm, signals)
 
-    def _z_ref(self, t_s: float) -> float:
-        """Standing height → walking height over the hold and initial transfer (min-jerk)."""
+    def _z_ref(self, t_s: float) -> tuple[float, float, float]:
+        """z_ref, ż_ref, z̈_ref: the reach profile, or standing height → walking height over
+        the hold and initial transfer (min-jerk) and then constant."""
+        if self.profile is not None:
+            return self.profile.evaluate(t_s)
         ramp = self.timing.hold_s + self.timing.initial_transfer_s
-        sig = _quintic(t_s / ramp)[0]
-        return self.z0 + (self.z_walk - self.z0) * sig
+        sig, dsig, ddsig = _quintic(t_s / ramp)
+        dz = self.z_walk - self.z0
+        return self.z0 + dz * sig, dz * dsig / ramp, dz * ddsig / ramp**2
 
 
     def summary(self) -> dict[str, Any]:

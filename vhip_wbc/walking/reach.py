@@ -142,3 +142,20 @@ def swing_leg_height(
     for d in hip_to_ankle_xy_m:
         z = min(z, geo.height_for_extension(ratio, float(d[0]), float(d[1])))
     return z
+
+
+def knee_budget_height(geo: LegGeometry, robot: RobotModel, zdd_up_mps2: float) -> float:
+    """Lowest CoM height (m) from which one stance leg, foot under the hip, can push the
+    body up at ``zdd_up_mps2`` within the knee's torque limit (issue 17).
+
+    Static two-link leg (thigh = shin = L/2): a force F along the hip-ankle line loads
+    the knee with F (L/2) sin β, β the half knee bend, hip-ankle distance L cos β. With
+    F = m (g + z̈) and the knee limit τ: sin β ≤ τ / (F L/2).
+    """
+    names = robot.joint_names
+    knees = [k for k, n in enumerate(names) if "knee" in n]
+    tau = float(min(robot.torque_limit_nm[k] for k in knees)) if knees else math.inf
+    force = robot.total_mass_kg * (9.81 + zdd_up_mps2)
+    half = 0.5 * geo.leg_length_m
+    sin_b = min(1.0, tau / (force * half))
+    return geo.leg_length_m * math.sqrt(1.0 - sin_b * sin_b) + geo.com_above_hip_m + geo.ankle_height_m
