@@ -88,6 +88,7 @@ TOUCHDOWN_RADIUS_M = 0.02
 LATE_DESCENT_MPS = 0.2
 LATE_MAX_S = 0.1
 SWING_HORIZONTAL_END = 0.95
+TOUCHDOWN_REACH_TOL_M = 0.003
 ANGULAR_MOMENTUM_WEIGHT = (0.05, 0.05, 0.05)
 ANGULAR_MOMENTUM_KD = 0.0
 
@@ -116,7 +117,8 @@ class WalkingController:
         self.mass = robot.total_mass_kg
         self.z0 = robot.description.z0_m
         self.source = source
-        self._hip_lateral = leg_geometry(robot).hip_lateral_m
+        self._geo = leg_geometry(robot)
+        self._hip_lateral = self._geo.hip_lateral_m
         self.z_walk = walking_height(robot, walking, source)
         self.wbc = WholeBodyController(
             robot,
@@ -216,6 +218,18 @@ class WalkingController:
             stance_ratio=REACH_PLANNED,
             swing_ratio=REACH_SWING,
         )
+
+    def _touchdown_reach_height(self, t_s: float, k: int, com_xy: np.ndarray) -> float:
+        """Highest CoM height with the swing leg at ``REACH_SWING`` at this touchdown, the
+        hip predicted from the measured CoM plus the plan's remaining motion: a CoM
+        pushed behind its plan needs more reach for the same foothold."""
+        plan, tm, icp_plan = self.plan, self.timing, self.icp_plan
+        assert plan is not None and icp_plan is not None
+        t_td = tm.single_end_s(k)
+        hip = com_xy + icp_plan.com_at(t_td) - icp_plan.com_at(t_s)
+        lat = self._hip_lateral if plan.swing_side(k) == LEFT else -self._hip_lateral
+        d = plan.steps[k].position_in_world_m[:2] - hip - np.array([0.0, lat])
+        return self._geo.height_for_extension(REACH_SWING, float(d[0]), float(d[1]))
 
     def _hip_to_ankle(self, t: float, side: int, foot: np.ndarray) -> np.ndarray:
         """Horizontal ankle − hip offset of leg ``side`` at ``t``, hip from the planned CoM."""
@@ -365,6 +379,10 @@ class WalkingController:
                 swing_events_hip_to_ankle_xy_m=self._swing_events[k],
             )
         z_ref, zd_ref, zdd_ref = self._z_ref(t_s)
+        if phase == WalkPhase.SINGLE and self.profile is not None:
+            z_td = self._touchdown_reach_height(t_s, k, c[:2])
+            if z_td < z_ref - TOUCHDOWN_REACH_TOL_M:
+                z_ref, zd_ref, zdd_ref = z_td, 0.0, 0.0
         height = self.height_law.update(
             t_s=t_s,
             z_m=float(c[2]),
