@@ -13,8 +13,10 @@ Per 2 ms control tick::
 
 Eq. (6-4) is used for both controllers: with the default PD height law its second term
 is the small PD part, and with r_cmp,d inside the polygon it equals Eq. (5-6) to first
-order. No angular momentum rate is asked for; whatever the QP needs to realise a CMP
-outside the polygon comes out of its costs (Table A-1).
+order. The QP also gets an angular momentum rate objective k̇_d = 0 with weight
+``ANGULAR_MOMENTUM_WEIGHT`` (not in Table A-1; issue 17): without it the swing leg's
+momentum rate went to the ground, put the CoP at the toe edge early and behind the ankle
+late in single support, overloaded the stance knee and pivoted the stance foot.
 
 **CMP knots.** In single support the reference CMP moves from ``CMP_HEEL_M`` behind to
 ``CMP_TOE_M`` ahead of the stance sole's centre (two knots per foothold, the first step
@@ -30,9 +32,14 @@ half a step length before and behind the hip, is at most 92 % of its straight le
 ``reset`` the height is lowered further until the swing leg at every planned liftoff
 (trailing foot) and touchdown (new foothold), the hip taken from the ICP plan's CoM, is
 at most ``REACH_SWING`` (96 %) of its length (two passes: the plan's ω depends on the
-height); 0.956 m for Table 6-1 on valkyrie_scale. A ``walking.com_height_m`` given in the
-scenario is used as is. The height is reached during the initial hold and transfer with
-a minimum-jerk ramp.
+height); 0.955 m for Table 6-1 on valkyrie_scale: the ICP plan's height. The CoM height
+reference then follows the legs' reach through the step
+(:mod:`vhip_wbc.walking.height_profile`, ``walking.height_profile: reach``, the
+default): low at liftoff, up to z0 in mid stance, with ż and z̈ fed forward, and in
+single support at most the height at which the swing leg reaches this touchdown's
+foothold from the measured CoM. ``walking.height_profile: constant`` keeps the constant
+height; a ``walking.com_height_m`` given in the scenario is used as is (constant). The
+first height is reached during the initial hold and transfer with a minimum-jerk ramp.
 
 **Touchdown.** The swing foot follows its trajectory for the planned single support.
 It becomes a stance foot (contact switch in the QP) as soon as, after 80 % of the swing,
