@@ -96,6 +96,8 @@ class WalkingSpec:
     ``com_height_m`` None: the walking controller plans it for kinematic reach.
     ``cmp_outside_polygon_m``: how far r_cmp,d may leave the support polygon (Fig. 6-7).
     ``phi_max_rad``/``delta_min_m``: the section 6-2-3 thresholds (φ in (−φ_max, φ_max)).
+    ``height_profile``: ``reach`` (the CoM height follows the legs' reach through the
+    step, vhip_wbc.walking.height_profile) or ``constant``.
     """
 
     steps: int = 10

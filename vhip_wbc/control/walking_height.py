@@ -48,6 +48,11 @@ Decisions the thesis leaves open, made here:
 * α (α_z̈c) is the standing value of the robot description (0.4); section 6-3-1 gives
   no walking value. Outside single support the law does not fire.
 * The jerk limit applies to the vertical-motion law's output in every phase.
+* DEFAULT / RETURN track z_ref with its ż_ref, z̈_ref fed forward (the walking height
+  may follow the legs' reach through the step).
+* PREPARE is off (``prepare_enabled``) when the stance knee could not lift the body at
+  z̈_c from below the walking height (controllers.params, ``knee_budget``); else its
+  z_min is raised to the knee-budget height.
 * An action only fires with more single support left than the rise time of Eq. (6-10);
   when single support ends, a LOWER phase returns to the walking height and a BANG_UP
   goes to BANG_DOWN (the rise is stopped; the bangs are single-support actions).
