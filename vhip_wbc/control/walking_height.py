@@ -48,6 +48,11 @@ Decisions the thesis leaves open, made here:
 * α (α_z̈c) is the standing value of the robot description (0.4); section 6-3-1 gives
   no walking value. Outside single support the law does not fire.
 * The jerk limit applies to the vertical-motion law's output in every phase.
+* DEFAULT / RETURN track z_ref with its ż_ref, z̈_ref fed forward (the walking height
+  may follow the legs' reach through the step).
+* PREPARE is off (``prepare_enabled``) when the stance knee could not lift the body at
+  z̈_c from below the walking height (controllers.params, ``knee_budget``); else its
+  z_min is raised to the knee-budget height.
 * An action only fires with more single support left than the rise time of Eq. (6-10);
   when single support ends, a LOWER phase returns to the walking height and a BANG_UP
   goes to BANG_DOWN (the rise is stopped; the bangs are single-support actions).
@@ -105,6 +110,9 @@ class WalkingHeightParams:
     gains: HeightPdGains = HeightPdGains()
     rearm_height_tol_m: float = 0.01
     rearm_speed_tol_mps: float = 0.05
+    #: False when the stance knee cannot push the body up at z̈_c from below the walking
+    #: height (controllers.params.walking_height_params, issue 17): no PREPARE action
+    prepare_enabled: bool = True
 
     def __post_init__(self) -> None:
         if not self.z_min_m < self.z_walk_m < self.z_max_m:
@@ -237,6 +245,8 @@ class WalkingHeightLaw:
         z_m: float,
         zd_mps: float,
         z_ref_m: float,
+        zd_ref_mps: float = 0.0,
+        zdd_ref_mps2: float = 0.0,
         com_xy_m: np.ndarray,
         com_vel_xy_mps: np.ndarray,
         icp_error_xy_m: np.ndarray,
@@ -246,7 +256,7 @@ class WalkingHeightLaw:
         single_support: SingleSupportInfo | None,
     ) -> WalkingHeightCommand:
         p = self.p
-        pd = p.gains.kp * (z_ref_m - z_m) - p.gains.kd * zd_mps
+        pd = zdd_ref_mps2 + p.gains.kp * (z_ref_m - z_m) + p.gains.kd * (zd_ref_mps - zd_mps)
         ss = single_support
         phi = delta = phi_f = delta_f = 0.0
         sagittal = True
@@ -266,7 +276,7 @@ class WalkingHeightLaw:
             aligned = (p.phi_min_rad < phi < p.phi_max_rad) if sagittal else abs(phi) < 0.5 * math.pi
             if aligned and delta > p.delta_min_m:
                 action = WalkingAction.POSITIVE_ALIGNMENT
-            elif p.phi_min_rad < phi_f < p.phi_max_rad and delta_f > p.delta_min_m:
+            elif p.prepare_enabled and p.phi_min_rad < phi_f < p.phi_max_rad and delta_f > p.delta_min_m:
                 action = WalkingAction.PREPARE
         phase = self.phase
         if phase == WalkingHeightPhase.IDLE and action != WalkingAction.DEFAULT:
@@ -305,7 +315,7 @@ class WalkingHeightLaw:
         elif phase == WalkingHeightPhase.CIRCLE and ss is None:
             phase = WalkingHeightPhase.RETURN
         elif phase == WalkingHeightPhase.RETURN and (
-            abs(z_m - z_ref_m) < p.rearm_height_tol_m and abs(zd_mps) < p.rearm_speed_tol_mps
+            abs(z_m - z_ref_m) < p.rearm_height_tol_m and abs(zd_mps - zd_ref_mps) < p.rearm_speed_tol_mps
         ):
             phase = WalkingHeightPhase.IDLE
         self.phase = phase

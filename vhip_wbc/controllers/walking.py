@@ -13,8 +13,10 @@ Per 2 ms control tick::
 
 Eq. (6-4) is used for both controllers: with the default PD height law its second term
 is the small PD part, and with r_cmp,d inside the polygon it equals Eq. (5-6) to first
-order. No angular momentum rate is asked for; whatever the QP needs to realise a CMP
-outside the polygon comes out of its costs (Table A-1).
+order. The QP also gets an angular momentum rate objective k̇_d = 0 with weight
+``ANGULAR_MOMENTUM_WEIGHT`` (not in Table A-1; issue 17): without it the swing leg's
+momentum rate went to the ground, put the CoP at the toe edge early and behind the ankle
+late in single support, overloaded the stance knee and pivoted the stance foot.
 
 **CMP knots.** In single support the reference CMP moves from ``CMP_HEEL_M`` behind to
 ``CMP_TOE_M`` ahead of the stance sole's centre (two knots per foothold, the first step
@@ -30,9 +32,14 @@ half a step length before and behind the hip, is at most 92 % of its straight le
 ``reset`` the height is lowered further until the swing leg at every planned liftoff
 (trailing foot) and touchdown (new foothold), the hip taken from the ICP plan's CoM, is
 at most ``REACH_SWING`` (96 %) of its length (two passes: the plan's ω depends on the
-height); 0.956 m for Table 6-1 on valkyrie_scale. A ``walking.com_height_m`` given in the
-scenario is used as is. The height is reached during the initial hold and transfer with
-a minimum-jerk ramp.
+height); 0.955 m for Table 6-1 on valkyrie_scale: the ICP plan's height. The CoM height
+reference then follows the legs' reach through the step
+(:mod:`vhip_wbc.walking.height_profile`, ``walking.height_profile: reach``, the
+default): low at liftoff, up to z0 in mid stance, with ż and z̈ fed forward, and in
+single support at most the height at which the swing leg reaches this touchdown's
+foothold from the measured CoM. ``walking.height_profile: constant`` keeps the constant
+height; a ``walking.com_height_m`` given in the scenario is used as is (constant). The
+first height is reached during the initial hold and transfer with a minimum-jerk ramp.
 
 **Touchdown.** The swing foot follows its trajectory for the planned single support.
 It becomes a stance foot (contact switch in the QP) as soon as, after 80 % of the swing,
@@ -68,8 +75,16 @@ from vhip_wbc.exceptions import ParameterError
 from vhip_wbc.robot.model import RobotModel
 from vhip_wbc.spec import WalkingSpec
 from vhip_wbc.walking.footsteps import LEFT, RIGHT, FootstepPlan, straight_line_plan
+from vhip_wbc.walking.height_profile import HeightProfile, reach_height_profile
 from vhip_wbc.walking.icp_plan import CmpSegment, IcpPlan
-from vhip_wbc.walking.reach import MAX_CROUCH_M, leg_geometry, swing_leg_height, walking_height
+from vhip_wbc.walking.reach import (
+    MAX_CROUCH_M,
+    REACH_PLANNED,
+    REACH_SWING,
+    leg_geometry,
+    swing_leg_height,
+    walking_height,
+)
 from vhip_wbc.walking.state_machine import WalkingTiming, WalkPhase
 from vhip_wbc.walking.swing import SwingTrajectory, _quintic
 
@@ -79,6 +94,10 @@ TOUCHDOWN_HEIGHT_M = 0.003
 TOUCHDOWN_RADIUS_M = 0.02
 LATE_DESCENT_MPS = 0.2
 LATE_MAX_S = 0.1
+SWING_HORIZONTAL_END = 0.95
+TOUCHDOWN_REACH_TOL_M = 0.003
+ANGULAR_MOMENTUM_WEIGHT = (0.05, 0.05, 0.05)
+ANGULAR_MOMENTUM_KD = 0.0
 
 
 class WalkingController:
@@ -105,9 +124,19 @@ class WalkingController:
         self.mass = robot.total_mass_kg
         self.z0 = robot.description.z0_m
         self.source = source
-        self._hip_lateral = leg_geometry(robot).hip_lateral_m
+        self._geo = leg_geometry(robot)
+        self._hip_lateral = self._geo.hip_lateral_m
         self.z_walk = walking_height(robot, walking, source)
-        self.wbc = WholeBodyController(robot, wbc_params or WbcParams(friction_mu=robot.description.friction_mu), dt_s)
+        self.wbc = WholeBodyController(
+            robot,
+            wbc_params
+            or WbcParams(
+                friction_mu=robot.description.friction_mu,
+                momentum_angular_weight=ANGULAR_MOMENTUM_WEIGHT,
+                momentum_angular_kd=ANGULAR_MOMENTUM_KD,
+            ),
+            dt_s,
+        )
         self.timing = WalkingTiming(walking)
         # mean of the two feet's contact-point centres, in the foot frame (feet kept level)
         self.sole_offset_xy = 0.5 * sum(
@@ -135,6 +164,9 @@ class WalkingController:
             self._cmp_segments(), self.z_walk, kin.com_m[:2].copy(), kin.com_m[:2].copy(), self.dt
         )
         self._swing_events = [self._swing_events_of(k) for k in range(self.plan.n_steps)]
+        self.profile: HeightProfile | None = None
+        if w.com_height_m is None and w.height_profile == "reach":
+            self.profile = self._reach_profile()
         self.in_contact = [True, True]
         self.touchdown_s: dict[int, float] = {}
         self.footstep_errors: list[float] = []
@@ -172,6 +204,39 @@ class WalkingController:
         self.z_walk = z
         self.height_params = walking_height_params(self.robot, self.spec, self.walk, z, self.source)
         self.height_law = WalkingHeightLaw(self.height_params, self.dt, vertical_motion=self.vertical_motion)
+
+    def _reach_profile(self) -> HeightProfile:
+        """The CoM height following the legs' reach (:mod:`vhip_wbc.walking.height_profile`)."""
+        plan, tm, icp_plan = self.plan, self.timing, self.icp_plan
+        assert plan is not None and icp_plan is not None
+        n = plan.n_steps
+        return reach_height_profile(
+            leg_geometry(self.robot),
+            z_start_m=self.z0,
+            z_cap_m=self.z0,
+            t_ramp_end_s=tm.hold_s + tm.initial_transfer_s,
+            single_starts_s=[tm.single_start_s(k) for k in range(n)],
+            single_support_s=tm.single_support_s,
+            stance_ankles_xy=[plan.stance_position(k)[:2] for k in range(n)],
+            liftoff_ankles_xy=[plan.liftoff_position(k)[:2] for k in range(n)],
+            touchdown_ankles_xy=[plan.steps[k].position_in_world_m[:2] for k in range(n)],
+            stance_sides=[plan.stance_side(k) for k in range(n)],
+            com_at=icp_plan.com_at,
+            stance_ratio=REACH_PLANNED,
+            swing_ratio=REACH_SWING,
+        )
+
+    def _touchdown_reach_height(self, t_s: float, k: int, com_xy: np.ndarray) -> float:
+        """Highest CoM height with the swing leg at ``REACH_SWING`` at this touchdown, the
+        hip predicted from the measured CoM plus the plan's remaining motion: a CoM
+        pushed behind its plan needs more reach for the same foothold."""
+        plan, tm, icp_plan = self.plan, self.timing, self.icp_plan
+        assert plan is not None and icp_plan is not None
+        t_td = tm.single_end_s(k)
+        hip = com_xy + icp_plan.com_at(t_td) - icp_plan.com_at(t_s)
+        lat = self._hip_lateral if plan.swing_side(k) == LEFT else -self._hip_lateral
+        d = plan.steps[k].position_in_world_m[:2] - hip - np.array([0.0, lat])
+        return self._geo.height_for_extension(REACH_SWING, float(d[0]), float(d[1]))
 
     def _hip_to_ankle(self, t: float, side: int, foot: np.ndarray) -> np.ndarray:
         """Horizontal ankle − hip offset of leg ``side`` at ``t``, hip from the planned CoM."""
@@ -243,7 +308,8 @@ class WalkingController:
                 self._swing_step = k
                 start = kin.foot_pos_m[i].copy()
                 end = plan.steps[k].position_in_world_m.copy()
-                self._swing = SwingTrajectory(start, end, tm.single_support_s, self.walk.swing_height_m)
+                self._swing = SwingTrajectory(start, end, tm.single_support_s, self.walk.swing_height_m,
+                                             horizontal_end=SWING_HORIZONTAL_END)
                 self.in_contact[i] = False
             assert self._swing is not None
             frac = t_sw / tm.single_support_s
@@ -319,11 +385,18 @@ class WalkingController:
                 stance_ankle_in_world_m=kin.foot_pos_m[self.plan.stance_side(k)],
                 swing_events_hip_to_ankle_xy_m=self._swing_events[k],
             )
+        z_ref, zd_ref, zdd_ref = self._z_ref(t_s)
+        if phase == WalkPhase.SINGLE and self.profile is not None:
+            z_td = self._touchdown_reach_height(t_s, k, c[:2])
+            if z_td < z_ref - TOUCHDOWN_REACH_TOL_M:
+                z_ref, zd_ref, zdd_ref = z_td, 0.0, 0.0
         height = self.height_law.update(
             t_s=t_s,
             z_m=float(c[2]),
             zd_mps=float(cd[2]),
-            z_ref_m=self._z_ref(t_s),
+            z_ref_m=z_ref,
+            zd_ref_mps=zd_ref,
+            zdd_ref_mps2=zdd_ref,
             com_xy_m=c[:2],
             com_vel_xy_mps=cd[:2],
             icp_error_xy_m=err,
@@ -363,11 +436,15 @@ class WalkingController:
         })
         return ControllerOutput(sol.tau_nm, signals)
 
-    def _z_ref(self, t_s: float) -> float:
-        """Standing height → walking height over the hold and initial transfer (min-jerk)."""
+    def _z_ref(self, t_s: float) -> tuple[float, float, float]:
+        """z_ref, ż_ref, z̈_ref: the reach profile, or standing height → walking height over
+        the hold and initial transfer (min-jerk) and then constant."""
+        if self.profile is not None:
+            return self.profile.evaluate(t_s)
         ramp = self.timing.hold_s + self.timing.initial_transfer_s
-        sig = _quintic(t_s / ramp)[0]
-        return self.z0 + (self.z_walk - self.z0) * sig
+        sig, dsig, ddsig = _quintic(t_s / ramp)
+        dz = self.z_walk - self.z0
+        return self.z0 + dz * sig, dz * dsig / ramp, dz * ddsig / ramp**2
 
 
     def summary(self) -> dict[str, Any]:
