@@ -43,14 +43,26 @@ import yaml
 
 from vhip_wbc.exceptions import ScenarioError
 from vhip_wbc.pendulum.rope import dead_point_speed_mps, time_to_reach_s
-from vhip_wbc.spec import BallPushSpec, InitialStateSpec, PushSpec, WalkingSpec
-from vhip_wbc.validation import FieldReader
+from vhip_wbc.spec import (
+    HARDWARE_PRESETS,
+    ActuationSpec,
+    BallPushSpec,
+    GroundSpec,
+    HardwareSpec,
+    InitialStateSpec,
+    LinkErrorSpec,
+    ModelErrorSpec,
+    PushSpec,
+    SensingSpec,
+    WalkingSpec,
+)
+from vhip_wbc.validation import FieldReader, suggest
 
 MOTIONS = ("standing", "walking")
 #: push kinds parsed here; any other ``push.kind`` names a perturbation plug-in
 BUILTIN_PUSH_KINDS = ("force", "ball")
 
-__all__ = ["BallPushSpec", "ControllerSpec", "InitialStateSpec", "PushSpec", "Scenario",
+__all__ = ["BallPushSpec", "ControllerSpec", "HardwareSpec", "InitialStateSpec", "PushSpec", "Scenario",
            "WalkingSpec", "apply_overrides", "load_scenario", "parse_scenario",
            "read_scenario_mapping"]
 
@@ -81,6 +93,8 @@ class Scenario:
     mapping: Mapping[str, Any]
     walking: WalkingSpec | None = None
     initial: InitialStateSpec | None = None
+    #: the model-to-robot gap; None (no ``hardware:`` section) = the perfect robot
+    hardware: HardwareSpec | None = None
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(_plain(self.mapping), sort_keys=False)
@@ -228,6 +242,14 @@ def _parse_push(r: FieldReader, walking: WalkingSpec | None = None) -> PushSpec:
         start = walking.single_start_s(step) + fraction * walking.single_support_s
     kind = r.choice("kind", ("force", "ball"), default="force")
     del kind
+    profile, samples = _parse_profile(r)
+    if samples:
+        span = samples[-1][0]
+        if "duration_s" in r.mapping and r.mapping["duration_s"] is not None \
+                and abs(float(r.mapping["duration_s"]) - span) > 1e-9:
+            raise r.error("duration_s", f"the profile's samples set the push's duration "
+                                        f"(last t = {span:g} s); remove duration_s or make it {span:g}")
+        duration = span
     given = {k: _push_magnitude(r, k) for k in PUSH_LIMITS}
     present = [k for k, v in given.items() if v is not None]
     if len(present) != 1:
@@ -245,7 +267,77 @@ def _parse_push(r: FieldReader, walking: WalkingSpec | None = None) -> PushSpec:
                                  f"{PUSH_LIMITS['impulse_ns'][1]})")
     r.finish()
     return PushSpec(direction_deg=direction, duration_s=duration, start_s=start, step=step,
-                    support_fraction=fraction, **given)
+                    support_fraction=fraction, profile=profile, profile_samples=samples,
+                    **given)
+
+
+PUSH_PROFILES = ("constant", "half_sine", "triangle", "samples")
+MAX_PROFILE_SAMPLES = 10_000
+
+
+def _parse_profile(r: FieldReader) -> tuple[str, tuple[tuple[float, float], ...]]:
+    """``push.profile`` and, for ``samples``, ``profile_samples`` (a YAML list of
+    [t_s, force_n]) or ``profile_csv`` (a file of two columns t_s, force_n, an optional
+    header line; a relative path is relative to the working directory). The samples are
+    a shape: linear between them, scaled so the push has its impulse; they must start at
+    t >= 0, increase strictly in t, and integrate (trapezoids) to a positive impulse."""
+    profile = r.choice("profile", PUSH_PROFILES, default="constant")
+    has_list = r.mapping.get("profile_samples") is not None
+    has_csv = r.mapping.get("profile_csv") is not None
+    r.used.update(("profile_samples", "profile_csv"))
+    if profile != "samples":
+        for key, present in (("profile_samples", has_list), ("profile_csv", has_csv)):
+            if present:
+                raise r.error(key, f"only with profile: samples (profile is {profile!r})")
+        return profile, ()
+    if has_list == has_csv:
+        raise r.error("profile", "profile: samples needs exactly one of profile_samples "
+                                 "(a list of [t_s, force_n]) or profile_csv (a file)")
+    key = "profile_samples" if has_list else "profile_csv"
+    raw = r.mapping[key] if has_list else _read_profile_csv(r, r.mapping[key])
+    if not isinstance(raw, list | tuple) or not 2 <= len(raw) <= MAX_PROFILE_SAMPLES:
+        raise r.error(key, f"expected a list of 2 to {MAX_PROFILE_SAMPLES} [t_s, force_n] pairs, "
+                           f"got {raw!r:.80}")
+    out: list[tuple[float, float]] = []
+    for k, item in enumerate(raw):
+        ok = isinstance(item, list | tuple) and len(item) == 2 and all(
+            isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x) for x in item)
+        if not ok:
+            raise r.error(key, f"sample {k}: expected [t_s, force_n] (two finite numbers), got {item!r:.60}")
+        t, f = float(item[0]), float(item[1])
+        if abs(f) > PUSH_LIMITS["force_n"][0]:
+            raise r.error(key, f"sample {k}: |force| {f:g} N above {PUSH_LIMITS['force_n'][0]:g} N")
+        if (k == 0 and t < 0.0) or (out and t <= out[-1][0]):
+            raise r.error(key, f"sample {k}: times must start at >= 0 s and increase strictly, got {t:g} s")
+        out.append((t, f))
+    if out[-1][0] > 2.0:
+        raise r.error(key, f"the profile lasts {out[-1][0]:g} s; at most 2 s")
+    impulse = sum(0.5 * (f0 + f1) * (t1 - t0) for (t0, f0), (t1, f1) in zip(out, out[1:], strict=False))
+    if not impulse > 1e-9:
+        raise r.error(key, f"the samples integrate to {impulse:g} N s; a push profile must "
+                           "integrate to a positive impulse")
+    return profile, tuple(out)
+
+
+def _read_profile_csv(r: FieldReader, path: Any) -> list[list[float]]:
+    if not isinstance(path, str) or not path:
+        raise r.error("profile_csv", f"expected a file path, got {path!r}")
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise r.error("profile_csv", f"cannot read {path!r} ({getattr(exc, 'strerror', None) or exc})") from None
+    rows: list[list[float]] = []
+    for n, line in enumerate(text.splitlines(), start=1):
+        cells = [c.strip() for c in line.replace(";", ",").split(",")]
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        try:
+            rows.append([float(c) for c in cells])
+        except ValueError:
+            if rows or n > 1:
+                raise r.error("profile_csv", f"{path}: line {n} is not two numbers: {line!r:.60}") from None
+    return rows
 
 
 def _parse_controller(r: FieldReader | None) -> ControllerSpec:
@@ -304,6 +396,8 @@ def parse_scenario(mapping: Mapping[str, Any], source: str = "<scenario>") -> Sc
     if initial is not None and walking is not None:
         raise ScenarioError("an initial state is for standing trials (motion: standing)",
                             source=source, field="initial")
+    hardware_r = r.sub("hardware")
+    hardware = _parse_hardware(hardware_r) if hardware_r is not None else None
     sim_r = r.sub("sim")
     physics_dt, control_dt, early_stop = 0.001, 0.002, True
     if sim_r is not None:
@@ -345,7 +439,104 @@ def parse_scenario(mapping: Mapping[str, Any], source: str = "<scenario>") -> Sc
         mapping=copy.deepcopy(dict(mapping)),
         walking=walking,
         initial=initial,
+        hardware=hardware,
     )
+
+
+def _merged(preset: Mapping[str, Any], own: Mapping[str, Any]) -> dict[str, Any]:
+    """``own`` over ``preset``, sub-mappings merged key by key."""
+    out = copy.deepcopy(dict(preset))
+    for k, v in own.items():
+        if isinstance(v, Mapping) and isinstance(out.get(k), Mapping):
+            out[k] = _merged(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def _parse_hardware(r: FieldReader) -> HardwareSpec:
+    """``hardware:`` (see :class:`vhip_wbc.spec.HardwareSpec`); ``preset: NAME`` starts
+    from :data:`vhip_wbc.spec.HARDWARE_PRESETS` and the section's own keys override it."""
+    preset = r.mapping.get("preset")
+    r.used.add("preset")
+    if preset is not None:
+        if not isinstance(preset, str) or preset not in HARDWARE_PRESETS:
+            raise r.error("preset", f"unknown preset {preset!r}{suggest(str(preset), HARDWARE_PRESETS)}; "
+                                    f"known: {', '.join(HARDWARE_PRESETS)}")
+        r = FieldReader(_merged(HARDWARE_PRESETS[preset], r.mapping), r.prefix, r.source, r.error_cls)
+        r.used.add("preset")
+    seed = r.integer("seed", 0, lo=0, hi=2**63 - 1)
+    nonneg = {"lo": 0.0, "hi": 1e3}
+    sensing = SensingSpec()
+    sr = r.sub("sensing")
+    if sr is not None:
+        sensing = SensingSpec(
+            base_position_noise_m=sr.number("base_position_noise_m", 0.0, lo=0.0, hi=1.0),
+            base_orientation_noise_rad=sr.number("base_orientation_noise_rad", 0.0, lo=0.0, hi=1.0),
+            base_velocity_noise_mps=sr.number("base_velocity_noise_mps", 0.0, lo=0.0, hi=10.0),
+            base_angular_velocity_noise_radps=sr.number("base_angular_velocity_noise_radps", 0.0,
+                                                        lo=0.0, hi=10.0),
+            joint_position_noise_rad=sr.number("joint_position_noise_rad", 0.0, lo=0.0, hi=1.0),
+            joint_velocity_noise_radps=sr.number("joint_velocity_noise_radps", 0.0, lo=0.0, hi=10.0),
+            latency_ticks=sr.integer("latency_ticks", 0, lo=0, hi=500),
+            com_bias_m=_vector(sr, "com_bias_m", (2,), (0.0, 0.0), 0.2),  # type: ignore[arg-type]
+            com_bias_sigma_m=sr.number("com_bias_sigma_m", 0.0, lo=0.0, hi=0.1),
+        )
+        sr.finish()
+    actuation = ActuationSpec()
+    ar = r.sub("actuation")
+    if ar is not None:
+        coulomb = ar.number("coulomb_nm", 0.0, **nonneg)
+        stiction = ar.number("stiction_nm", 0.0, **nonneg)
+        if stiction and stiction < coulomb:
+            raise ar.error("stiction_nm", f"the break-away torque {stiction:g} N m is below the "
+                                          f"Coulomb friction coulomb_nm = {coulomb:g} N m")
+        joints = ar.mapping.get("friction_joints", [])
+        ar.used.add("friction_joints")
+        if not isinstance(joints, list | tuple) or not all(isinstance(j, str) and j for j in joints):
+            raise ar.error("friction_joints", f"expected a list of joint-name substrings, got {joints!r}")
+        actuation = ActuationSpec(
+            delay_ticks=ar.integer("delay_ticks", 0, lo=0, hi=500),
+            bandwidth_hz=ar.number("bandwidth_hz", None, lo=0.0, hi=1e4, lo_open=True),
+            torque_noise_nm=ar.number("torque_noise_nm", 0.0, **nonneg),
+            coulomb_nm=coulomb, viscous_nms=ar.number("viscous_nms", 0.0, **nonneg),
+            stiction_nm=stiction,
+            stiction_velocity_radps=ar.number("stiction_velocity_radps", 0.01, lo=0.0, hi=10.0,
+                                              lo_open=True),
+            torque_limit_scale=ar.number("torque_limit_scale", 1.0, lo=0.0, hi=1.0, lo_open=True),
+            friction_joints=tuple(joints),
+        )
+        ar.finish()
+    model = ModelErrorSpec()
+    mr = r.sub("model")
+    if mr is not None:
+        links = []
+        lr = mr.sub("links")
+        if lr is not None:
+            for body in lr.mapping:
+                one = lr.sub(str(body))
+                assert one is not None
+                links.append(LinkErrorSpec(
+                    body=str(body),
+                    mass_offset_kg=one.number("mass_offset_kg", 0.0, lo=-1e3, hi=1e3),
+                    com_offset_m=_vector(one, "com_offset_m", (3,), (0.0, 0.0, 0.0), 1.0),  # type: ignore[arg-type]
+                ))
+                one.finish()
+        model = ModelErrorSpec(
+            mass_scale=mr.number("mass_scale", 1.0, lo=0.1, hi=10.0),
+            mass_scale_sigma=mr.number("mass_scale_sigma", 0.0, lo=0.0, hi=0.3),
+            links=tuple(links),
+        )
+        mr.finish()
+    ground = GroundSpec()
+    gr = r.sub("ground")
+    if gr is not None:
+        ground = GroundSpec(friction=gr.number("friction", None, lo=0.0, hi=10.0, lo_open=True),
+                            friction_sigma=gr.number("friction_sigma", 0.0, lo=0.0, hi=2.0))
+        gr.finish()
+    r.finish()
+    return HardwareSpec(seed=seed, preset=preset, sensing=sensing, actuation=actuation,
+                        model=model, ground=ground)
 
 
 # ---------------------------------------------------------------------------------------

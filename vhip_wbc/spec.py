@@ -58,6 +58,12 @@ class PushSpec:
     kind: str = "force"
     ball: BallPushSpec | None = None
     params: tuple[tuple[str, object], ...] = ()
+    #: force push shape at equal impulse (``push.profile``): ``constant`` (thesis 5-2-1),
+    #: ``half_sine``, ``triangle`` (peak at mid-window) or ``samples`` (a force time series,
+    #: ``profile_samples`` (t_s from the push's start, force N): its shape, scaled to the
+    #: impulse; the window is then [start_s, start_s + last t_s])
+    profile: str = "constant"
+    profile_samples: tuple[tuple[float, float], ...] = ()
 
     def force_magnitude_n(self, mass_kg: float) -> float:
         if self.force_n is not None:
@@ -125,3 +131,166 @@ class WalkingSpec:
         """Steps a trial must complete to count as recovered (thesis 6-3-1): all of them
         unpushed; pushed in single support k, four more after the pushed one (k + 5)."""
         return self.steps if pushed_step is None else pushed_step + 5
+
+
+# --------------------------------------------------------------------------------------
+# the model-to-robot gap (``hardware:``; vhip_wbc.sim.hardware applies it)
+
+
+@dataclass(frozen=True)
+class SensingSpec:
+    """``hardware.sensing``: what the controller is told differs from MuJoCo's state.
+
+    White Gaussian noise per control tick (standard deviations; 0 = none) on the base
+    position (m, world), base orientation (rad, a random rotation vector), base linear
+    (m/s) and angular (rad/s) velocity (Pinocchio's local frame), joint positions (rad)
+    and velocities (rad/s); ``latency_ticks``: the controller sees the state of that many
+    control ticks ago. ``com_bias_m`` (x, y): the controller's CoM estimate is off by this
+    much (its model's pelvis CoM is moved so that the whole-body CoM at the nominal
+    posture shifts by exactly this), plus a per-draw normal offset of ``com_bias_sigma_m``.
+    """
+
+    base_position_noise_m: float = 0.0
+    base_orientation_noise_rad: float = 0.0
+    base_velocity_noise_mps: float = 0.0
+    base_angular_velocity_noise_radps: float = 0.0
+    joint_position_noise_rad: float = 0.0
+    joint_velocity_noise_radps: float = 0.0
+    latency_ticks: int = 0
+    com_bias_m: tuple[float, float] = (0.0, 0.0)
+    com_bias_sigma_m: float = 0.0
+
+    @property
+    def enabled(self) -> bool:
+        return any((self.base_position_noise_m, self.base_orientation_noise_rad,
+                    self.base_velocity_noise_mps, self.base_angular_velocity_noise_radps,
+                    self.joint_position_noise_rad, self.joint_velocity_noise_radps,
+                    self.latency_ticks))
+
+
+@dataclass(frozen=True)
+class ActuationSpec:
+    """``hardware.actuation``: the torque MuJoCo applies differs from the command.
+
+    Per physics step: the command of ``delay_ticks`` control ticks ago, through a
+    first-order lag of bandwidth ``bandwidth_hz`` (None = none; τ̇ = 2π f_c (τ_cmd − τ)),
+    plus white noise ``torque_noise_nm`` (drawn per control tick), clipped to
+    ``torque_limit_scale`` × the model's limits; minus joint friction: Coulomb
+    ``coulomb_nm`` (MuJoCo's ``frictionloss``: a constraint, so it also holds a joint at
+    rest), viscous ``viscous_nms`` (added to MuJoCo's joint damping) and stiction: below
+    ``stiction_velocity_radps`` the first ``stiction_nm − coulomb_nm`` of the motor torque
+    is lost (the break-away torque is ``stiction_nm``). ``friction_joints``: substrings of
+    the joint names the friction acts on (empty = every joint).
+    """
+
+    delay_ticks: int = 0
+    bandwidth_hz: float | None = None
+    torque_noise_nm: float = 0.0
+    coulomb_nm: float = 0.0
+    viscous_nms: float = 0.0
+    stiction_nm: float = 0.0
+    stiction_velocity_radps: float = 0.01
+    torque_limit_scale: float = 1.0
+    friction_joints: tuple[str, ...] = ()
+
+    @property
+    def enabled(self) -> bool:
+        return bool(self.delay_ticks or self.bandwidth_hz is not None or self.torque_noise_nm
+                    or self.stiction_nm or self.torque_limit_scale != 1.0)
+
+    @property
+    def changes_model(self) -> bool:
+        return bool(self.coulomb_nm or self.viscous_nms)
+
+
+@dataclass(frozen=True)
+class LinkErrorSpec:
+    """``hardware.model.links.<body>``: the controller's model of one link (MJCF body; its
+    inertia is the one of the Pinocchio joint body it belongs to) is off by
+    ``mass_offset_kg`` (a point mass at the link's CoM) and ``com_offset_m`` (x, y, z in
+    the link's frame)."""
+
+    body: str
+    mass_offset_kg: float = 0.0
+    com_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class ModelErrorSpec:
+    """``hardware.model``: the controller's Pinocchio model differs from the simulated
+    robot: every inertia scaled by ``mass_scale`` (times a per-draw normal factor
+    1 + N(0, ``mass_scale_sigma``)), and the ``links`` errors."""
+
+    mass_scale: float = 1.0
+    mass_scale_sigma: float = 0.0
+    links: tuple[LinkErrorSpec, ...] = ()
+
+    @property
+    def enabled(self) -> bool:
+        return self.mass_scale != 1.0 or bool(self.mass_scale_sigma) or bool(self.links)
+
+
+@dataclass(frozen=True)
+class GroundSpec:
+    """``hardware.ground``: the simulated floor's Coulomb friction coefficient (set on the
+    ground and foot geoms; MuJoCo uses the larger of a pair's), None = the robot's; a
+    per-draw normal spread ``friction_sigma`` (clipped at 0.05)."""
+
+    friction: float | None = None
+    friction_sigma: float = 0.0
+
+    @property
+    def enabled(self) -> bool:
+        return self.friction is not None or bool(self.friction_sigma)
+
+
+@dataclass(frozen=True)
+class HardwareSpec:
+    """``hardware:``: the model-to-robot gap (thesis 5-2-2, 5-2-3, 5-3, 7-2), every part
+    off by default. ``seed`` decides every random draw (noise sequences and per-draw
+    parameters), so a trial is deterministic per seed; ``preset`` names the preset the
+    values started from (:data:`HARDWARE_PRESETS`)."""
+
+    seed: int = 0
+    preset: str | None = None
+    sensing: SensingSpec = SensingSpec()
+    actuation: ActuationSpec = ActuationSpec()
+    model: ModelErrorSpec = ModelErrorSpec()
+    ground: GroundSpec = GroundSpec()
+
+    @property
+    def enabled(self) -> bool:
+        s = self.sensing
+        return (s.enabled or s.com_bias_m != (0.0, 0.0) or bool(s.com_bias_sigma_m)
+                or self.actuation.enabled or self.actuation.changes_model
+                or self.model.enabled or self.ground.enabled)
+
+
+#: Named starting points of ``hardware:`` (``preset: NAME``; the scenario's own keys
+#: override them). The values and their sources are in robots/valkyrie_scale/README.md
+#: and robots/atlas_scale/README.md ("Hardware preset"): they are order-of-magnitude
+#: assumptions shaped by the thesis's qualitative statements, not measurements.
+HARDWARE_PRESETS: dict[str, dict] = {
+    # series-elastic, torque-sensed (thesis 2-2, 5-3: "more precise torque sensing")
+    "valkyrie_sea": {
+        "sensing": {"base_position_noise_m": 0.001, "base_orientation_noise_rad": 0.002,
+                    "base_velocity_noise_mps": 0.01, "base_angular_velocity_noise_radps": 0.01,
+                    "joint_position_noise_rad": 0.0005, "joint_velocity_noise_radps": 0.02,
+                    "latency_ticks": 2, "com_bias_sigma_m": 0.005},
+        "actuation": {"delay_ticks": 1, "bandwidth_hz": 25.0, "torque_noise_nm": 0.5,
+                      "coulomb_nm": 0.5, "viscous_nms": 0.5, "stiction_nm": 0.5,
+                      "torque_limit_scale": 0.9},
+        "model": {"mass_scale_sigma": 0.02},
+    },
+    # hydraulic: stiction, less accurate sensing and CoP tracking (thesis 5-2-3, 5-3, 7-2)
+    "atlas_hydraulic": {
+        "sensing": {"base_position_noise_m": 0.003, "base_orientation_noise_rad": 0.005,
+                    "base_velocity_noise_mps": 0.03, "base_angular_velocity_noise_radps": 0.03,
+                    "joint_position_noise_rad": 0.002, "joint_velocity_noise_radps": 0.1,
+                    "latency_ticks": 3, "com_bias_sigma_m": 0.01},
+        "actuation": {"delay_ticks": 2, "bandwidth_hz": 15.0, "torque_noise_nm": 3.0,
+                      "coulomb_nm": 2.0, "viscous_nms": 1.0, "stiction_nm": 8.0,
+                      "torque_limit_scale": 1.0},
+        "model": {"mass_scale_sigma": 0.03},
+    },
+}

@@ -41,6 +41,7 @@ from vhip_wbc.recording.recorder import Recorder
 from vhip_wbc.registry import build_params, resolve_controller, resolve_perturbation
 from vhip_wbc.robot.model import RobotModel, load_robot
 from vhip_wbc.scenario import Scenario, apply_overrides, parse_scenario, read_scenario_mapping
+from vhip_wbc.sim.hardware import build_hardware
 from vhip_wbc.sim.observer import Observer
 from vhip_wbc.sim.outcome import FallCriteria, check_fall, fall_cause, fall_events, foot_tilt_rad
 from vhip_wbc.sim.simulator import Simulator, measured_cop
@@ -209,8 +210,10 @@ def assemble(scenario: Scenario) -> Trial:
             nominal_q, nominal_z = initial.q_nominal, float(initial.com_height_m)
             init_vel = initial.com_velocity_mps.tolist()
         perturbations = () if pert is None else (pert[0](robot, pert[1], scenario.push),)
+        hardware = build_hardware(scenario.hardware, robot, scenario.control_dt_s, scenario.physics_dt_s)
         try:
-            controller = factory(robot, params, scenario.control_dt_s)
+            controller = factory(robot if hardware is None else hardware.controller_robot, params,
+                                 scenario.control_dt_s)
         except InputError:
             raise
         except Exception as exc:
@@ -226,12 +229,16 @@ def assemble(scenario: Scenario) -> Trial:
                                 field="controller.type")
     sim = Simulator(robot, scenario.physics_dt_s, scenario.control_dt_s, perturbations=perturbations,
                     qpos0=qpos0)
+    if hardware is not None:  # the model-to-robot gap (vhip_wbc.sim.hardware)
+        hardware.attach(sim)
+        controller = hardware.wrap(controller)
     sim.reset(qpos0, qvel0)
     d = sim.data
     state = RobotState(q=robot.q_pin(d.qpos), v=robot.v_pin(d.qpos, d.qvel), nominal_q=nominal_q,
                        nominal_com_height_m=nominal_z)
     z_nom = robot.description.z0_m if nominal_z is None else nominal_z
-    return Trial(scenario, robot, controller, perturbations, sim, state, z_nom, init_vel)
+    return Trial(scenario, robot, controller, perturbations, sim, state, z_nom, init_vel,
+                 sensor=None if hardware is None else hardware.sensor)
 
 
 # --------------------------------------------------------------------------------------
@@ -553,6 +560,13 @@ def validate_scenario(scenario: Scenario) -> None:
         raise ScenarioError(str(exc), source=scenario.source, field="robot") from None
     controller_factory_and_params(scenario)
     perturbation_factory_and_params(scenario)
+    hw = scenario.hardware
+    if hw is not None and hw.model.links:  # link names need the robot's model
+        robot = load_scenario_robot(scenario)
+        try:
+            build_hardware(hw, robot, scenario.control_dt_s, scenario.physics_dt_s)
+        except ParameterError as exc:
+            raise ScenarioError(str(exc), source=scenario.source, field=exc.field) from None
 
 
 def run_scenario_mapping(

@@ -44,12 +44,18 @@ class ConstantForcePush:
         self.site = robot.mj_push_site_id
         self.body = -1
         self._applied = False
+        self._scale: np.ndarray | None = None  # per pushed physics step, mean force = 1
+        self._forces: np.ndarray | None = None  # (steps, 3) world forces of a shaped push
 
     def extend_model(self, model: mujoco.MjModel, qpos0: np.ndarray) -> None:
         self.body = int(model.site_bodyid[self.site])
         self._dt = float(model.opt.timestep)
         self._k0 = round(self.start_s / self._dt)
         self._k1 = round(self.end_s / self._dt)
+        if self.spec.profile != "constant":
+            self._scale = profile_scales(self.spec, self._k1 - self._k0, self._dt)
+            self._forces = self._scale[:, None] * self.force_n[None, :]
+            self._forces.setflags(write=False)
 
     def geom_id(self, robot_geom_id: int) -> int:
         return int(robot_geom_id)
@@ -63,7 +69,10 @@ class ConstantForcePush:
         return self._k0 <= round(t_s / self._dt) < self._k1
 
     def force_world_n(self, t_s: float) -> np.ndarray:
-        return self.force_n if self.active(t_s) else _ZERO3
+        if self._forces is None:
+            return self.force_n if self.active(t_s) else _ZERO3
+        k = round(t_s / self._dt)
+        return self._forces[k - self._k0] if self._k0 <= k < self._k1 else _ZERO3
 
     def point_world_m(self, data: mujoco.MjData) -> np.ndarray:
         return data.site_xpos[self.site]
@@ -75,7 +84,7 @@ class ConstantForcePush:
                 self._applied = False
             return
         self._applied = True
-        f = self.force_n
+        f = self.force_n if self._forces is None else self._forces[round(data.time / self._dt) - self._k0]
         arm = data.site_xpos[self.site] - data.xipos[self.body]
         data.xfrc_applied[self.body, :3] = f
         data.xfrc_applied[self.body, 3:] = np.cross(arm, f)
@@ -85,7 +94,44 @@ class ConstantForcePush:
 
     def summary(self) -> dict[str, Any]:
         f = float(np.linalg.norm(self.force_n))
-        return {"impulse_ns": f * self.spec.duration_s, "push_force_n": f}
+        if self._scale is None:
+            return {"impulse_ns": f * self.spec.duration_s, "push_force_n": f}
+        # a shaped push: the impulse its steps apply (= the constant push's), its peak force
+        return {"impulse_ns": f * float(self._scale.sum()) * self._dt,
+                "push_force_n": f * float(np.abs(self._scale).max()), "push_profile": self.spec.profile}
+
+
+def profile_shape(spec: PushSpec, t_s: np.ndarray) -> np.ndarray:
+    """The unscaled force shape of ``spec.profile`` at times ``t_s`` from the push's start
+    (``half_sine``: sin(π t/T); ``triangle``: 1 − |2t/T − 1|; ``samples``: linear between
+    the samples, 0 outside them)."""
+    T = spec.duration_s
+    if spec.profile == "half_sine":
+        return np.sin(np.pi * t_s / T)
+    if spec.profile == "triangle":
+        return 1.0 - np.abs(2.0 * t_s / T - 1.0)
+    if spec.profile == "samples":
+        ts = np.array([p[0] for p in spec.profile_samples])
+        fs = np.array([p[1] for p in spec.profile_samples])
+        return np.interp(t_s, ts, fs, left=0.0, right=0.0)
+    return np.ones_like(t_s)
+
+
+def profile_scales(spec: PushSpec, steps: int, dt_s: float) -> np.ndarray:
+    """Per pushed physics step, the force as a multiple of the constant push's F = J/T:
+    the shape's mean over each step (5-point Gauss-Legendre), scaled so that the steps'
+    sum times dt is exactly the constant push's impulse (F · steps · dt): equal impulse
+    whatever the shape."""
+    if steps <= 0:
+        return np.zeros(0)
+    nodes, weights = np.polynomial.legendre.leggauss(5)
+    k = np.arange(steps)[:, None]
+    t = (k + 0.5 * (nodes[None, :] + 1.0)) * dt_s
+    mean = (profile_shape(spec, t) * weights[None, :]).sum(axis=1) * 0.5
+    total = float(mean.sum())
+    if not total > 0.0:
+        raise ValueError(f"push profile {spec.profile!r} has no positive impulse on {steps} steps of {dt_s:g} s")
+    return mean * (steps / total)
 
 
 class BallPerturbation:
