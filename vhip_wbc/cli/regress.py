@@ -121,6 +121,8 @@ def run(args: argparse.Namespace) -> int:
     if args.update:
         check_output_file(args.baseline, option="--update")
     tol = parse_tolerance(args.tolerance, base.spec.bracket.resolution)
+    if base.montecarlo is not None and args.tolerance is None:
+        tol = None  # each median's band tolerance (vhip_wbc.search.baseline.band_tolerance)
     scenario = base.scenario_path
     if not scenario.is_file():
         raise SearchInputError(f"the baseline's scenario {base.spec.scenario!r} does not exist",
@@ -165,14 +167,26 @@ def run(args: argparse.Namespace) -> int:
         scenario_loader=base.scenario_loader,
         scenario_label=base.spec.scenario,
     )
-    prep = prepare(req)  # every input checked before anything is created or run
+    mc = preps = None
+    if base.montecarlo is not None:
+        from vhip_wbc.search.montecarlo import MonteCarloRequest, prepare_montecarlo
+
+        mc = MonteCarloRequest(search=req, samples=int(base.montecarlo["samples"]),
+                               seed=int(base.montecarlo["seed"]))
+        preps = prepare_montecarlo(mc)
+        prep = preps[0]
+    else:
+        prep = prepare(req)  # every input checked before anything is created or run
     try:
         with sigterm_as_interrupt():
             if out is None:
                 tmp, tmp_lock = _temp_search_dir()
-                prep = dataclasses.replace(
-                    prep, request=dataclasses.replace(req, out_dir=tmp / "search"))
-            report, doc = execute(prep, progress=not args.quiet)
+                req = dataclasses.replace(req, out_dir=tmp / "search")
+                prep = dataclasses.replace(prep, request=req)
+            if mc is not None:
+                report, doc = _run_montecarlo(mc, req, not args.quiet)
+            else:
+                report, doc = execute(prep, progress=not args.quiet)
     except KeyboardInterrupt as exc:
         return report_interrupt("regress", exc, "the baseline is unchanged")
     finally:
@@ -184,6 +198,13 @@ def run(args: argparse.Namespace) -> int:
 
     if args.update:
         new = baseline_document(prep.spec, robot, base.scenario_loader, records)
+        if mc is not None:
+            new["scenario_digest"] = digest
+            new["overrides"] = list(base.spec.overrides)
+            new["montecarlo"] = {"samples": mc.samples, "seed": mc.seed}
+            for o, r in zip(new["results"], records, strict=True):
+                for key in ("samples", "p10_normalized_impulse", "p90_normalized_impulse"):
+                    o[key] = r[key]
         write_atomic(args.baseline, json.dumps(new, indent=2) + "\n")
         if base.results:
             sys.stdout.write(comparison_table(compare(base, records, tol)))
@@ -198,7 +219,7 @@ def run(args: argparse.Namespace) -> int:
     improved = [r for r in rows if r.verdict == "improved"]
     sys.stdout.write(
         f"{len(regressed)} regressed, {len(improved)} improved, "
-        f"{len(rows) - len(regressed) - len(improved)} same (tolerance {tol.describe()}); "
+        f"{len(rows) - len(regressed) - len(improved)} same (tolerance {_describe(tol)}); "
         f"{report.trials_run} trials, {report.wall_s:.1f} s\n")
     if improved:
         sys.stdout.write("improvements: run with --update to raise the baseline\n")
@@ -207,6 +228,25 @@ def run(args: argparse.Namespace) -> int:
             f"{r.direction_deg:g} deg {r.controller} {r.baseline or 0:.4f} -> {r.now or 0:.4f}"
             for r in regressed)
         raise RegressionFailure(
-            f"{len(regressed)} recoverable impulse(s) fell by more than {tol.describe()}: "
+            f"{len(regressed)} recoverable impulse(s) fell by more than {_describe(tol)}: "
             f"{worst}\n{table}")
     return 0
+
+
+def _describe(tol) -> str:  # type: ignore[no-untyped-def]
+    return "2 standard errors of each median, from its 10-90 % band" if tol is None else tol.describe()
+
+
+class _McReport:
+    def __init__(self, doc: dict):
+        self.trials_run = doc["stats"]["trials_run"]
+        self.wall_s = doc["stats"]["wall_s"]
+
+
+def _run_montecarlo(mc, req: SearchRequest, progress: bool):  # type: ignore[no-untyped-def]
+    """A Monte Carlo baseline's draws, re-run into ``req.out_dir``."""
+    from vhip_wbc.search.montecarlo import execute_montecarlo, prepare_montecarlo
+
+    mc = dataclasses.replace(mc, search=req)
+    _, doc = execute_montecarlo(mc, prepare_montecarlo(mc), progress=progress)
+    return _McReport(doc), doc

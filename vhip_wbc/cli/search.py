@@ -59,6 +59,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="print one JSON object (its 'results' list has direction_deg, "
                         "controller, max_normalized_impulse, max_impulse_ns, trials, ...) "
                         "instead of the tables")
+    p.add_argument("--samples", type=int, default=None, metavar="N",
+                   help="Monte Carlo: run the search over N independent draws of the scenario's "
+                        "hardware: layer (hardware.seed per draw from --seed) and report per "
+                        "direction the median and 10-90 %% band of the maximum recoverable "
+                        "impulse and the recovery probability vs impulse (fragility.csv/.png); "
+                        "draws in OUT/samples/sKKK/ (see vhip_wbc.search.montecarlo)")
+    p.add_argument("--seed", type=int, default=0, metavar="S",
+                   help="Monte Carlo seed: identical S and N give identical results "
+                        "(default %(default)s)")
     p.add_argument("--save-baseline", type=Path, default=None, metavar="FILE.json",
                    help="also write a regression baseline of this search for "
                         "`vhip-wbc regress` (scenario path stored relative to the repo)")
@@ -176,6 +185,8 @@ def run(args: argparse.Namespace) -> int:
         if not args.save_baseline.parent.is_dir():
             raise SearchInputError("its folder does not exist", source=str(args.save_baseline))
         check_output_file(args.save_baseline, option="--save-baseline")
+    if args.samples is not None:
+        return run_montecarlo(args, req)
     prep = prepare(req)
     try:
         with sigterm_as_interrupt():
@@ -198,3 +209,53 @@ def run(args: argparse.Namespace) -> int:
             f"\n{report.trials_run} trials run, {report.trials_reused} reused, "
             f"{report.wall_s:.1f} s; outputs in {req.out_dir}/\n")
     return 0
+
+
+def run_montecarlo(args: argparse.Namespace, req: SearchRequest) -> int:
+    """``--samples N``: the search over N draws of the hardware layer."""
+    from vhip_wbc.interrupt import report_interrupt, sigterm_as_interrupt
+    from vhip_wbc.search.montecarlo import (
+        MonteCarloRequest,
+        execute_montecarlo,
+        prepare_montecarlo,
+        table,
+    )
+
+    mc = MonteCarloRequest(search=req, samples=args.samples, seed=args.seed)
+    preps = prepare_montecarlo(mc)
+    try:
+        with sigterm_as_interrupt():
+            _, doc = execute_montecarlo(mc, preps, progress=not args.quiet)
+    except KeyboardInterrupt as exc:
+        return report_interrupt(
+            "search", exc, f"finished trials are in {req.out_dir / 'samples'}; continue with --resume")
+    if args.save_baseline is not None:
+        save_montecarlo_baseline(args.save_baseline, preps[0], mc, doc["results"])
+    if args.json:
+        sys.stdout.write(json.dumps({"out": str(req.out_dir), **doc}, indent=2) + "\n")
+    else:
+        st = doc["stats"]
+        sys.stdout.write(table(doc) + f"\n{mc.samples} draws: {st['trials_run']} trials run, "
+                         f"{st['trials_reused']} reused, {st['wall_s']:.1f} s; outputs in {req.out_dir}/\n")
+    return 0
+
+
+def save_montecarlo_baseline(path: Path, prep, mc, records: list[dict]) -> None:  # type: ignore[no-untyped-def]
+    import dataclasses
+
+    from vhip_wbc.search.baseline import baseline_document, repo_relative
+    from vhip_wbc.search.runner import write_atomic
+    from vhip_wbc.search.spec import robot_name, scenario_digest
+
+    spec = dataclasses.replace(prep.spec, scenario=repo_relative(prep.request.scenario_path),
+                               overrides=tuple(mc.search.overrides),
+                               scenario_digest=scenario_digest(mc.search.scenario_path,
+                                                               tuple(mc.search.overrides)))
+    doc = baseline_document(spec, robot_name(prep.base_mapping), prep.request.scenario_loader,
+                            records)
+    doc["montecarlo"] = {"samples": mc.samples, "seed": mc.seed}
+    for out, r in zip(doc["results"], records, strict=True):
+        for key in ("samples", "p10_normalized_impulse", "p90_normalized_impulse"):
+            out[key] = r[key]
+    write_atomic(path, json.dumps(doc, indent=2) + "\n")
+    sys.stderr.write(f"baseline written to {path}\n")

@@ -53,3 +53,69 @@ def plot_polar(records: list[dict], path: Path, *, title: str = "") -> Path:
     finally:
         plt.close(fig)
     return path
+
+
+def plot_polar_bands(records: list[dict], path: Path, *, title: str = "") -> Path:
+    """Monte Carlo polar: per controller the median (line) and the 10-90 % band (shaded)
+    of the maximum recoverable normalized impulse (records of
+    :mod:`vhip_wbc.search.montecarlo`)."""
+    fig = plt.figure(figsize=(5.5, 5.5))
+    ax = fig.add_subplot(projection="polar")
+    ax.set_theta_zero_location("N")
+    ax.set_theta_direction(-1)
+    for c in dict.fromkeys(r["controller"] for r in records):
+        rows = sorted((r["direction_deg"], r["median_normalized_impulse"], r["p10_normalized_impulse"],
+                       r["p90_normalized_impulse"]) for r in records if r["controller"] == c)
+        if not rows:
+            continue
+        th = [math.radians(d) for d, *_ in rows]
+        med, lo, hi = ([x[k] for x in rows] for k in (1, 2, 3))
+        if len(rows) > 2:
+            th.append(th[0] + 2 * math.pi)
+            med.append(med[0])
+            lo.append(lo[0])
+            hi.append(hi[0])
+        style = STYLE.get(c, {"color": None, "label": c})
+        line = ax.plot(th, med, "-o", color=style["color"], label=f"{style['label']} (median)",
+                       markersize=3, linewidth=1.2)[0]
+        ax.fill_between(th, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0,
+                        label=f"{style['label']} 10-90 %")
+    ax.set_rlabel_position(135)
+    ax.set_title(title or "max recoverable normalized impulse i (m/s); 0° = push from behind",
+                 fontsize=8)
+    ax.legend(loc="lower right", bbox_to_anchor=(1.15, -0.1), fontsize=7)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_fragility(curves: list[dict], path: Path) -> Path:
+    """Recovery probability vs normalized impulse, one panel per direction."""
+    dirs = sorted({c["direction_deg"] for c in curves})
+    fig, axes = plt.subplots(1, len(dirs), figsize=(3.0 * len(dirs), 2.8), squeeze=False,
+                             sharey=True)
+    for ax, d in zip(axes[0], dirs, strict=True):
+        for c in curves:
+            if c["direction_deg"] != d:
+                continue
+            style = STYLE.get(c["controller"], {"color": None, "label": c["controller"]})
+            ax.step(c["normalized_impulse"], c["recovery_probability"], where="post",
+                    color=style["color"], label=style["label"])
+        ax.set_title(f"{d:g}°", fontsize=9)
+        ax.set_xlabel("i (m/s)", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("P(recovered)", fontsize=8)
+    axes[0][-1].legend(fontsize=7)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _save(fig, path: Path) -> Path:  # type: ignore[no-untyped-def]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    from vhip_wbc.outputs import temp_path
+
+    try:
+        with temp_path(path) as tmp:
+            fig.savefig(tmp, dpi=120, format="png")
+    finally:
+        plt.close(fig)
+    return path

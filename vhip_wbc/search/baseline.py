@@ -37,6 +37,8 @@ class Baseline:
     robot: str
     scenario_loader: str
     results: tuple[dict, ...]
+    #: a Monte Carlo search's draws ({"samples": N, "seed": S}); its results are medians
+    montecarlo: dict | None = None
 
     @property
     def scenario_path(self) -> Path:
@@ -100,9 +102,15 @@ def load_baseline(path: Path) -> Baseline:
     results = data["results"]
     if not isinstance(results, list) or not all(isinstance(r, dict) for r in results):
         raise SearchInputError("expected a list of records", source=src, field="results")
+    mc = data.get("montecarlo")
+    if mc is not None and not (isinstance(mc, dict) and all(
+            isinstance(mc.get(k), int) and not isinstance(mc.get(k), bool) and mc[k] >= (1 if k == "samples" else 0)
+            for k in ("samples", "seed"))):
+        raise SearchInputError(f"expected {{samples: N >= 1, seed: S >= 0}}, got {mc!r}", source=src,
+                               field="montecarlo")
     base = Baseline(path=path, spec=spec, robot=str(data["robot"]),
                     scenario_loader=str(data.get("scenario_loader", DEFAULT_SCENARIO_LOADER)),
-                    results=tuple(results))
+                    results=tuple(results), montecarlo=mc)
     want = {(d, c) for d in spec.directions_deg for c in spec.controllers}
     have = set(base.result_map())
     if results and have != want:
@@ -209,6 +217,18 @@ def parse_tolerance(text: str | None, resolution: float) -> Tolerance:
     return Tolerance(value, rel)
 
 
+def band_tolerance(record: dict, resolution: float) -> float:
+    """Allowed fall of a Monte Carlo median (m/s): two standard errors of the median of N
+    draws, σ estimated from the 10-90 % band (σ ≈ (p90 − p10) / 2.563 for a normal
+    distribution; SE(median) ≈ 1.2533 σ / √N), and at least one resolution step."""
+    n = int(record.get("samples") or 1)
+    lo, hi = record.get("p10_normalized_impulse"), record.get("p90_normalized_impulse")
+    if lo is None or hi is None:
+        return resolution
+    sigma = (float(hi) - float(lo)) / 2.5631
+    return max(resolution, 2.0 * 1.2533 * sigma / math.sqrt(max(n, 1)))
+
+
 @dataclass(frozen=True)
 class Comparison:
     direction_deg: float
@@ -220,15 +240,18 @@ class Comparison:
     note: str
 
 
-def compare(baseline: Baseline, records: list[dict], tol: Tolerance) -> list[Comparison]:
+def compare(baseline: Baseline, records: list[dict], tol: Tolerance | None) -> list[Comparison]:
+    """Each record against the baseline's; ``tol`` None (a Monte Carlo baseline without
+    ``--tolerance``): each median's :func:`band_tolerance`."""
     old = baseline.result_map()
     out = []
+    res = baseline.spec.bracket.resolution
     for r in records:
         key = (float(r["direction_deg"]), str(r["controller"]))
         b = old[key].get("max_normalized_impulse")
         n = r.get("max_normalized_impulse")
         bv, nv = (b or 0.0), (n or 0.0)
-        allowed = tol.allowed(bv)
+        allowed = band_tolerance(old[key], res) if tol is None else tol.allowed(bv)
         if nv < bv - allowed - 1e-12:
             verdict = "regressed"
         elif nv > bv + allowed + 1e-12:

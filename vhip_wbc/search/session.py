@@ -153,10 +153,11 @@ def execute(prep: PreparedSearch, *, progress: bool = True) -> tuple[SearchRepor
     return report, doc
 
 
-def write_outputs(out: Path, doc: dict) -> None:
+def write_outputs(out: Path, doc: dict, *, plot: bool = True) -> None:
     records = doc["results"]
     write_atomic(out / "results.json", json.dumps(doc, indent=2) + "\n")
     write_atomic(out / "results.csv", results_csv(records))
     write_atomic(out / "gains.csv", gains_csv(doc["gains"]))
     write_atomic(out / "gains.md", gains_markdown(doc["gains"], doc["summary"]))
-    plot_polar(records, out / "polar.png")
+    if plot:
+        plot_polar(records, out / "polar.png")
