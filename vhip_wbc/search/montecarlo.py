@@ -40,7 +40,7 @@ import numpy as np
 
 from vhip_wbc.exceptions import SearchInputError
 from vhip_wbc.outputs import FolderLock, check_output_dir, remove_stale_temps
-from vhip_wbc.search.executors import Executor, make_executor
+from vhip_wbc.search.executors import Executor, make_executor, resolve_callable
 from vhip_wbc.search.results import SUMMARY_DIRECTIONS, THESIS_SUMMARY_PCT, results_document
 from vhip_wbc.search.runner import Progress, SearchReport, run_search, spec_path, write_atomic
 from vhip_wbc.search.session import PreparedSearch, SearchRequest, check_store, prepare, write_outputs
@@ -93,7 +93,8 @@ def prepare_montecarlo(mc: MonteCarloRequest) -> list[PreparedSearch]:
             req, overrides=(*req.overrides, f"hardware.seed={sample_seed(mc.seed, k)}"),
             out_dir=sub, resume=req.resume and sub.exists())
         preps.append(prepare(sub_req))
-        if k == 0 and not isinstance(preps[0].base_mapping.get("hardware"), dict):
+        if k == 0 and not isinstance(resolve_callable(req.scenario_loader)(
+                req.scenario_path, list(req.overrides)).get("hardware"), dict):
             raise SearchInputError(
                 "a Monte Carlo search draws the hardware layer: the scenario needs a hardware: "
                 "section (e.g. --set hardware.preset=valkyrie_sea); without one every draw is "
