@@ -19,6 +19,13 @@ Example::
       duration_s: 0.15
       start_s: 1.0
 
+A force push's shape at equal impulse: ``push.profile: half_sine`` (or ``triangle``, or
+``samples`` with ``profile_samples: [[t_s, f], ...]`` / ``profile_csv: FILE``). The
+model-to-robot gap (``hardware:``, :class:`vhip_wbc.spec.HardwareSpec`, applied by
+:mod:`vhip_wbc.sim.hardware`)::
+
+    hardware: {preset: atlas_hydraulic, seed: 3, sensing: {latency_ticks: 4}}
+
 Walking (``motion: walking``, thesis chapter 6; ``duration_s`` defaults to the plan's
 end plus 1 s)::
 

@@ -83,7 +83,10 @@ def prepare_montecarlo(mc: MonteCarloRequest) -> list[PreparedSearch]:
     req = mc.search
     check_output_dir(req.out_dir)
     mc_path = req.out_dir / MC_SPEC_FILE
-    if (mc_path.exists() or spec_path(req.out_dir).exists()) and not req.resume:
+    if spec_path(req.out_dir).exists():
+        raise SearchInputError("holds an ordinary search (search.json); a Monte Carlo search needs "
+                               "its own --out", source=str(req.out_dir))
+    if mc_path.exists() and not req.resume:
         raise SearchInputError("already holds a search; pass --resume to continue it or choose "
                                "another --out", source=str(req.out_dir))
     preps = []
