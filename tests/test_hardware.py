@@ -72,13 +72,16 @@ def test_profile_samples_must_integrate_to_a_positive_impulse(samples):
 
 def test_profile_csv(tmp_path):
     p = tmp_path / "f.csv"
-    p.write_text("t_s,force_n\n0,0\n0.05,300\n0.1,100\n0.12,0\n")
+    p.write_text("# a comment\nt_s,force_n\n0,0\n0.05,300\n0.1,100\n0.12,0\n")
     push = {k: v for k, v in BASE["push"].items() if k != "duration_s"}
     sc = scenario(push={**push, "profile": "samples", "profile_csv": str(p)})
     assert sc.push.duration_s == pytest.approx(0.12)
     assert sc.push.profile_samples[1] == (0.05, 300.0)
     with pytest.raises(ScenarioError, match="push.profile_csv"):
         scenario(push={**push, "profile": "samples", "profile_csv": str(tmp_path / "no.csv")})
+    p.write_text("t_s,force_n\n0,0\n0.05,x\n")
+    with pytest.raises(ScenarioError, match="push.profile_csv.*line 3"):
+        scenario(push={**push, "profile": "samples", "profile_csv": str(p)})
 
 
 def test_preset_values_and_own_keys_override():

@@ -342,7 +342,7 @@ def _read_profile_csv(r: FieldReader, path: Any) -> list[list[float]]:
         try:
             rows.append([float(c) for c in cells])
         except ValueError:
-            if rows or n > 1:
+            if rows:  # only a header line may precede the numbers
                 raise r.error("profile_csv", f"{path}: line {n} is not two numbers: {line!r:.60}") from None
     return rows
 
