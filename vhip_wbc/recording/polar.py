@@ -91,9 +91,14 @@ def plot_polar_bands(records: list[dict], path: Path, *, title: str = "") -> Pat
 def plot_fragility(curves: list[dict], path: Path) -> Path:
     """Recovery probability vs normalized impulse, one panel per direction."""
     dirs = sorted({c["direction_deg"] for c in curves})
-    fig, axes = plt.subplots(1, len(dirs), figsize=(3.0 * len(dirs), 2.8), squeeze=False,
+    cols = min(4, len(dirs))
+    rows = -(-len(dirs) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.0 * cols, 2.6 * rows), squeeze=False,
                              sharey=True)
-    for ax, d in zip(axes[0], dirs, strict=True):
+    flat = [ax for row in axes for ax in row]
+    for ax in flat[len(dirs):]:
+        ax.set_visible(False)
+    for ax, d in zip(flat, dirs, strict=False):
         for c in curves:
             if c["direction_deg"] != d:
                 continue
@@ -103,8 +108,9 @@ def plot_fragility(curves: list[dict], path: Path) -> Path:
         ax.set_title(f"{d:g}°", fontsize=9)
         ax.set_xlabel("i (m/s)", fontsize=8)
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel("P(recovered)", fontsize=8)
-    axes[0][-1].legend(fontsize=7)
+    for row in axes:
+        row[0].set_ylabel("P(recovered)", fontsize=8)
+    flat[len(dirs) - 1].legend(fontsize=7)
     fig.tight_layout()
     return _save(fig, path)
 
