@@ -270,11 +270,11 @@ def run_montecarlo(args: argparse.Namespace, req: SearchRequest) -> int:
 def save_montecarlo_baseline(path: Path, prep, mc, records: list[dict]) -> None:  # type: ignore[no-untyped-def]
     import dataclasses
 
-    from vhip_wbc.search.baseline import baseline_document, repo_relative
+    from vhip_wbc.search.baseline import baseline_document, relative_to_baseline
     from vhip_wbc.search.runner import write_atomic
     from vhip_wbc.search.spec import robot_name, scenario_digest
 
-    spec = dataclasses.replace(prep.spec, scenario=repo_relative(prep.request.scenario_path),
+    spec = dataclasses.replace(prep.spec, scenario=relative_to_baseline(prep.request.scenario_path, path),
                                overrides=tuple(mc.search.overrides),
                                scenario_digest=scenario_digest(mc.search.scenario_path,
                                                                tuple(mc.search.overrides)))
