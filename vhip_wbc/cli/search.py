@@ -16,7 +16,7 @@ from vhip_wbc.search.executors import (
     EXECUTORS,
     default_workers,
 )
-from vhip_wbc.search.results import gains_markdown, results_table
+from vhip_wbc.search.results import causes_markdown, gains_markdown, results_table
 from vhip_wbc.search.session import SearchRequest, execute, prepare
 
 DESCRIPTION = """\
@@ -193,7 +193,9 @@ def run(args: argparse.Namespace) -> int:
     else:
         sys.stdout.write(results_table(records))
         if doc["gains"]:
-            sys.stdout.write("\n" + gains_markdown(doc["gains"], doc["summary"]))
+            sys.stdout.write("\n" + gains_markdown(doc["gains"], doc["summary"], records))
+        else:
+            sys.stdout.write("\nCauses at the boundary:\n\n" + causes_markdown(records))
         sys.stdout.write(
             f"\n{report.trials_run} trials run, {report.trials_reused} reused, "
             f"{report.wall_s:.1f} s; outputs in {req.out_dir}/\n")

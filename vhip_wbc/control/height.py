@@ -83,6 +83,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from vhip_wbc.constants import GRAVITY_MPS2
+from vhip_wbc.control.capture_trigger import TriggerDecision
 from vhip_wbc.exceptions import ControllerFailure, ParameterError
 
 __all__ = [
@@ -218,9 +219,10 @@ class DefaultHeightLaw:
 
     def update(
         self, t_s: float, z_m: float, zd_mps: float, icp_error_m: float, cop_saturated: bool,
-        beyond_base: bool = False,
+        beyond_base: bool = False, trigger: TriggerDecision | None = None,
     ) -> HeightCommand:
-        """Desired vertical acceleration for CoM height ``z_m`` [m], velocity ``zd_mps``."""
+        """Desired vertical acceleration for CoM height ``z_m`` [m], velocity ``zd_mps``
+        (``beyond_base``, ``trigger``: unused, the same call as the bang-bang law)."""
         zdd = self._kp * (self.z0_m - z_m) - self._kd * zd_mps
         return HeightCommand(zdd, self.z0_m, HeightPhase.IDLE)
 
@@ -280,18 +282,28 @@ class BangBangHeightLaw:
 
     def update(
         self, t_s: float, z_m: float, zd_mps: float, icp_error_m: float, cop_saturated: bool,
-        beyond_base: bool = False,
+        beyond_base: bool = False, trigger: TriggerDecision | None = None,
     ) -> HeightCommand:
         """Advance the state machine with the measured state and return ``zdd_d``.
 
         t_s: sim time [s]; z_m, zd_mps: CoM height [m] and vertical velocity [m/s];
         icp_error_m: |ξ_e| = |ξ_r − ξ| [m]; cop_saturated: r_cop,d clamped on the
         support polygon's edge this tick; beyond_base: the CoM is beyond r_cop,d along
-        ξ_e (lower first, if ``z_min_m`` is set).
+        ξ_e (lower first, if ``z_min_m`` is set). trigger: None = the thesis's activation
+        (saturated CoP and |ξ_e| > ξ_e,min); else the predictive trigger's decision of this
+        tick (:mod:`vhip_wbc.control.capture_trigger`, thesis 7-1-1) decides whether, which
+        way and with which bang magnitude s z̈_c the law leaves IDLE.
         """
         phase = self.phase
         # Transitions, in sequence order (one tick may cross several phases).
-        if phase == HeightPhase.IDLE and cop_saturated and icp_error_m > self._on:
+        if trigger is None:
+            fire = cop_saturated and icp_error_m > self._on
+        else:
+            fire = trigger.fire
+            if fire and phase == HeightPhase.IDLE:
+                beyond_base = trigger.lower
+                self._set_bang_magnitude(trigger.scale * self.params.zdd_c)
+        if phase == HeightPhase.IDLE and fire:
             self.activations += 1
             if beyond_base and self._zmin is not None:
                 phase = HeightPhase.LOWER
@@ -352,6 +364,14 @@ class BangBangHeightLaw:
             target = prev - step
         self._zdd_prev = target
         return HeightCommand(target, z_ref, phase)
+
+    def _set_bang_magnitude(self, zdd_c: float) -> None:
+        """z̈_c of the next bangs and the quantities derived from it (predictive trigger)."""
+        p = self.params
+        self._zddc = float(zdd_c)
+        self._inv_2_alpha_zddc = 1.0 / (2.0 * p.alpha * zdd_c)
+        self._inv_alpha_zddc = 1.0 / (p.alpha * zdd_c)
+        self._ramp_s = 2.0 * zdd_c / p.jerk_max
 
     def _lowering_transition(self, phase: HeightPhase, t_s: float, z_m: float, zd_mps: float,
                              icp_error_m: float, cop_saturated: bool,

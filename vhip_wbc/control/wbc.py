@@ -81,6 +81,16 @@ class WbcParams:
     qdd_max: float = 200.0  # rad/s², joint acceleration bound (Eq. 2-17)
     max_iter: int = 300
     eps_abs: float = 1e-6
+    #: optional task (off by default, the thesis's QP): three rows asking for a centroidal
+    #: angular momentum rate k̇_d, written on ρ (Q_ang ρ = A_ang q̈ + Ȧ_ang q̇, Eq. 2-16);
+    #: weights and k̇_d set per tick by set_angular_momentum_task
+    angular_momentum_task: bool = False
+    #: optional (0 = off): joint-position limits as q̈ bounds over this horizon [s],
+    #: q_lo ≤ q + q̇ T + ½ q̈ T² ≤ q_hi
+    joint_limit_horizon_s: float = 0.0
+    #: optional (off = the thesis's QP): actuator torque limits as inequality rows on
+    #: τ = M q̈ + h − Σ J_footᵀ W_foot(ρ) + damping (Eq. 2-19), so the clamp never acts
+    torque_limits: bool = False
 
 
 @dataclass
@@ -178,6 +188,12 @@ class WholeBodyController:
         self.r_spine = slice(21, 21 + ns)
         self.r_post = slice(21 + ns, 21 + ns + npo)
         n_rows = 21 + ns + npo
+        # optional angular-momentum-rate rows (after all thesis rows, weight 0 until set)
+        self.r_ang: slice | None = None
+        if p.angular_momentum_task:
+            self.r_ang = slice(n_rows, n_rows + 3)
+            n_rows += 3
+        self.kdot_desired_nm = np.zeros(3)
         self.J = np.zeros((n_rows, n))
         self.b = np.zeros(n_rows)
         w = np.zeros(n_rows)
@@ -190,10 +206,11 @@ class WholeBodyController:
         w[self.r_spine] = p.spine_weight
         w[self.r_post] = p.posture_weight
         self.w = w
+        self.w_nominal = w.copy()
         # one row per joint: J[row_k, v_k] = 1 (a slice with an index array would fill
         # the whole block, i.e. every row would ask for the sum of the accelerations)
         self.J[np.arange(21, 21 + ns), self.spine_v] = 1.0
-        self.J[np.arange(21 + ns, n_rows), self.posture_v] = 1.0
+        self.J[np.arange(21 + ns, 21 + ns + npo), self.posture_v] = 1.0
         # regularization: diagonal Hessian terms and the jerk / ρ-rate linear terms
         reg = np.empty(n)
         self.jerk_w = p.jerk_weight / dt_s**2
@@ -215,7 +232,16 @@ class WholeBodyController:
         self.qdd_prev = np.zeros(nv)
         self.rho_prev = np.zeros(self.n_rho)
         self.rho_prev[:] = self.mass * GRAVITY_MPS2 / (self.n_rho * self.basis[0, 2])
-        self.qp = proxsuite.proxqp.dense.QP(n, 6, 0, True)
+        # optional torque-limit rows: C x ∈ [l_in, u_in] (one per actuated joint)
+        self.n_in = robot.n_joints if p.torque_limits else 0
+        if self.n_in:
+            self.C_in = np.zeros((self.n_in, n))
+            self.l_in = np.zeros(self.n_in)
+            self.u_in = np.zeros(self.n_in)
+            # foot wrench per unit ρ: column (point j, edge k) = [β_k; (p_j − foot) × β_k]
+            self._G = np.zeros((2, 6, self.n_rho))
+            self._data_aux = self.model.createData()
+        self.qp = proxsuite.proxqp.dense.QP(n, 6, self.n_in, True)
         self.qp.settings.eps_abs = p.eps_abs
         self.qp.settings.eps_rel = 0.0
         self.qp.settings.max_iter = p.max_iter
@@ -235,6 +261,8 @@ class WholeBodyController:
         self.pelvis_rot_ref = np.eye(3)
         self.chest_rot_ref = np.eye(3)
         self.foot_rot_ref = [np.eye(3), np.eye(3)]
+        self.q_lower = np.asarray(self.model.lowerPositionLimit[7:], float)
+        self.q_upper = np.asarray(self.model.upperPositionLimit[7:], float)
         self.damping = np.asarray(robot.joint_damping, float)
         self.tau_limit = np.asarray(robot.torque_limit_nm, float)
         self.kin: Kinematics | None = None
@@ -275,6 +303,52 @@ class WholeBodyController:
         self.swing_acc[foot] = acc_mps2
         if rot_desired is not None:
             self.foot_rot_ref[foot] = np.asarray(rot_desired, float).copy()
+
+    # ------------------------------------------------------- optional task (not thesis)
+    def set_angular_momentum_task(self, kdot_desired_nm: np.ndarray, weight: np.ndarray,
+                                  scale_chest: float = 1.0, scale_spine: float = 1.0,
+                                  scale_posture: float = 1.0, scale_pelvis: float = 1.0) -> None:
+        """Ask for the centroidal angular momentum rate ``kdot_desired_nm`` (world, about the
+        CoM, N m) with per-axis ``weight``, and scale the Table A-1 weights of the chest and
+        pelvis orientation, spine and posture (arms) tasks for this tick (1 = Table A-1).
+
+        Only with ``WbcParams.angular_momentum_task``; the thesis's QP has no such row.
+        """
+        if self.r_ang is None:
+            raise ValueError("the angular momentum task is off (WbcParams.angular_momentum_task)")
+        self.kdot_desired_nm[:] = kdot_desired_nm
+        w, w0 = self.w, self.w_nominal
+        w[self.r_ang] = weight
+        w[self.r_chest] = w0[self.r_chest] * scale_chest
+        w[self.r_pel] = w0[self.r_pel] * scale_pelvis
+        w[self.r_spine] = w0[self.r_spine] * scale_spine
+        w[self.r_post] = w0[self.r_post] * scale_posture
+
+    def _torque_rows(self, q: np.ndarray, v: np.ndarray, kin: Kinematics,
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Optional (not thesis): actuated rows of Eq. (2-19) as C x with bounds ±τ_max."""
+        model, nv = self.model, self.nv
+        aux = self._data_aux  # CRBA / RNEA on their own data: self.data keeps this tick's J
+        M = pin.crba(model, aux, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        h = pin.nonLinearEffects(model, aux, q, v)
+        G = self._G
+        G[:] = 0.0
+        r = kin.contact_points_m - kin.foot_pos_m[self.point_foot]  # (P, 3)
+        for j in range(self.n_points):
+            i = self.point_foot[j]
+            cols = slice(N_BASIS * j, N_BASIS * j + N_BASIS)
+            G[i, :3, cols] = self.basis.T
+            G[i, 3:, cols] = np.cross(r[j], self.basis).T
+        Jl, Jr = self._J_left, self._J_right
+        C = self.C_in
+        C[:, :nv] = M[6:]
+        C[:, nv:] = -(Jl[:, 6:].T @ G[0] + Jr[:, 6:].T @ G[1])
+        offset = h[6:] + self.damping * v[6:]
+        lim = self.tau_limit * (1.0 - 1e-4)  # inside the clamp by more than the QP's tolerance
+        self.l_in[:] = -lim - offset
+        self.u_in[:] = lim - offset
+        return C, self.l_in, self.u_in
 
     # ------------------------------------------------------------------ kinematics
     def update_kinematics(self, q: np.ndarray, v: np.ndarray) -> Kinematics:
@@ -374,6 +448,19 @@ class WholeBodyController:
         sv, pv = self.spine_v, self.posture_v
         b[self.r_spine] = p.spine_kp * (self.q_nominal[sv - 6] - qj[sv - 6]) - p.spine_kd * vj[sv - 6]
         b[self.r_post] = p.posture_kp * (self.q_nominal[pv - 6] - qj[pv - 6]) - p.posture_kd * vj[pv - 6]
+        # --- optional (not thesis): angular momentum rate rows, Q_ang ρ = k̇_d
+        if self.r_ang is not None:
+            J[self.r_ang, nv:] = Q[3:6]
+            b[self.r_ang] = self.kdot_desired_nm
+        # --- optional (not thesis): joint limits as acceleration bounds
+        if p.joint_limit_horizon_s > 0.0:
+            th = p.joint_limit_horizon_s
+            free = qj + vj * th
+            hi = np.clip(2.0 * (self.q_upper - free) / th**2, -p.qdd_max, p.qdd_max)
+            lo = np.clip(2.0 * (self.q_lower - free) / th**2, -p.qdd_max, p.qdd_max)
+            lo = np.minimum(lo, hi)
+            self.l_box[6:nv] = lo
+            self.u_box[6:nv] = hi
         # --- assemble H, g
         Jw = J * self.w[:, None]
         H = Jw.T @ J + self.reg_diag
@@ -384,13 +471,16 @@ class WholeBodyController:
         for i, sl in enumerate(self.rho_slices):
             self.u_box[sl] = 1e10 if self.contact_active[i] else 0.0
             self.l_box[sl] = p.rho_min if self.contact_active[i] else 0.0
+        C = lc = uc = None
+        if self.n_in:
+            C, lc, uc = self._torque_rows(q, v, kin)
         t1 = time.perf_counter()
         qp = self.qp
         if not self._initialized:
-            qp.init(H, g, self.A_eq, self.b_eq, None, None, None, self.l_box, self.u_box)
+            qp.init(H, g, self.A_eq, self.b_eq, C, lc, uc, self.l_box, self.u_box)
             self._initialized = True
         else:
-            qp.update(H, g, self.A_eq, self.b_eq, None, None, None, self.l_box, self.u_box)
+            qp.update(H, g, self.A_eq, self.b_eq, C, lc, uc, self.l_box, self.u_box)
         qp.solve()
         t2 = time.perf_counter()
         res = qp.results

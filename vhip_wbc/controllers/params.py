@@ -33,7 +33,10 @@ class ThesisParams:
     Eq. (2-18)/(5-5) [1/s², 1/s] (50, 14). z_max_m, zdd_c [m/s²], jerk_max [m/s³], alpha,
     icp_error_min_m (ξ_e,min), icp_error_off_m, z_min_m: the vertical-motion law's
     parameters (section 5-1; walking: 6-2). lower_first: standing, lower first when the
-    CoM is beyond the base. profile: emit per-phase wall times as ``profile/*`` signals
+    CoM is beyond the base. trigger: ``threshold`` (the thesis's activation, section 5-1)
+    or ``predictive`` (thesis 7-1-1: fire only when the force-constrained capture theory
+    of chapter 3 says height variation captures, :mod:`vhip_wbc.control.capture_trigger`).
+    profile: emit per-phase wall times as ``profile/*`` signals
     (the benchmark's breakdown). ``walking`` is filled by the harness for
     ``motion: walking``.
     """
@@ -49,6 +52,7 @@ class ThesisParams:
     icp_error_off_m: float | None = field(default=None, metadata=_POS)
     z_min_m: float | None = field(default=None, metadata=_POS)
     lower_first: bool = True
+    trigger: str = field(default="threshold", metadata={"choices": ("threshold", "predictive")})
     profile: bool = False
     walking: WalkingSpec | None = field(default=None, metadata={"injected": True})
 

@@ -30,9 +30,10 @@ from vhip_wbc.control.height import (
     HeightPhase,
     horizontal_momentum_rate,
 )
+from vhip_wbc.control.capture_trigger import NO_FIRE, PredictiveTrigger, TriggerDecision
 from vhip_wbc.control.icp import icp, icp_control
 from vhip_wbc.control.support_polygon import SupportPolygon
-from vhip_wbc.control.wbc import WbcParams, WbcSolution, WholeBodyController
+from vhip_wbc.control.wbc import Kinematics, WbcParams, WbcSolution, WholeBodyController
 from vhip_wbc.controllers.params import ThesisParams, vertical_motion_params
 from vhip_wbc.exceptions import ControllerFailure
 from vhip_wbc.robot.model import RobotModel
@@ -79,15 +80,29 @@ class StandingController:
         self.wbc = WholeBodyController(
             robot, wbc_params or WbcParams(friction_mu=robot.description.friction_mu), dt_s)
         self.z0_m = robot.description.z0_m
+        self.trigger: PredictiveTrigger | None = None
         self.height_law = self._height_law(self.z0_m)
         self.ref_xy = np.zeros(2)
         self.solution: WbcSolution | None = None
 
     def _height_law(self, z0_m: float) -> DefaultHeightLaw | BangBangHeightLaw:
         if self.vertical_motion:
-            return BangBangHeightLaw(
-                vertical_motion_params(self.robot, self.params, self.source, z0_m), self.dt_s)
+            vm = vertical_motion_params(self.robot, self.params, self.source, z0_m)
+            if self.params.trigger == "predictive":
+                self.trigger = PredictiveTrigger(vm.z0_m, vm.z_max_m, vm.zdd_c, vm.z_min_m)
+            return BangBangHeightLaw(vm, self.dt_s)
         return DefaultHeightLaw(z0_m, self.params.gains)
+
+    def _trigger_decision(self, kin: Kinematics, polygon: SupportPolygon, err: np.ndarray,
+                          n: float, reach_extra_m: float = 0.0) -> TriggerDecision | None:
+        """The predictive trigger's decision of this tick (None: the thesis's threshold)."""
+        if self.trigger is None:
+            return None
+        law = self.height_law
+        if n <= 0.0 or not isinstance(law, BangBangHeightLaw) or law.phase != HeightPhase.IDLE:
+            return NO_FIRE
+        return self.trigger.decide(kin.com_m[:2], kin.com_vel_mps[:2], err / n,
+                                   polygon.vertices_xy, reach_extra_m)
 
     def reset(self, t_s: float, state: RobotState) -> None:
         """References from the nominal posture the scenario asks for (``state.nominal_q``)."""
@@ -114,8 +129,10 @@ class StandingController:
         n = float(np.hypot(err[0], err[1]))
         # δ = (r_cop,d − c)·ξ_e/|ξ_e| < 0: the CoM is beyond the base (lower first)
         beyond = n > 0.0 and float((cmd.cop_desired_xy_m - c[:2]) @ err) < 0.0
+        decision = self._trigger_decision(kin, polygon, err, n)
         height = self.height_law.update(
-            t_s, float(c[2]), float(cd[2]), cmd.icp_error_m, cmd.cop_saturated, beyond)
+            t_s, float(c[2]), float(cd[2]), cmd.icp_error_m, cmd.cop_saturated, beyond,
+            trigger=decision)
         ldot = np.empty(3)
         ldot[2] = self.mass * height.zdd_d
         ldot[:2] = horizontal_momentum_rate(
@@ -136,6 +153,8 @@ class StandingController:
             "height/z_ref": height.z_ref_m,
             "busy": int(height.phase != HeightPhase.IDLE),
         })
+        if decision is not None:
+            signals["trigger/margin"] = float(min(decision.margin_m, 1.0))
         if profile:
             signals["profile/pinocchio"] = t1 - t0
             signals["profile/icp_height"] = t2 - t1

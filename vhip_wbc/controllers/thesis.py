@@ -12,12 +12,17 @@ from __future__ import annotations
 from vhip_wbc.controllers.params import ThesisParams
 from vhip_wbc.controllers.standing import StandingController
 from vhip_wbc.controllers.walking import WalkingController
+from vhip_wbc.exceptions import ParameterError
 from vhip_wbc.robot.model import RobotModel
 
 
 def _build(robot: RobotModel, params: ThesisParams, dt_s: float, vertical_motion: bool,
            ) -> StandingController | WalkingController:
     if params.walking is not None:
+        if params.trigger != "threshold":
+            raise ParameterError("the predictive trigger is for motion: standing (the walking "
+                                 "law of section 6-2 has its own activation)",
+                                 field="controller.trigger")
         return WalkingController(robot, params, params.walking, dt_s, vertical_motion=vertical_motion)
     return StandingController(robot, params, dt_s, vertical_motion=vertical_motion)
 

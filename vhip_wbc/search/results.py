@@ -23,7 +23,8 @@ SUMMARY_DIRECTIONS = {"rear": (0.0,), "side": (90.0, 270.0), "front": (180.0,)}
 CSV_FIELDS = ("direction_deg", "controller", "status", "max_normalized_impulse",
               "max_impulse_ns", "min_failed_normalized_impulse", "resolution", "trials",
               "non_monotone", "inversions", "max_com_height_m", "boundary_recovered_mcap",
-              "boundary_failed_mcap", "boundary_energy_j", "boundary_failed_energy_j")
+              "boundary_failed_mcap", "boundary_energy_j", "boundary_failed_energy_j",
+              "boundary_failed_cause", "boundary_failed_reason")
 
 
 def result_records(report: SearchReport) -> list[dict]:
@@ -92,6 +93,7 @@ def results_csv(records: list[dict]) -> str:
             _fmt(r["max_com_height_m"], ".4f"),
             r["boundary_mcap"].get("recovered") or "", r["boundary_mcap"].get("failed") or "",
             _fmt(r.get("boundary_energy_j"), ".2f"), _fmt(r.get("boundary_failed_energy_j"), ".2f"),
+            r.get("boundary_failed_cause") or "", r.get("boundary_failed_reason") or "",
         ])
     return buf.getvalue()
 
@@ -107,7 +109,34 @@ def gains_csv(gain_rows: list[dict]) -> str:
     return buf.getvalue()
 
 
-def gains_markdown(gain_rows: list[dict], summ: dict) -> str:
+def causes_markdown(records: list[dict]) -> str:
+    """Per (direction, controller): the first failed impulse at the boundary, its first
+    cause (TrialResult.cause: the first fall event) and the criterion that ended it."""
+    lines = ["| direction (deg) | controller | max recovered i (m/s) | first failed i (m/s) | "
+             "first cause | ended by |", "|---:|---|---:|---:|---|---|"]
+    for r in records:
+        ev = r.get("boundary_failed_events") or {}
+        cause = r.get("boundary_failed_cause")
+        at = ev.get(cause) if cause else None
+        cause_txt = "" if cause is None else cause + ("" if at is None else f" at {at:.3f} s")
+        lines.append(f"| {r['direction_deg']:g} | {r['controller']} | "
+                     f"{_fmt(r['max_normalized_impulse'])} | "
+                     f"{_fmt(r['min_failed_normalized_impulse'])} | {cause_txt} | "
+                     f"{r.get('boundary_failed_reason') or ''} |")
+    return "\n".join(lines) + "\n"
+
+
+def gains_markdown(gain_rows: list[dict], summ: dict, records: list[dict] | None = None) -> str:
+    """The gains table and summary; with ``records``, the causes at the boundary of every
+    controller below them (:func:`causes_markdown`)."""
+    text = _gains_markdown(gain_rows, summ)
+    if records:
+        text += "\nCauses at the boundary (the smallest failed push of each pair):\n\n"
+        text += causes_markdown(records)
+    return text
+
+
+def _gains_markdown(gain_rows: list[dict], summ: dict) -> str:
     lines = ["| direction (deg) | default i (m/s) | vertical motion i (m/s) | change (%) |",
              "|---:|---:|---:|---:|"]
     for g in gain_rows:

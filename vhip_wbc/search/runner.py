@@ -67,6 +67,11 @@ class PairResult:
     boundary: dict
     boundary_energy_j: float | None = None  # energy_j of the largest recovered trial (J)
     boundary_failed_energy_j: float | None = None  # energy_j of the smallest failed trial
+    #: the smallest failed trial's first cause (TrialResult.cause), the criterion that
+    #: ended it (reason) and its event times (TrialResult.events)
+    boundary_failed_cause: str | None = None
+    boundary_failed_reason: str | None = None
+    boundary_failed_events: dict | None = None
 
     def to_dict(self, resolution: float) -> dict:
         o = self.outcome
@@ -88,6 +93,9 @@ class PairResult:
             "boundary_mcap": self.boundary,
             "boundary_energy_j": self.boundary_energy_j,
             "boundary_failed_energy_j": self.boundary_failed_energy_j,
+            "boundary_failed_cause": self.boundary_failed_cause,
+            "boundary_failed_reason": self.boundary_failed_reason,
+            "boundary_failed_events": self.boundary_failed_events,
         }
 
 
@@ -344,6 +352,10 @@ def _pair_result(state: _PairState, boundary: dict) -> PairResult:
         e = None if rec is None else rec.result.get("energy_j")
         return None if e is None else float(e)
 
+    failed = (None if o.min_failed_normalized_impulse is None
+              else state.records.get(o.min_failed_normalized_impulse))
+    fres = {} if failed is None else failed.result
+
     return PairResult(
         direction_deg=state.pair[0], controller=state.pair[1], outcome=o,
         max_impulse_ns=max_ns, robot=robot,
@@ -351,6 +363,9 @@ def _pair_result(state: _PairState, boundary: dict) -> PairResult:
         max_com_height_m=com, boundary=boundary,
         boundary_energy_j=energy(best),
         boundary_failed_energy_j=energy(o.min_failed_normalized_impulse),
+        boundary_failed_cause=fres.get("cause"),
+        boundary_failed_reason=fres.get("reason"),
+        boundary_failed_events=fres.get("events"),
     )
 
 

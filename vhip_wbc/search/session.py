@@ -158,5 +158,5 @@ def write_outputs(out: Path, doc: dict) -> None:
     write_atomic(out / "results.json", json.dumps(doc, indent=2) + "\n")
     write_atomic(out / "results.csv", results_csv(records))
     write_atomic(out / "gains.csv", gains_csv(doc["gains"]))
-    write_atomic(out / "gains.md", gains_markdown(doc["gains"], doc["summary"]))
+    write_atomic(out / "gains.md", gains_markdown(doc["gains"], doc["summary"], doc["results"]))
     plot_polar(records, out / "polar.png")

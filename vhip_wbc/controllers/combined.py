@@ -1,0 +1,177 @@
+"""``combined``: the thesis's controller plus what its chapter 7 recommends, each piece switchable.
+
+Per control tick (standing), on top of :mod:`vhip_wbc.controllers.standing`::
+
+    r_cmp,d = r_cop,r + k_ξ (ξ − ξ_r), kept within cmp_outside_m of the polygon    Eq. (2-12), Fig. 6-7
+    r_cop,d = r_cmp,d clamped into the support polygon                          (section 6-2-1)
+    f_z = m g + m z̈_d ;  l̇_d,xy = (c_xy − r_cmp,d)/z · f_z                     Eq. (5-6) with the CMP
+    k̇_d,xy = f_z (d_y, −d_x), d = r_cop,d − r_cmp,d                             (7-1-2)
+
+k̇_d is the centroidal angular momentum rate that moves the line of the ground force from
+the CoP (on the polygon's edge) to the CMP outside it, since k̇ = (r_cop − c) × f and
+(r_cmp − c) ∥ f. It is asked of the QP by the optional angular-momentum task rows of
+:class:`~vhip_wbc.control.wbc.WholeBodyController` while the CMP is outside, with the
+weights of the chest/pelvis orientation, spine and arm posture tasks scaled down by
+``relax_scale`` so that the trunk and arms produce it; outside those ticks the rows ask for
+k̇_d = −k_k k (damping the angular momentum back, weight ``angular_momentum_weight_idle``).
+Joint position limits enter as acceleration bounds (``joint_limits``), torques are clamped
+as for every controller.
+
+The height law is the thesis's bang-bang (section 5-1) with the predictive trigger
+(thesis 7-1-1, :mod:`vhip_wbc.control.capture_trigger`), whose reach includes the CMP's
+``cmp_outside_m`` when the angular momentum piece is on. Pieces: ``angular_momentum``,
+``vertical_motion``, ``trigger`` (``predictive`` | ``threshold``), ``joint_limits``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from vhip_wbc.constants import GRAVITY_MPS2
+from vhip_wbc.contract import ControllerOutput, RobotState
+from vhip_wbc.control.height import HeightPhase
+from vhip_wbc.control.icp import icp, icp_control
+from vhip_wbc.control.support_polygon import SupportPolygon
+from vhip_wbc.control.wbc import WbcParams
+from vhip_wbc.controllers.params import ThesisParams
+from vhip_wbc.controllers.standing import StandingController, check_solution, qp_signals
+from vhip_wbc.exceptions import ControllerFailure, ParameterError
+from vhip_wbc.robot.model import RobotModel
+
+_NONNEG = {"lo": 0.0}
+
+
+@dataclass(frozen=True)
+class CombinedParams(ThesisParams):
+    """``controller:`` keys of ``combined``: the thesis's keys plus its pieces' switches.
+
+    angular_momentum: CMP outside the polygon via a centroidal angular momentum rate.
+    cmp_outside_m: how far r_cmp,d may leave the polygon [m] (Fig. 6-7).
+    angular_momentum_weight: weight of the k̇_d rows while the CMP is outside [1/(N m)²].
+    angular_momentum_weight_idle: their weight otherwise (k̇_d = −k_k k).
+    angular_momentum_kd: k_k, damping of the centroidal angular momentum [1/s].
+    relax_scale: factor on the chest/pelvis/spine/arm task weights while the CMP is outside.
+    relax_pelvis: also relax the pelvis orientation task (hip strategy).
+    vertical_motion: the bang-bang height law on (else the constant-height PD).
+    trigger: ``predictive`` (default here) or ``threshold`` (the thesis's activation).
+    joint_limits: joint position limits as acceleration bounds over ``joint_limit_horizon_s``.
+    torque_limits: actuator torque limits as QP inequality rows (Eq. 2-19 is linear in x).
+    """
+
+    trigger: str = field(default="predictive", metadata={"choices": ("threshold", "predictive")})
+    angular_momentum: bool = True
+    cmp_outside_m: float = field(default=0.04, metadata=_NONNEG)
+    angular_momentum_weight: float = field(default=0.05, metadata=_NONNEG)
+    angular_momentum_weight_idle: float = field(default=0.0, metadata=_NONNEG)
+    angular_momentum_kd: float = field(default=2.0, metadata=_NONNEG)
+    relax_scale: float = field(default=0.02, metadata={"lo": 0.0, "hi": 1.0})
+    relax_pelvis: bool = False
+    vertical_motion: bool = True
+    joint_limits: bool = True
+    joint_limit_horizon_s: float = field(default=0.15, metadata={"lo": 0.0, "lo_open": True})
+    torque_limits: bool = True
+
+
+class CombinedController(StandingController):
+    """The ``combined`` built-in for ``motion: standing`` (the public contract)."""
+
+    def __init__(self, robot: RobotModel, params: CombinedParams, dt_s: float):
+        wbc = WbcParams(friction_mu=robot.description.friction_mu,
+                        angular_momentum_task=params.angular_momentum,
+                        joint_limit_horizon_s=params.joint_limit_horizon_s if params.joint_limits else 0.0,
+                        torque_limits=params.torque_limits)
+        super().__init__(robot, params, dt_s, vertical_motion=params.vertical_motion,
+                         source="controller", wbc_params=wbc)
+        self.cparams = params
+        self._cmp_ticks = 0
+
+    def step(self, t_s: float, state: RobotState) -> ControllerOutput:
+        p = self.cparams
+        kin = self.wbc.update_kinematics(state.q, state.v)
+        polygon = SupportPolygon.from_points(kin.contact_points_m[:, :2])
+        c, cd = kin.com_m, kin.com_vel_mps
+        xi = icp(c[:2], cd[:2], c[2])
+        cmd = icp_control(xi, self.ref_xy, self.ref_xy, polygon, p.k_xi)
+        cop_d = cmd.cop_desired_xy_m
+        cmp_d = cop_d
+        outside = False
+        if p.angular_momentum and cmd.cop_saturated and p.cmp_outside_m > 0.0:
+            gap = cmd.cop_unclamped_xy_m - cop_d
+            dist = float(np.hypot(gap[0], gap[1]))
+            if dist > 0.0:
+                cmp_d = cop_d + gap * (min(dist, p.cmp_outside_m) / dist)
+                outside = True
+        err = xi - self.ref_xy
+        n = float(np.hypot(err[0], err[1]))
+        beyond = n > 0.0 and float((cop_d - c[:2]) @ err) < 0.0
+        decision = self._trigger_decision(
+            kin, polygon, err, n, p.cmp_outside_m if p.angular_momentum else 0.0)
+        height = self.height_law.update(
+            t_s, float(c[2]), float(cd[2]), cmd.icp_error_m, cmd.cop_saturated, beyond,
+            trigger=decision)
+        ldot = np.empty(3)
+        ldot[2] = self.mass * height.zdd_d
+        fz = self.mass * GRAVITY_MPS2 + ldot[2]
+        if not c[2] > 0.0:
+            raise ControllerFailure(f"CoM height must be > 0 m, got {c[2]!r}")
+        ldot[:2] = (c[:2] - cmp_d) * (fz / float(c[2]))  # Eq. (5-6) with the CMP
+        kdot = np.zeros(3)
+        if p.angular_momentum:
+            d = cop_d - cmp_d
+            if outside:
+                kdot[0], kdot[1] = fz * d[1], -fz * d[0]
+                w = np.array([p.angular_momentum_weight, p.angular_momentum_weight, 0.0])
+                r = p.relax_scale
+                self.wbc.set_angular_momentum_task(
+                    kdot, w, scale_chest=r, scale_spine=r, scale_posture=r,
+                    scale_pelvis=r if p.relax_pelvis else 1.0)
+                self._cmp_ticks += 1
+            else:
+                k = self.wbc.data.Ag[3:] @ state.v  # centroidal angular momentum (N m s)
+                kdot[:2] = -p.angular_momentum_kd * k[:2]
+                wi = p.angular_momentum_weight_idle
+                self.wbc.set_angular_momentum_task(kdot, np.array([wi, wi, 0.0]))
+        sol = self.wbc.solve(ldot)
+        self.solution = sol
+        check_solution(sol, t_s)
+        signals = qp_signals(sol, ldot)
+        signals.update({
+            "icp/reference": self.ref_xy,
+            "icp/error": cmd.icp_error_m,
+            "cop/desired": cop_d,
+            "cop/unclamped": cmd.cop_unclamped_xy_m,
+            "cop/saturated": cmd.cop_saturated,
+            "cmp/desired": cmp_d,
+            "cmp/outside": outside,
+            "momentum/kdot_desired": kdot,
+            "height/phase": int(height.phase),
+            "height/zdd_desired": height.zdd_d,
+            "height/z_ref": height.z_ref_m,
+            "busy": int(height.phase != HeightPhase.IDLE or outside),
+        })
+        if decision is not None:
+            signals["trigger/margin"] = float(min(decision.margin_m, 1.0))
+        return ControllerOutput(sol.tau_nm, signals)
+
+    def summary(self) -> dict[str, Any]:
+        out = super().summary()
+        out["cmp_outside_s"] = self._cmp_ticks * self.dt_s
+        return out
+
+    def reset(self, t_s: float, state: RobotState) -> None:
+        super().reset(t_s, state)
+        self._cmp_ticks = 0
+
+
+def combined(robot: RobotModel, params: CombinedParams, dt_s: float) -> CombinedController:
+    """The ``combined`` controller (standing only)."""
+    if params.walking is not None:
+        raise ParameterError("combined is a standing controller (motion: standing)",
+                             field="controller.type")
+    return CombinedController(robot, params, dt_s)
+
+
+combined.params_type = CombinedParams  # type: ignore[attr-defined]
