@@ -59,6 +59,9 @@ class CombinedParams(ThesisParams):
     trigger: ``predictive`` (default here) or ``threshold`` (the thesis's activation).
     joint_limits: joint position limits as acceleration bounds over ``joint_limit_horizon_s``.
     torque_limits: actuator torque limits as QP inequality rows (Eq. 2-19 is linear in x).
+    cmp_budget_s: None, or how long [s] the CMP may stay outside per saturation episode
+    (the trunk and arms have a finite range: a flywheel's bang, thesis 3-4); the episode
+    ends when the desired CoP is inside the polygon again.
     """
 
     trigger: str = field(default="predictive", metadata={"choices": ("threshold", "predictive")})
@@ -73,6 +76,7 @@ class CombinedParams(ThesisParams):
     joint_limits: bool = True
     joint_limit_horizon_s: float = field(default=0.15, metadata={"lo": 0.0, "lo_open": True})
     torque_limits: bool = True
+    cmp_budget_s: float | None = field(default=None, metadata={"lo": 0.0, "lo_open": True})
 
 
 class CombinedController(StandingController):
@@ -87,6 +91,7 @@ class CombinedController(StandingController):
                          source="controller", wbc_params=wbc)
         self.cparams = params
         self._cmp_ticks = 0
+        self._episode_ticks = 0
 
     def step(self, t_s: float, state: RobotState) -> ControllerOutput:
         p = self.cparams
@@ -98,7 +103,10 @@ class CombinedController(StandingController):
         cop_d = cmd.cop_desired_xy_m
         cmp_d = cop_d
         outside = False
-        if p.angular_momentum and cmd.cop_saturated and p.cmp_outside_m > 0.0:
+        if not cmd.cop_saturated:
+            self._episode_ticks = 0
+        budget_left = p.cmp_budget_s is None or self._episode_ticks * self.dt_s < p.cmp_budget_s
+        if p.angular_momentum and cmd.cop_saturated and p.cmp_outside_m > 0.0 and budget_left:
             gap = cmd.cop_unclamped_xy_m - cop_d
             dist = float(np.hypot(gap[0], gap[1]))
             if dist > 0.0:
@@ -129,6 +137,7 @@ class CombinedController(StandingController):
                     kdot, w, scale_chest=r, scale_spine=r, scale_posture=r,
                     scale_pelvis=r if p.relax_pelvis else 1.0)
                 self._cmp_ticks += 1
+                self._episode_ticks += 1
             else:
                 k = self.wbc.data.Ag[3:] @ state.v  # centroidal angular momentum (N m s)
                 kdot[:2] = -p.angular_momentum_kd * k[:2]
@@ -164,6 +173,7 @@ class CombinedController(StandingController):
     def reset(self, t_s: float, state: RobotState) -> None:
         super().reset(t_s, state)
         self._cmp_ticks = 0
+        self._episode_ticks = 0
 
 
 def combined(robot: RobotModel, params: CombinedParams, dt_s: float) -> CombinedController:

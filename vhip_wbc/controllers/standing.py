@@ -24,13 +24,13 @@ import numpy as np
 
 from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.contract import ControllerOutput, RobotState
+from vhip_wbc.control.capture_trigger import NO_FIRE, PredictiveTrigger, TriggerDecision
 from vhip_wbc.control.height import (
     BangBangHeightLaw,
     DefaultHeightLaw,
     HeightPhase,
     horizontal_momentum_rate,
 )
-from vhip_wbc.control.capture_trigger import NO_FIRE, PredictiveTrigger, TriggerDecision
 from vhip_wbc.control.icp import icp, icp_control
 from vhip_wbc.control.support_polygon import SupportPolygon
 from vhip_wbc.control.wbc import Kinematics, WbcParams, WbcSolution, WholeBodyController

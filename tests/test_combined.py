@@ -1,0 +1,152 @@
+"""The ``combined`` controller's pieces, each against an independent oracle.
+
+* predictive trigger (thesis 7-1-1): its decision against the thesis's own capture
+  computation (RK4 integration + bisection, :func:`capture_position_search`);
+* the optional angular-momentum-rate rows of the QP: off → the thesis's QP unchanged;
+  on → the achieved k̇ = A_ang q̈ + Ȧ_ang q̇ (Pinocchio's centroidal map) meets the request,
+  the floating-base rows of M q̈ + h − Jᵀ f vanish, ρ ≥ 0;
+* the optional torque rows: the inverse dynamics (Pinocchio RNEA) stays within the limits.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from vhip_wbc.constants import GRAVITY_MPS2
+from vhip_wbc.control.capture_trigger import PredictiveTrigger
+from vhip_wbc.control.wbc import WbcParams, WholeBodyController
+from vhip_wbc.pendulum import capture_position_search
+
+Z0, ZMAX, ZMIN, ZDDC = 1.0, 1.065, 0.9, 2.4
+SQUARE = np.array([[0.1, -0.1], [0.1, 0.1], [-0.1, 0.1], [-0.1, -0.1]])  # reach edge x = 0.1
+U = np.array([1.0, 0.0])
+
+
+def _decide(trigger: PredictiveTrigger, dist_m: float, xd0: float):
+    """The CoM ``dist_m`` behind the reach edge along +x, moving towards it at ``xd0``."""
+    return trigger.decide(np.array([0.1 - dist_m, 0.0]), np.array([xd0, 0.0]), U, SQUARE)
+
+
+def test_trigger_does_not_fire_when_the_lip_captures():
+    t = PredictiveTrigger(Z0, ZMAX, ZDDC, ZMIN)
+    xd0 = 0.3
+    lip = xd0 * math.sqrt(Z0 / GRAVITY_MPS2)  # Eq. (2-8)
+    assert not _decide(t, lip * 1.01, xd0).fire
+    assert _decide(t, lip * 0.99, xd0).fire
+    assert not _decide(t, 0.05, -0.3).fire  # moving back inside
+
+
+def test_trigger_picks_the_weakest_bang_that_captures_by_the_thesis_search():
+    levels = (0.25, 0.5, 1.0)
+    t = PredictiveTrigger(Z0, ZMAX, ZDDC, ZMIN, levels=levels)
+    xd0 = 0.4
+    # independent oracle: the thesis's integration + bisection per bang magnitude
+    x_cp = [capture_position_search(Z0, ZMAX, s * ZDDC, xd0, rel_tol=1e-7) for s in levels]
+    assert x_cp[0] > x_cp[1] > x_cp[2]  # a harder bang captures closer to the base
+    for k, s in enumerate(levels):
+        d = x_cp[k] * 1.002
+        dec = _decide(t, d, xd0)
+        assert dec.fire and not dec.lower and dec.scale == s
+    # closer than the strongest bang can capture: best effort (full bang) or nothing
+    assert _decide(t, x_cp[2] * 0.9, xd0).scale == 1.0
+    quiet = PredictiveTrigger(Z0, ZMAX, ZDDC, ZMIN, fire_uncapturable=False)
+    assert not _decide(quiet, x_cp[2] * 0.9, xd0).fire
+
+
+def test_trigger_lowers_first_only_with_the_com_beyond_the_reach():
+    t = PredictiveTrigger(Z0, ZMAX, ZDDC, ZMIN)
+    assert _decide(t, -0.01, 0.3).lower
+    assert not PredictiveTrigger(Z0, ZMAX, ZDDC, None).decide(
+        np.array([0.11, 0.0]), np.array([0.3, 0.0]), U, SQUARE).lower
+    assert not _decide(t, 0.01, 0.3).lower
+
+
+@pytest.fixture(scope="module")
+def robot():
+    from vhip_wbc.robot.model import load_robot
+
+    return load_robot("valkyrie_scale")
+
+
+def _standing(robot, params: WbcParams):
+    qpos, qvel = robot.standing_state()
+    q = robot.q_pin(qpos)
+    v = np.zeros(robot.nv)
+    v[0] = 0.2  # some motion, so that Ȧq̇ and the damping terms are not zero
+    v[6:] = 0.1 * np.sin(np.arange(robot.nv - 6))
+    wbc = WholeBodyController(robot, params, 0.002)
+    wbc.set_references_from_state(q)
+    wbc.update_kinematics(q, v)
+    return wbc, q, v
+
+
+def _ldot(robot):
+    return np.array([-60.0, 20.0, 0.0])
+
+
+def test_angular_rows_off_leave_the_thesis_qp_unchanged(robot):
+    base, _, _ = _standing(robot, WbcParams())
+    opt, _, _ = _standing(robot, WbcParams(angular_momentum_task=True))
+    opt.set_angular_momentum_task(np.array([30.0, -20.0, 0.0]), np.zeros(3))  # weight 0
+    a, b = base.solve(_ldot(robot)), opt.solve(_ldot(robot))
+    assert a.status == 0 and b.status == 0
+    np.testing.assert_allclose(b.qdd, a.qdd, atol=1e-6)
+    np.testing.assert_allclose(b.rho, a.rho, atol=1e-6)
+
+
+def test_angular_rows_deliver_the_momentum_rate_with_physical_consistency(robot):
+    wbc, q, v = _standing(robot, WbcParams(angular_momentum_task=True, torque_limits=True,
+                                           joint_limit_horizon_s=0.15))
+    kdot = np.array([0.0, 25.0, 0.0])
+    wbc.set_angular_momentum_task(kdot, np.array([1.0, 1.0, 0.0]), scale_chest=0.02,
+                                  scale_spine=0.02, scale_posture=0.02)
+    sol = wbc.solve(_ldot(robot))
+    assert sol.status == 0
+    # oracle: Pinocchio's centroidal map on a fresh data, k̇ = A q̈ + Ȧ q̇ (angular rows)
+    data = robot.pin_model.createData()
+    pin.computeCentroidalMapTimeVariation(robot.pin_model, data, q, v)
+    kdot_achieved = data.Ag[3:] @ sol.qdd + data.dAg[3:] @ v
+    assert abs(kdot_achieved[1] - kdot[1]) < 0.1 * abs(kdot[1])
+    assert sol.base_residual < 1e-4
+    assert sol.rho.min() > -1e-6
+    # torque rows: the RNEA torques (before the clamp) are within the actuator limits
+    assert sol.tau_clamped == 0
+    assert np.all(np.abs(sol.tau_desired_nm + wbc.damping * v[6:]) <= robot.torque_limit_nm * (1 + 1e-6))
+
+
+def test_combined_is_a_registered_plugin_with_its_own_params():
+    from vhip_wbc.controllers.combined import CombinedParams
+    from vhip_wbc.registry import resolve_controller
+
+    factory = resolve_controller("combined")
+    assert factory.params_type is CombinedParams
+    p = CombinedParams()
+    assert p.trigger == "predictive" and p.angular_momentum and p.vertical_motion
+
+
+def test_causes_at_the_boundary_are_tabulated_for_every_controller():
+    from vhip_wbc.search.results import causes_markdown
+
+    rec = {"direction_deg": 0.0, "controller": "combined", "max_normalized_impulse": 0.37,
+           "min_failed_normalized_impulse": 0.38, "boundary_failed_cause": "icp_outside_polygon",
+           "boundary_failed_reason": "foot_tipped",
+           "boundary_failed_events": {"icp_outside_polygon": 1.25, "foot_tilting": 2.6}}
+    text = causes_markdown([rec, {**rec, "controller": "default", "boundary_failed_cause": None,
+                                  "boundary_failed_reason": None, "boundary_failed_events": None}])
+    assert "| 0 | combined | 0.3700 | 0.3800 | icp_outside_polygon at 1.250 s | foot_tipped |" in text
+    assert "| 0 | default |" in text
+
+
+def test_predictive_trigger_and_combined_are_standing_only():
+    from vhip_wbc.scenario import parse_scenario
+    from vhip_wbc.trial import assemble, load_scenario_mapping
+
+    src = "scenarios/walking_vertical.yaml"
+    for key, match in (("controller.trigger=predictive", "trigger"),
+                       ("controller.type=combined", "standing")):
+        with pytest.raises(Exception, match=match):
+            assemble(parse_scenario(load_scenario_mapping(src, [key]), source=src))
