@@ -71,11 +71,15 @@ class PredictiveTrigger:
                                for s in self.levels)
 
     def decide(self, com_xy_m: np.ndarray, com_vel_xy_mps: np.ndarray, direction_xy: np.ndarray,
-               reach_vertices_xy: np.ndarray, reach_extra_m: float = 0.0) -> TriggerDecision:
+               reach_vertices_xy: np.ndarray, reach_extra_m: float = 0.0,
+               velocity_gain_mps: float = 0.0) -> TriggerDecision:
         """Decision for the CoM state and the reachable CoP polygon (+ ``reach_extra_m``
-        for a CMP allowed outside it), along the unit ICP-error ``direction_xy``."""
+        for a CMP allowed outside it), along the unit ICP-error ``direction_xy``.
+
+        ``velocity_gain_mps``: the CoM velocity along u that a push still acting is expected
+        to add (anticipation from an external-force estimate; 0 = none)."""
         u = direction_xy
-        xd0 = float(com_vel_xy_mps[0] * u[0] + com_vel_xy_mps[1] * u[1])
+        xd0 = float(com_vel_xy_mps[0] * u[0] + com_vel_xy_mps[1] * u[1]) + velocity_gain_mps
         if xd0 <= 0.0:
             return NO_FIRE
         reach = float((reach_vertices_xy @ u).max()) + reach_extra_m

@@ -115,6 +115,8 @@ class CombinedController(StandingController):
         err = xi - self.ref_xy
         n = float(np.hypot(err[0], err[1]))
         beyond = n > 0.0 and float((cop_d - c[:2]) @ err) < 0.0
+        if p.anticipate_s > 0.0:
+            self._observe_disturbance(kin)
         decision = self._trigger_decision(
             kin, polygon, err, n, p.cmp_outside_m if p.angular_momentum else 0.0)
         height = self.height_law.update(
@@ -163,6 +165,7 @@ class CombinedController(StandingController):
         })
         if decision is not None:
             signals["trigger/margin"] = float(min(decision.margin_m, 1.0))
+            signals["disturbance/force_xy"] = self.f_ext_xy_n
         return ControllerOutput(sol.tau_nm, signals)
 
     def summary(self) -> dict[str, Any]:

@@ -36,6 +36,9 @@ class ThesisParams:
     CoM is beyond the base. trigger: ``threshold`` (the thesis's activation, section 5-1)
     or ``predictive`` (thesis 7-1-1: fire only when the force-constrained capture theory
     of chapter 3 says height variation captures, :mod:`vhip_wbc.control.capture_trigger`).
+    anticipate_s: predictive only; > 0: a momentum-based estimate of the external force
+    (m Δċ/Δt − the QP's contact force of the last tick, low-passed) is assumed to act this
+    much longer [s], and the CoM velocity it adds enters the capture test (0 = off).
     profile: emit per-phase wall times as ``profile/*`` signals
     (the benchmark's breakdown). ``walking`` is filled by the harness for
     ``motion: walking``.
@@ -53,6 +56,7 @@ class ThesisParams:
     z_min_m: float | None = field(default=None, metadata=_POS)
     lower_first: bool = True
     trigger: str = field(default="threshold", metadata={"choices": ("threshold", "predictive")})
+    anticipate_s: float = field(default=0.0, metadata={"lo": 0.0, "hi": 1.0})
     profile: bool = False
     walking: WalkingSpec | None = field(default=None, metadata={"injected": True})
 

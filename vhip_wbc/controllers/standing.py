@@ -81,6 +81,8 @@ class StandingController:
             robot, wbc_params or WbcParams(friction_mu=robot.description.friction_mu), dt_s)
         self.z0_m = robot.description.z0_m
         self.trigger: PredictiveTrigger | None = None
+        self.f_ext_xy_n = np.zeros(2)
+        self._vcom_prev: np.ndarray | None = None
         self.height_law = self._height_law(self.z0_m)
         self.ref_xy = np.zeros(2)
         self.solution: WbcSolution | None = None
@@ -101,8 +103,22 @@ class StandingController:
         law = self.height_law
         if n <= 0.0 or not isinstance(law, BangBangHeightLaw) or law.phase != HeightPhase.IDLE:
             return NO_FIRE
+        gain = 0.0
+        if self.params.anticipate_s > 0.0:
+            gain = float(self.f_ext_xy_n @ (err / n)) / self.mass * self.params.anticipate_s
         return self.trigger.decide(kin.com_m[:2], kin.com_vel_mps[:2], err / n,
-                                   polygon.vertices_xy, reach_extra_m)
+                                   polygon.vertices_xy, reach_extra_m, gain)
+
+    def _observe_disturbance(self, kin: Kinematics) -> None:
+        """Momentum-based estimate of the horizontal external force (N): m Δċ/Δt minus the
+        contact force the QP asked for on the last tick, low-passed (time constant 10 ms)."""
+        v = kin.com_vel_mps[:2]
+        if self._vcom_prev is not None and self.solution is not None:
+            raw = (self.mass * (v - self._vcom_prev) / self.dt_s
+                   - self.solution.contact_forces_n[:, :2].sum(axis=0))
+            a = self.dt_s / (0.01 + self.dt_s)
+            self.f_ext_xy_n = self.f_ext_xy_n + a * (raw - self.f_ext_xy_n)
+        self._vcom_prev = v.copy()
 
     def reset(self, t_s: float, state: RobotState) -> None:
         """References from the nominal posture the scenario asks for (``state.nominal_q``)."""
@@ -115,6 +131,8 @@ class StandingController:
         kin = self.wbc.update_kinematics(q, np.zeros(self.robot.nv))
         self.ref_xy = kin.com_m[:2].copy()
         self.height_law.reset()
+        self.f_ext_xy_n = np.zeros(2)
+        self._vcom_prev = None
 
     def step(self, t_s: float, state: RobotState) -> ControllerOutput:
         profile = self.params.profile
@@ -129,6 +147,8 @@ class StandingController:
         n = float(np.hypot(err[0], err[1]))
         # δ = (r_cop,d − c)·ξ_e/|ξ_e| < 0: the CoM is beyond the base (lower first)
         beyond = n > 0.0 and float((cmd.cop_desired_xy_m - c[:2]) @ err) < 0.0
+        if self.params.anticipate_s > 0.0:
+            self._observe_disturbance(kin)
         decision = self._trigger_decision(kin, polygon, err, n)
         height = self.height_law.update(
             t_s, float(c[2]), float(cd[2]), cmd.icp_error_m, cmd.cop_saturated, beyond,
@@ -155,6 +175,7 @@ class StandingController:
         })
         if decision is not None:
             signals["trigger/margin"] = float(min(decision.margin_m, 1.0))
+            signals["disturbance/force_xy"] = self.f_ext_xy_n
         if profile:
             signals["profile/pinocchio"] = t1 - t0
             signals["profile/icp_height"] = t2 - t1
