@@ -24,6 +24,7 @@ import numpy as np
 
 from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.contract import ControllerOutput, RobotState
+from vhip_wbc.control.capture_trigger import NO_FIRE, PredictiveTrigger, TriggerDecision
 from vhip_wbc.control.height import (
     BangBangHeightLaw,
     DefaultHeightLaw,
@@ -32,7 +33,7 @@ from vhip_wbc.control.height import (
 )
 from vhip_wbc.control.icp import icp, icp_control
 from vhip_wbc.control.support_polygon import SupportPolygon
-from vhip_wbc.control.wbc import WbcParams, WbcSolution, WholeBodyController
+from vhip_wbc.control.wbc import Kinematics, WbcParams, WbcSolution, WholeBodyController
 from vhip_wbc.controllers.params import ThesisParams, vertical_motion_params
 from vhip_wbc.exceptions import ControllerFailure
 from vhip_wbc.robot.model import RobotModel
@@ -79,15 +80,45 @@ class StandingController:
         self.wbc = WholeBodyController(
             robot, wbc_params or WbcParams(friction_mu=robot.description.friction_mu), dt_s)
         self.z0_m = robot.description.z0_m
+        self.trigger: PredictiveTrigger | None = None
+        self.f_ext_xy_n = np.zeros(2)
+        self._vcom_prev: np.ndarray | None = None
         self.height_law = self._height_law(self.z0_m)
         self.ref_xy = np.zeros(2)
         self.solution: WbcSolution | None = None
 
     def _height_law(self, z0_m: float) -> DefaultHeightLaw | BangBangHeightLaw:
         if self.vertical_motion:
-            return BangBangHeightLaw(
-                vertical_motion_params(self.robot, self.params, self.source, z0_m), self.dt_s)
+            vm = vertical_motion_params(self.robot, self.params, self.source, z0_m)
+            if self.params.trigger == "predictive":
+                self.trigger = PredictiveTrigger(vm.z0_m, vm.z_max_m, vm.zdd_c, vm.z_min_m)
+            return BangBangHeightLaw(vm, self.dt_s)
         return DefaultHeightLaw(z0_m, self.params.gains)
+
+    def _trigger_decision(self, kin: Kinematics, polygon: SupportPolygon, err: np.ndarray,
+                          n: float, reach_extra_m: float = 0.0) -> TriggerDecision | None:
+        """The predictive trigger's decision of this tick (None: the thesis's threshold)."""
+        if self.trigger is None:
+            return None
+        law = self.height_law
+        if n <= 0.0 or not isinstance(law, BangBangHeightLaw) or law.phase != HeightPhase.IDLE:
+            return NO_FIRE
+        gain = 0.0
+        if self.params.anticipate_s > 0.0:
+            gain = float(self.f_ext_xy_n @ (err / n)) / self.mass * self.params.anticipate_s
+        return self.trigger.decide(kin.com_m[:2], kin.com_vel_mps[:2], err / n,
+                                   polygon.vertices_xy, reach_extra_m, gain)
+
+    def _observe_disturbance(self, kin: Kinematics) -> None:
+        """Momentum-based estimate of the horizontal external force (N): m Δċ/Δt minus the
+        contact force the QP asked for on the last tick, low-passed (time constant 10 ms)."""
+        v = kin.com_vel_mps[:2]
+        if self._vcom_prev is not None and self.solution is not None:
+            raw = (self.mass * (v - self._vcom_prev) / self.dt_s
+                   - self.solution.contact_forces_n[:, :2].sum(axis=0))
+            a = self.dt_s / (0.01 + self.dt_s)
+            self.f_ext_xy_n = self.f_ext_xy_n + a * (raw - self.f_ext_xy_n)
+        self._vcom_prev = v.copy()
 
     def reset(self, t_s: float, state: RobotState) -> None:
         """References from the nominal posture the scenario asks for (``state.nominal_q``)."""
@@ -100,6 +131,8 @@ class StandingController:
         kin = self.wbc.update_kinematics(q, np.zeros(self.robot.nv))
         self.ref_xy = kin.com_m[:2].copy()
         self.height_law.reset()
+        self.f_ext_xy_n = np.zeros(2)
+        self._vcom_prev = None
 
     def step(self, t_s: float, state: RobotState) -> ControllerOutput:
         profile = self.params.profile
@@ -114,8 +147,12 @@ class StandingController:
         n = float(np.hypot(err[0], err[1]))
         # δ = (r_cop,d − c)·ξ_e/|ξ_e| < 0: the CoM is beyond the base (lower first)
         beyond = n > 0.0 and float((cmd.cop_desired_xy_m - c[:2]) @ err) < 0.0
+        if self.params.anticipate_s > 0.0:
+            self._observe_disturbance(kin)
+        decision = self._trigger_decision(kin, polygon, err, n)
         height = self.height_law.update(
-            t_s, float(c[2]), float(cd[2]), cmd.icp_error_m, cmd.cop_saturated, beyond)
+            t_s, float(c[2]), float(cd[2]), cmd.icp_error_m, cmd.cop_saturated, beyond,
+            trigger=decision)
         ldot = np.empty(3)
         ldot[2] = self.mass * height.zdd_d
         ldot[:2] = horizontal_momentum_rate(
@@ -136,6 +173,9 @@ class StandingController:
             "height/z_ref": height.z_ref_m,
             "busy": int(height.phase != HeightPhase.IDLE),
         })
+        if decision is not None:
+            signals["trigger/margin"] = float(min(decision.margin_m, 1.0))
+            signals["disturbance/force_xy"] = self.f_ext_xy_n
         if profile:
             signals["profile/pinocchio"] = t1 - t0
             signals["profile/icp_height"] = t2 - t1
