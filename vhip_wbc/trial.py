@@ -34,6 +34,7 @@ import numpy as np
 
 from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.contract import RobotState
+from vhip_wbc.control import kernels
 from vhip_wbc.control.icp import icp
 from vhip_wbc.control.support_polygon import SupportPolygon
 from vhip_wbc.exceptions import ControllerFailure, InputError, ParameterError, RobotError, ScenarioError
@@ -43,7 +44,7 @@ from vhip_wbc.robot.model import RobotModel, load_robot
 from vhip_wbc.scenario import Scenario, apply_overrides, parse_scenario, read_scenario_mapping
 from vhip_wbc.sim.observer import Observer
 from vhip_wbc.sim.outcome import FallCriteria, check_fall, fall_cause, fall_events, foot_tilt_rad
-from vhip_wbc.sim.simulator import Simulator, measured_cop
+from vhip_wbc.sim.simulator import Simulator
 
 #: Early stop of a standing trial (``sim.early_stop``, default on): once every perturbation
 #: is over by EARLY_STOP_AFTER_PUSH_S, the controller is not busy (the ``busy`` signal: the
@@ -304,6 +305,11 @@ def simulate(trial: Trial, *, profile: bool = False) -> TrialRun:
     settled_since: float | None = None
     polygon: SupportPolygon | None = None
     prof = {k: np.zeros(n_ticks) for k in ("state", "controller", "harness", "mj_step")} if profile else None
+    pt_starts = np.array([sl.start for sl in slices], dtype=np.int64)
+    pt_stops = np.array([sl.stop for sl in slices], dtype=np.int64)
+    loaded_arr = np.zeros(n_feet, dtype=np.bool_)
+    point_mask = np.zeros(n_pts, dtype=np.bool_)  # rows of the loaded feet (none: all rows)
+    cop = np.empty(2)
     ctrl.reset(float(d.time), state)
     for _ in range(n_ticks):
         t = float(d.time)
@@ -331,15 +337,12 @@ def simulate(trial: Trial, *, profile: bool = False) -> TrialRun:
         forces, points, body_contact, friction_ratio = sim.contacts()
         com, vcom = obs.com_m, obs.com_vel_mps
         xi = icp(com[:2], vcom[:2], float(com[2]))
-        loaded = tuple(bool(forces[s, 2].sum() > loaded_n) for s in slices)
+        # loaded feet, their contact points, the measured CoP (compiled, numpy's sums)
+        kernels.contact_summary(forces, points, pt_starts, pt_stops, loaded_n, loaded_arr, point_mask, cop)
+        loaded = tuple(loaded_arr.tolist())
         pts = obs.contact_points_m
-        if any(loaded):
-            sel = np.concatenate([pts[s] for s, on in zip(slices, loaded, strict=True) if on])
-        else:
-            sel = pts
-        polygon = SupportPolygon.from_points(sel[:, :2])
+        polygon = SupportPolygon.from_points(pts, point_mask)
         margin = polygon.signed_distance(xi)
-        cop = measured_cop(forces, points)
         rec.t[i] = t
         rec.qpos[i] = d.qpos[:nq_r]
         rec.qvel[i] = d.qvel[:nv_r]

@@ -10,6 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from vhip_wbc.control import kernels
+
 
 def convex_hull(points_xy: np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull (Andrew's monotone chain) of (k, 2) points."""
@@ -50,18 +52,27 @@ class SupportPolygon:
     _edge_sq: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        a = self.vertices_xy
-        e = np.concatenate([a[1:], a[:1]]) - a
-        n = np.stack([e[:, 1], -e[:, 0]], axis=1)  # outward normals of a CCW polygon
-        n /= np.sqrt((n * n).sum(axis=1))[:, None]
+        a = np.ascontiguousarray(self.vertices_xy, dtype=float)
+        k = a.shape[0]
+        e, n, e_sq = np.empty((k, 2)), np.empty((k, 2)), np.empty(k)
+        kernels.polygon_edges(a, e, n, e_sq)  # outward normals of a CCW polygon
         object.__setattr__(self, "_start", a)
         object.__setattr__(self, "_edge", e)
         object.__setattr__(self, "_normal", n)
-        object.__setattr__(self, "_edge_sq", (e * e).sum(axis=1))
+        object.__setattr__(self, "_edge_sq", e_sq)
 
     @staticmethod
-    def from_points(points_xy: np.ndarray) -> SupportPolygon:
-        return SupportPolygon(convex_hull(points_xy))
+    def from_points(points_xy: np.ndarray, mask: np.ndarray | None = None) -> SupportPolygon:
+        """Hull of ``points_xy`` (k, ≥2) — of the rows ``mask`` selects, all rows if it
+        selects none (compiled monotone chain, the same vertices as :func:`convex_hull`)."""
+        pts = np.asarray(points_xy, dtype=float)
+        if pts.ndim != 2 or pts.shape[0] == 0:
+            return SupportPolygon(convex_hull(pts))
+        if mask is None:
+            mask = _ALL.get(pts.shape[0])
+            if mask is None:
+                mask = _ALL.setdefault(pts.shape[0], np.zeros(pts.shape[0], dtype=np.bool_))
+        return SupportPolygon(kernels.convex_hull_xy(pts, mask))
 
     @property
     def centroid_xy(self) -> np.ndarray:
@@ -73,20 +84,18 @@ class SupportPolygon:
 
     def signed_distance(self, p_xy: np.ndarray) -> float:
         """Distance from ``p_xy`` to the boundary, positive inside, negative outside (m)."""
-        p = np.asarray(p_xy, dtype=float)
-        d = ((p - self._start) * self._normal).sum(axis=1)  # > 0: outside the edge's line
-        if d.max() <= 0.0:
-            return float(-d.max())
-        gap = self._closest_boundary_points(p) - p
-        return -float(np.sqrt((gap * gap).sum(axis=1)).min())
+        return kernels.polygon_signed_distance(self._start, self._edge, self._normal, self._edge_sq,
+                                               float(p_xy[0]), float(p_xy[1]))
 
     def clamp(self, p_xy: np.ndarray) -> tuple[np.ndarray, bool]:
         """Closest point of the polygon to ``p_xy``, and whether ``p_xy`` was outside
         (the CoP saturated on the polygon's edge, the activation condition of section 5-1).
         """
-        p = np.asarray(p_xy, dtype=float)
-        if self.signed_distance(p) >= 0.0:
-            return p.copy(), False
-        q = self._closest_boundary_points(p)
-        gap = q - p
-        return q[int(np.argmin((gap * gap).sum(axis=1)))], True
+        out = np.empty(2)
+        outside = kernels.polygon_clamp(self._start, self._edge, self._normal, self._edge_sq,
+                                        float(p_xy[0]), float(p_xy[1]), out)
+        return out, bool(outside)
+
+
+#: "no row selected" masks (= all rows) by point count
+_ALL: dict[int, np.ndarray] = {}

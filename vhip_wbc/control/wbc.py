@@ -35,6 +35,7 @@ import pinocchio as pin
 import proxsuite
 
 from vhip_wbc.constants import GRAVITY_MPS2
+from vhip_wbc.control import kernels
 from vhip_wbc.robot.model import RobotModel
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -144,14 +145,14 @@ class WholeBodyController:
                                 for sl in self.point_slices)  # x columns of foot i's ρ
         self.contact_in_foot = tuple(
             np.asarray(f.contact_points_in_foot_m, float) for f in robot.description.feet)
-        self.point_foot = np.asarray(robot.contact_point_foot, dtype=int)  # (P,)
+        self.point_foot = np.asarray(robot.contact_point_foot, dtype=np.int64)  # (P,)
         self.basis = friction_basis(params.friction_mu)  # (4, 3), world = foot-flat frame
         self.basis_rows = np.tile(self.basis, (self.n_points, 1))  # (4P, 3)
         self.feet = (robot.left_foot_frame, robot.right_foot_frame)
 
         # joint-task bookkeeping
         names = robot.joint_names
-        self.spine_v = np.asarray(robot.spine_v_index, dtype=int)
+        self.spine_v = np.asarray(robot.spine_v_index, dtype=np.int64)
         leg_like = set()
         for fid in self.feet:
             jid = self.model.frames[fid].parentJoint
@@ -163,7 +164,7 @@ class WholeBodyController:
             for k in range(len(names))
             if (6 + k) not in leg_like and (6 + k) not in set(self.spine_v.tolist())
         ]
-        self.posture_v = np.asarray(posture, dtype=int)
+        self.posture_v = np.asarray(posture, dtype=np.int64)
         self.q_nominal = np.zeros(robot.n_joints)
         for k, name in enumerate(names):
             self.q_nominal[k] = robot.description.nominal_posture_rad.get(name, 0.0)
@@ -201,6 +202,20 @@ class WholeBodyController:
         reg[:nv] = p.qdd_weight + self.jerk_w
         reg[nv:] = p.rho_weight + self.rho_rate_w
         self.reg_diag = np.diag(reg)
+        self.reg = reg
+        # per-tick work arrays (written in place)
+        self._Jw = np.zeros((n_rows, n))
+        self._H = np.zeros((n, n))
+        self._g = np.zeros(n)
+        self._jtb = np.zeros(n)
+        self._dAgv = np.zeros(6)
+        self._jtw = np.zeros(nv)
+        self._jtw1 = np.zeros(nv)
+        self._wrench = np.zeros((2, 6))
+        self._zero_nv = np.zeros(nv)
+        self._pt_start = np.array([sl.start for sl in self.point_slices], dtype=np.int64)
+        self._pt_stop = np.array([sl.stop for sl in self.point_slices], dtype=np.int64)
+        self._rho_bounds: tuple[bool, ...] | None = None
         # equality: [A | -Q] x = W_g - Ȧ q̇
         self._Q = np.zeros((6, self.n_rho))
         self.A_eq = np.zeros((6, n))
@@ -280,7 +295,7 @@ class WholeBodyController:
     def update_kinematics(self, q: np.ndarray, v: np.ndarray) -> Kinematics:
         """Pinocchio pass for this tick: frames, Jacobians, A, Ȧq̇, CoM (Eq. 2-15, 2-16)."""
         model, data = self.model, self.data
-        pin.forwardKinematics(model, data, q, v, np.zeros(self.nv))
+        pin.forwardKinematics(model, data, q, v, self._zero_nv)
         pin.updateFramePlacements(model, data)
         pin.computeJointJacobians(model, data)
         pin.computeCentroidalMapTimeVariation(model, data, q, v)
@@ -313,34 +328,29 @@ class WholeBodyController:
         t0 = time.perf_counter()
         J, b = self.J, self.b
         com = kin.com_m
-        # --- Q: contact-point basis vectors and their moments about the CoM
-        r = np.repeat(kin.contact_points_m - com, N_BASIS, axis=0)  # (4P, 3)
-        lin = self.basis_rows  # (4P, 3)
-        Q = self._Q
-        Q[:3] = lin.T
-        Q[3] = r[:, 1] * lin[:, 2] - r[:, 2] * lin[:, 1]  # (r × β), per column
-        Q[4] = r[:, 2] * lin[:, 0] - r[:, 0] * lin[:, 2]
-        Q[5] = r[:, 0] * lin[:, 1] - r[:, 1] * lin[:, 0]
-        # --- equality: A q̈ − Q ρ = W_g − Ȧ q̇
-        self.A_eq[:, :nv] = data.Ag
-        self.A_eq[:, nv:] = -Q
-        self.b_eq[:] = -(data.dAg @ v)
+        # --- equality: A q̈ − Q ρ = W_g − Ȧ q̇, with Q the contact-point basis vectors
+        #     and their moments about the CoM (compiled: the same arithmetic as numpy's)
+        kernels.fill_momentum_constraint(kin.contact_points_m, com, self.basis, data.Ag, self._Q, self.A_eq, nv)
+        dAgv = np.dot(data.dAg, v, out=self._dAgv)
+        np.negative(dAgv, out=self.b_eq)
         self.b_eq[2] -= self.mass * GRAVITY_MPS2
-        # --- momentum objective, written on ρ: Q_lin ρ + m g = l̇_d
-        J[self.r_mom, nv:] = lin.T
-        b[self.r_mom] = ldot_desired_n
+        # --- momentum objective, written on ρ: Q_lin ρ + m g = l̇_d (J's ρ block is
+        #     the constant basis, written at the first tick)
+        if not self._initialized:
+            J[self.r_mom, nv:] = self.basis_rows.T
+        b[0], b[1], b[2] = ldot_desired_n[0], ldot_desired_n[1], ldot_desired_n[2]
         b[2] += self.mass * GRAVITY_MPS2
         # --- pelvis and chest orientation (angular rows of the frame Jacobians)
-        for rows, fid, rref, kp, kd in (
-            (self.r_pel, self.robot.pelvis_frame, self.pelvis_rot_ref, p.pelvis_kp, p.pelvis_kd),
-            (self.r_chest, self.robot.chest_frame, self.chest_rot_ref, p.chest_kp, p.chest_kd),
+        for r0, fid, rref, kp, kd in (
+            (3, self.robot.pelvis_frame, self.pelvis_rot_ref, p.pelvis_kp, p.pelvis_kd),
+            (6, self.robot.chest_frame, self.chest_rot_ref, p.chest_kp, p.chest_kd),
         ):
             Jf = pin.getFrameJacobian(model, data, fid, LWA)
             drift = pin.getFrameClassicalAcceleration(model, data, fid, LWA).angular
             omega = Jf[3:] @ v
             err = rotation_error(rref, data.oMf[fid].rotation)
-            J[rows, :nv] = Jf[3:]
-            b[rows] = kp * err - kd * omega - drift
+            J[r0 : r0 + 3, :nv] = Jf[3:]
+            kernels.orientation_rows(b, r0, kp, kd, err, omega, drift)
         # --- feet: stance tasks (Table A-1), zero desired linear acceleration, or
         #     swing tasks tracking the swing trajectory (Table A-1 swing gains)
         for i, fid in enumerate(self.feet):
@@ -351,39 +361,34 @@ class WholeBodyController:
             J[r0 : r0 + 6, :nv] = Jf
             err = rotation_error(self.foot_rot_ref[i], kin.foot_rot[i])
             if self.swing_active[i]:
-                b[r0 : r0 + 3] = (
-                    self.swing_acc[i]
-                    + p.swing_linear_kp * (self.swing_pos[i] - kin.foot_pos_m[i])
-                    + p.swing_linear_kd * (self.swing_vel[i] - tw[:3])
-                    - acc.linear
-                )
-                b[r0 + 3 : r0 + 6] = (
-                    p.swing_angular_kp * err - p.swing_angular_kd * tw[3:] - acc.angular
-                )
+                kernels.foot_rows(b, r0, True, tw, acc.linear, acc.angular, err, kin.foot_pos_m[i],
+                                  self.swing_pos[i], self.swing_vel[i], self.swing_acc[i], p.swing_linear_kp,
+                                  p.swing_linear_kd, p.swing_angular_kp, p.swing_angular_kd)
             else:
-                b[r0 : r0 + 3] = -p.foot_linear_kd * tw[:3] - acc.linear
-                b[r0 + 3 : r0 + 6] = (
-                    p.foot_angular_kp * err - p.foot_angular_kd * tw[3:] - acc.angular
-                )
+                kernels.foot_rows(b, r0, False, tw, acc.linear, acc.angular, err, kin.foot_pos_m[i],
+                                  self.swing_pos[i], self.swing_vel[i], self.swing_acc[i], 0.0,
+                                  p.foot_linear_kd, p.foot_angular_kp, p.foot_angular_kd)
             if i == 0:
                 self._J_left = Jf
             else:
                 self._J_right = Jf
         # --- joint tasks (spine, posture)
-        qj, vj = q[7:], v[6:]
-        sv, pv = self.spine_v, self.posture_v
-        b[self.r_spine] = p.spine_kp * (self.q_nominal[sv - 6] - qj[sv - 6]) - p.spine_kd * vj[sv - 6]
-        b[self.r_post] = p.posture_kp * (self.q_nominal[pv - 6] - qj[pv - 6]) - p.posture_kd * vj[pv - 6]
-        # --- assemble H, g
-        Jw = J * self.w[:, None]
-        H = Jw.T @ J + self.reg_diag
-        g = -(Jw.T @ b)
-        g[:nv] -= self.jerk_w * self.qdd_prev
-        g[nv:] -= self.rho_rate_w * self.rho_prev
+        kernels.joint_rows(b, self.r_spine.start, self.spine_v, self.q_nominal, q, v, p.spine_kp, p.spine_kd)
+        kernels.joint_rows(b, self.r_post.start, self.posture_v, self.q_nominal, q, v, p.posture_kp, p.posture_kd)
+        # --- assemble H = Jᵀ W J + reg, g = −Jᵀ W b − jerk / ρ-rate terms (same BLAS products)
+        Jw = self._Jw
+        kernels.weight_rows(J, self.w, Jw)
+        H = np.matmul(Jw.T, J, out=self._H)
+        jtb = np.matmul(Jw.T, b, out=self._jtb)
+        g = self._g
+        kernels.finish_cost(H, self.reg, g, jtb, nv, self.jerk_w, self.qdd_prev, self.rho_rate_w, self.rho_prev)
         # contact switching: a foot out of contact gets ρ = 0
-        for i, sl in enumerate(self.rho_slices):
-            self.u_box[sl] = 1e10 if self.contact_active[i] else 0.0
-            self.l_box[sl] = p.rho_min if self.contact_active[i] else 0.0
+        bounds = tuple(bool(c) for c in self.contact_active)
+        if bounds != self._rho_bounds:
+            for i, sl in enumerate(self.rho_slices):
+                self.u_box[sl] = 1e10 if bounds[i] else 0.0
+                self.l_box[sl] = p.rho_min if bounds[i] else 0.0
+            self._rho_bounds = bounds
         t1 = time.perf_counter()
         qp = self.qp
         if not self._initialized:
@@ -394,32 +399,27 @@ class WholeBodyController:
         qp.solve()
         t2 = time.perf_counter()
         res = qp.results
-        status = int(res.info.status.value)
+        info = res.info
+        status = int(info.status.value)
         solved = status == 0  # PROXQP_SOLVED
         x = res.x
         qdd = x[:nv].copy()
         rho = x[nv:].copy()
-        # --- inverse dynamics, Eq. (2-19)
-        forces = (rho.reshape(self.n_points, N_BASIS, 1) * self.basis[None]).sum(axis=1)
+        # --- inverse dynamics, Eq. (2-19): τ = M q̈ + h − Σ J_footᵀ W_foot
+        forces = np.empty((self.n_points, 3))
+        wrench = self._wrench
+        kernels.foot_wrenches(rho, self.basis, kin.contact_points_m, kin.foot_pos_m, self.point_foot,
+                              self._pt_start, self._pt_stop, forces, wrench)
         tau_full = pin.rnea(model, data, q, v, qdd).copy()
-        r = kin.contact_points_m - kin.foot_pos_m[self.point_foot]  # (P, 3) from foot origin
-        wrench = np.empty((2, 6))
-        mom = np.empty((self.n_points, 3))
-        mom[:, 0] = r[:, 1] * forces[:, 2] - r[:, 2] * forces[:, 1]
-        mom[:, 1] = r[:, 2] * forces[:, 0] - r[:, 0] * forces[:, 2]
-        mom[:, 2] = r[:, 0] * forces[:, 1] - r[:, 1] * forces[:, 0]
-        for i, sl in enumerate(self.point_slices):  # sequential sums (np.add.reduceat is not)
-            wrench[i, :3] = forces[sl].sum(axis=0)
-            wrench[i, 3:] = mom[sl].sum(axis=0)
-        tau_full -= self._J_left.T @ wrench[0] + self._J_right.T @ wrench[1]
-        base_residual = float(abs(tau_full[:6]).max())
-        tau_d = tau_full[6:]
-        tau_cmd = tau_d + self.damping * v[6:]
-        tau = np.clip(tau_cmd, -self.tau_limit, self.tau_limit)
-        n_clamped = int(np.count_nonzero(np.abs(tau_cmd) > self.tau_limit))
-        achieved = data.Ag @ qdd + data.dAg @ v
+        jtw = np.matmul(self._J_left.T, wrench[0], out=self._jtw)
+        jtw += np.matmul(self._J_right.T, wrench[1], out=self._jtw1)
+        tau_d = np.empty(nv - 6)
+        tau = np.empty(nv - 6)
+        base_residual, n_clamped = kernels.finish_torques(tau_full, jtw, self.damping, v, self.tau_limit, tau_d, tau)
+        achieved = data.Ag @ qdd
+        achieved += dAgv
         t3 = time.perf_counter()
-        if solved and np.all(np.isfinite(x)):
+        if solved and np.isfinite(x).all():
             self.qdd_prev, self.rho_prev = qdd, rho
         timings = {}
         if measure:
@@ -434,7 +434,7 @@ class WholeBodyController:
             momentum_rate_achieved=achieved,
             base_residual=base_residual,
             status=status,
-            iterations=int(res.info.iter),
+            iterations=int(info.iter),
             solve_time_s=t2 - t1,
             timings_s=timings,
         )

@@ -16,6 +16,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from vhip_wbc.control import kernels
 from vhip_wbc.exceptions import RobotError
 from vhip_wbc.robot.model import RobotModel
 
@@ -53,7 +54,7 @@ class Simulator:
             foot_geoms = np.array([geom_id(g) for g in foot_geoms], dtype=int)
             ground = np.array([geom_id(g) for g in ground], dtype=int)
         self.n_points = robot.n_contact_points
-        self._slot_of_geom = np.full(self.model.ngeom, -1, dtype=int)  # geom -> point 0..P-1
+        self._slot_of_geom = np.full(self.model.ngeom, -1, dtype=np.int64)  # geom -> point 0..P-1
         self._slot_of_geom[foot_geoms] = np.arange(len(foot_geoms))
         self._is_ground = np.zeros(self.model.ngeom, dtype=bool)
         self._is_ground[ground] = True
@@ -108,6 +109,20 @@ class Simulator:
         ncon = d.ncon
         if ncon == 0:
             return forces, points, False, 0.0
+        if m.opt.cone == 0:  # mjCONE_PYRAMIDAL: compiled decoding (falls back for condim ≠ 3)
+            con = d.contact
+            body, worst = kernels.decode_contacts(
+                con.geom, con.efc_address, con.dist, con.dim, con.friction, con.frame, con.pos, d.efc_force,
+                self._is_ground, self._slot_of_geom, forces, points)
+            if body >= 0:
+                return forces, points, bool(body), float(worst)
+            forces[:] = 0.0
+            points[:] = np.nan
+        return self._contacts_numpy(forces, points)
+
+    def _contacts_numpy(self, forces: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool, float]:
+        m, d = self.model, self.data
+        ncon = d.ncon
         con = d.contact
         geom = con.geom[:ncon]
         efc_address = con.efc_address[:ncon]  # this accessor is slow (~13 µs): read once

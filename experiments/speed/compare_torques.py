@@ -1,0 +1,80 @@
+"""Torques of this checkout against another one (e.g. the pre-change commit), tick by tick.
+
+    git worktree add /tmp/base <commit>
+    python experiments/speed/compare_torques.py --other /tmp/base
+
+Runs, in a child process per checkout, a 2 s unpushed stand and pushed trials (both thesis
+controllers; a recovered push and a fall) and compares the applied torques of every tick
+(max |Δτ|, N m), the tick counts and every result field except wall times.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+CASES = {
+    "stand_2s_default": {"controller": {"type": "default"}, "duration_s": 2.0},
+    "stand_2s_vertical_motion": {"controller": {"type": "vertical_motion"}, "duration_s": 2.0},
+    "push_30deg_0.45_vertical_motion": {
+        "controller": {"type": "vertical_motion"}, "duration_s": 4.0,
+        "push": {"kind": "force", "direction_deg": 30.0, "normalized_impulse": 0.45}},
+    "push_0deg_0.35_default": {
+        "controller": {"type": "default"}, "duration_s": 4.0,
+        "push": {"kind": "force", "direction_deg": 0.0, "normalized_impulse": 0.35}},
+    "push_200deg_0.7_vertical_motion_fall": {
+        "controller": {"type": "vertical_motion"}, "duration_s": 4.0,
+        "push": {"kind": "force", "direction_deg": 200.0, "normalized_impulse": 0.7}},
+}
+
+CHILD = """
+import json, sys
+import numpy as np
+from vhip_wbc.scenario import parse_scenario
+from vhip_wbc.trial import assemble, simulate
+cases = json.loads(sys.argv[1]); out = sys.argv[2]; arrays = {}; results = {}
+for name, m in cases.items():
+    mapping = {"robot": sys.argv[3], "motion": "standing", **m}
+    run = simulate(assemble(parse_scenario(mapping, source=name)))
+    arrays[name] = run.recorder.trimmed("tau_applied")
+    r = dict(run.result); r.pop("wall_s", None)
+    results[name] = r
+np.savez(out + ".npz", **arrays)
+open(out + ".json", "w").write(json.dumps(results, default=str))
+"""
+
+
+def run(pythonpath: str, robot: str, out: str) -> tuple[dict, dict]:
+    env = dict(os.environ, PYTHONPATH=pythonpath)
+    subprocess.run([sys.executable, "-c", CHILD, json.dumps(CASES), out, robot], env=env, check=True)
+    arrays = dict(np.load(out + ".npz"))
+    return arrays, json.loads(Path(out + ".json").read_text())
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--other", required=True, help="the other checkout (e.g. /tmp/base)")
+    ap.add_argument("--robot", default="valkyrie_scale")
+    args = ap.parse_args()
+    here = str(Path(__file__).resolve().parents[2])
+    with tempfile.TemporaryDirectory() as tmp:
+        a, ra = run(here, args.robot, os.path.join(tmp, "this"))
+        b, rb = run(args.other, args.robot, os.path.join(tmp, "other"))
+    print(f"{'case':40s} {'ticks':>11s} {'max |dtau| N m':>15s}  result fields that differ")
+    for name in CASES:
+        ta, tb = a[name], b[name]
+        n = min(len(ta), len(tb))
+        diff = float(np.abs(ta[:n] - tb[:n]).max()) if n else 0.0
+        fields = [k for k in ra[name] if ra[name][k] != rb[name].get(k)]
+        print(f"{name:40s} {len(ta):5d}/{len(tb):5d} {diff:15.3g}  {fields or '-'}")
+
+
+if __name__ == "__main__":
+    main()
