@@ -164,6 +164,7 @@ def run(args: argparse.Namespace) -> int:
         trial_fn=base.spec.trial_fn,
         scenario_loader=base.scenario_loader,
         scenario_label=base.spec.scenario,
+        warm_start=getattr(args, "warm_start", True),
     )
     prep = prepare(req)  # every input checked before anything is created or run
     try:

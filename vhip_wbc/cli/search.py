@@ -111,6 +111,10 @@ def add_search_arguments(p: argparse.ArgumentParser, *, scenario: bool) -> None:
     p.add_argument("--ray-address", default=None, metavar="ADDR",
                    help="Ray cluster to join (e.g. ray://head:10001 or auto); without it "
                         "--executor ray starts a private local Ray")
+    p.add_argument("--no-warm-start", dest="warm_start", action="store_false",
+                   help="start every direction's bisection from the full bracket (default: from "
+                        "a finished neighbouring direction's answer; the same answers under "
+                        "monotone outcomes, fewer trials)")
     p.add_argument("--no-boundary-logs", dest="boundary_logs", action="store_false",
                    help="write no MCAP logs (default: keep the boundary trials' logs)")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
@@ -141,6 +145,7 @@ def request_from_args(args: argparse.Namespace) -> SearchRequest:
         boundary_logs=args.boundary_logs,
         trial_fn=args.trial_fn,
         scenario_loader=args.scenario_loader,
+        warm_start=getattr(args, "warm_start", True),
     )
 
 

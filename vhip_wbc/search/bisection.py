@@ -25,9 +25,19 @@ this pair's earlier trials, so results do not depend on the executor, on the num
 workers or on the order in which other pairs finish. This is also what makes resuming
 exact: replaying the recorded outcomes reproduces the same requests.
 
-Warm starts from a neighbouring direction's bracket are deliberately not used: a
-different starting bracket yields a different midpoint sequence and hence (within one
-resolution step) a different answer, so it would break "same results as the plain method".
+Warm starts (``guess``, issue 13): the plain method only ever tries points of one grid,
+``min + k·δ`` with δ = (max − min)/2^N the first halving width ≤ the resolution, and
+under monotone outcomes its answer is the largest grid point that is recovered (the next
+one fails). A pair started from a finished neighbour's answer g first tries the two grid
+points ``g − W·δ`` and ``g + W·δ`` (W = :data:`GUESS_HALF_WIDTH_STEPS`); if the first is
+recovered and the second fails, it bisects between them *on the same grid* (midpoints
+rounded down to the grid) and so ends on the same grid cell — the same answer, same
+re-checks — under the same monotonicity the plain method assumes. If the guess is wrong
+(the lower point fails or the upper one is recovered) it falls back to the full plain
+bracket, reusing the two outcomes where the plain sequence asks for them. Only the trial
+sequence changes (it then depends on which neighbour had finished); a non-monotone pair
+may be reported differently, which is why searches are checked both ways
+(experiments/speed/README.md).
 """
 
 from __future__ import annotations
@@ -40,6 +50,9 @@ from vhip_wbc.exceptions import SearchInputError
 #: Slack on the stopping rule so that a width equal to the resolution in exact arithmetic
 #: is not split once more because of rounding (m/s).
 _WIDTH_EPS = 1e-12
+
+#: half width of a warm start's bracket around the neighbour's answer, in grid steps
+GUESS_HALF_WIDTH_STEPS = 2
 
 #: Bracket limits (m/s) and why: a trial's impulse above 10 m/s (the whole robot at
 #: 36 km/h) is rejected by scenario validation anyway, and a resolution below 1e-4 m/s
@@ -165,7 +178,9 @@ class Bisection:
     re-checks); once all of them are recorded, the next step is decided.
     """
 
-    def __init__(self, bracket: Bracket):
+    def __init__(self, bracket: Bracket, guess: float | None = None):
+        """``guess``: a neighbouring pair's answer (m/s) to start from (see the module
+        docstring); ignored unless the bracket around it lies inside (min, max)."""
         self.bracket = bracket
         self.lo = bracket.min_normalized_impulse
         self.hi = bracket.max_normalized_impulse
@@ -173,12 +188,33 @@ class Bisection:
         self._order: list[float] = []
         self._pending: tuple[float, ...] = ()
         self.status: str | None = None
+        self._grid: float | None = None  # grid step δ while bisecting a guessed bracket
+        self.guessed: bool | None = None  # None: no guess; True/False: it held / fell back
         if bracket.verify_lower:
             self._phase = "verify"
             self._request(self.lo)
-        else:
-            self._phase = "upper"
-            self._request(self.hi)
+            return
+        lo0, hi0 = bracket.min_normalized_impulse, bracket.max_normalized_impulse
+        step = self.grid_step()
+        if guess is not None and math.isfinite(guess):
+            k = round((guess - lo0) / step)
+            a = lo0 + (k - GUESS_HALF_WIDTH_STEPS) * step
+            b = lo0 + (k + GUESS_HALF_WIDTH_STEPS) * step
+            if a > lo0 + _WIDTH_EPS and b < hi0 - _WIDTH_EPS:
+                self._phase = "guess"
+                self._guess = (impulse_key(a), impulse_key(b))
+                self._request(a, b)
+                return
+        self._phase = "upper"
+        self._request(self.hi)
+
+    def grid_step(self) -> float:
+        """δ: the width of the plain method's last bracket (first halving ≤ resolution)."""
+        b = self.bracket
+        width = b.max_normalized_impulse - b.min_normalized_impulse
+        while width > b.resolution + _WIDTH_EPS:
+            width /= 2.0
+        return width
 
     # -- state machine ------------------------------------------------------------------
     def _request(self, *impulses: float) -> None:
@@ -201,8 +237,27 @@ class Bisection:
         if not self.pending():
             self._advance()
 
+    def _settle(self) -> None:
+        """Advance while what is requested is already known (a fallback reusing outcomes)."""
+        while self._phase != "done" and not self.pending():
+            self._advance()
+
     def _advance(self) -> None:
         b = self.bracket
+        if self._phase == "guess":
+            a, top = self._guess
+            if self._outcomes[a] and not self._outcomes[top]:
+                self.guessed = True
+                self.lo, self.hi = a, top
+                self._grid = self.grid_step()
+                self._phase = "bisect"
+                self._next_mid_or_recheck()
+            else:  # the guess was wrong: the full bracket, known outcomes reused
+                self.guessed = False
+                self._phase = "upper"
+                self._request(self.hi)
+            self._settle()
+            return
         if self._phase == "verify":
             if not self._outcomes[impulse_key(self.lo)]:
                 self._finish("lower_failed")
@@ -218,9 +273,11 @@ class Bisection:
                     return
                 self.hi = min(2.0 * self.hi, b.cap_normalized_impulse)
                 self._request(self.hi)
+                self._settle()
                 return
             self._phase = "bisect"
             self._next_mid_or_recheck()
+            self._settle()
             return
         if self._phase == "bisect":
             mid = self._pending[0]
@@ -229,6 +286,7 @@ class Bisection:
             else:
                 self.hi = mid
             self._next_mid_or_recheck()
+            self._settle()
             return
         if self._phase == "recheck":
             self._finish("converged")
@@ -237,7 +295,11 @@ class Bisection:
 
     def _next_mid_or_recheck(self) -> None:
         if self.hi - self.lo > self.bracket.resolution + _WIDTH_EPS:
-            self._request((self.lo + self.hi) / 2.0)
+            if self._grid is None:
+                self._request((self.lo + self.hi) / 2.0)
+            else:  # a guessed bracket: the midpoint rounded down to the plain method's grid
+                steps = round((self.hi - self.lo) / self._grid)
+                self._request(self.lo + (steps // 2) * self._grid)
             return
         k = self.bracket.rechecks
         points = []
@@ -286,6 +348,8 @@ class Bisection:
         """A guess of the trials still to run (for the ETA), assuming no more expansion."""
         if self.done:
             return 0
+        if self._phase == "guess":
+            return len(self.pending()) + 2 + self.bracket.rechecks
         if self._phase in ("verify", "upper"):
             width = self.hi - self.lo
             extra = 1 if self._phase == "verify" else 0

@@ -40,6 +40,8 @@ TRIALS_FILE = "trials.jsonl"
 SPEC_FILE = "search.json"
 
 Pair = tuple[float, str]
+#: a warm start's neighbour is at most this far (deg) and two direction steps away
+MAX_GUESS_ANGLE_DEG = 15.0
 
 
 def write_atomic(path: Path, text: str) -> None:
@@ -136,7 +138,7 @@ class Progress:
 
 
 class _PairState:
-    def __init__(self, pair: Pair, bisection: Bisection):
+    def __init__(self, pair: Pair, bisection: Bisection | None):
         self.pair = pair
         self.bisection = bisection
         self.logs: dict[float, Path] = {}
@@ -158,11 +160,17 @@ def run_search(
     boundary_logs: bool = True,
     progress: Progress | None = None,
     on_trial: Callable[[TrialRecord], None] | None = None,
+    warm_start: bool = False,
 ) -> SearchReport:
     """Run (or finish) the search ``spec`` into ``out_dir``; the caller validated everything.
 
     Trials already in ``out_dir/trials.jsonl`` are not run again: their outcomes are fed
     to the bisections as if they had just finished.
+
+    ``warm_start``: pairs are started as executor slots free up (at most one active pair
+    per slot), each from the answer of its nearest finished neighbour (same controller,
+    within two direction steps and MAX_GUESS_ANGLE_DEG) when there is one (:class:`Bisection` ``guess``: the same
+    answers under monotone outcomes, fewer trials).
     """
     started = time.monotonic()
     progress = progress or Progress(False)
@@ -170,7 +178,31 @@ def run_search(
     work_dir = out_dir.absolute()  # trials write here (workers may run elsewhere: Ray)
     previous = index_records(load_previous(out_dir))
     pairs = [(d, c) for d in spec.directions_deg for c in spec.controllers]
-    states = {p: _PairState(p, Bisection(spec.bracket)) for p in pairs}
+    states = {p: _PairState(p, None if warm_start else Bisection(spec.bracket)) for p in pairs}
+    spacing = _direction_spacing(spec.directions_deg)
+    plain_estimate = Bisection(spec.bracket).expected_remaining()
+
+    def neighbour_guess(pair: Pair) -> float | None:
+        best: tuple[float, float] | None = None
+        for other, st in states.items():
+            b = st.bisection
+            if other[1] != pair[1] or b is None or not b.done or b.status != "converged":
+                continue
+            dist = abs((other[0] - pair[0] + 180.0) % 360.0 - 180.0)
+            if dist <= min(2.0 * spacing, MAX_GUESS_ANGLE_DEG) + 1e-9 and (best is None or dist < best[0]):
+                best = (dist, b.lo)
+        return None if best is None else best[1]
+
+    def start_pair() -> bool:
+        """Start one more pair if fewer pairs than slots are active (warm_start)."""
+        active = sum(1 for st in states.values() if st.bisection is not None and not st.bisection.done)
+        waiting = [p for p in pairs if states[p].bisection is None]
+        if active >= executor.slots or not waiting:
+            return False
+        guesses = [(p, neighbour_guess(p)) for p in waiting]
+        pair, guess = next(((p, g) for p, g in guesses if g is not None), (waiting[0], None))
+        states[pair].bisection = Bisection(spec.bracket, guess=guess)
+        return True
     run = reused = 0
     in_flight = 0
     store = TrialStore(out_dir / TRIALS_FILE)
@@ -178,6 +210,7 @@ def run_search(
 
     def tidy(state: _PairState) -> None:
         b = state.bisection
+        assert b is not None
         for impulse, path in list(state.logs.items()):
             rec = state.records[impulse]
             stale = (rec.recovered and impulse < impulse_key(b.lo)) or \
@@ -189,6 +222,7 @@ def run_search(
                 del state.logs[impulse]
 
     def finish_logs(state: _PairState) -> dict:
+        assert state.bisection is not None
         o = state.bisection.outcome()
         d, c = state.pair
         dest_dir = out_dir / "boundary" / pair_slug(d, c)
@@ -217,14 +251,16 @@ def run_search(
         log = resolve_log_path(record.result.get("mcap"), out_dir)
         if log is not None:  # only ever a file inside out_dir (see store.resolve_log_path)
             state.logs[impulse] = log
+        assert state.bisection is not None
         state.bisection.record(impulse, record.recovered)
         tidy(state)
 
     def remaining() -> int:
-        return sum(s.bisection.expected_remaining() for s in states.values())
+        return sum(plain_estimate if s.bisection is None else s.bisection.expected_remaining()
+                   for s in states.values())
 
     def pairs_done() -> int:
-        return sum(s.bisection.done for s in states.values())
+        return sum(s.bisection is not None and s.bisection.done for s in states.values())
 
     try:
         while True:
@@ -234,6 +270,8 @@ def run_search(
                 progressed = False
                 for pair in pairs:
                     state = states[pair]
+                    if state.bisection is None:
+                        continue
                     for impulse in state.bisection.pending():
                         key = trial_key(pair[0], pair[1], impulse)
                         if key in previous and impulse not in state.in_flight:
@@ -241,8 +279,12 @@ def run_search(
                             reused += 1
                             progressed = True
                             break
+                if not progressed and warm_start:
+                    progressed = start_pair()
             for pair in pairs:
                 state = states[pair]
+                if state.bisection is None:
+                    continue
                 for impulse in state.bisection.pending():
                     if in_flight >= executor.slots:
                         break
@@ -294,6 +336,15 @@ def run_search(
     progress.update(run, reused, 0, len(pairs), len(pairs), final=True)
     return SearchReport(spec=spec, pairs=tuple(results), trials_run=run, trials_reused=reused,
                         wall_s=time.monotonic() - started)
+
+
+def _direction_spacing(directions_deg: tuple[float, ...] | list[float]) -> float:
+    """Smallest angular gap between two of the directions (deg; 360 for one direction)."""
+    ds = sorted({float(d) % 360.0 for d in directions_deg})
+    if len(ds) < 2:
+        return 360.0
+    gaps = [b - a for a, b in zip(ds[:-1], ds[1:], strict=True)] + [ds[0] + 360.0 - ds[-1]]
+    return min(gaps)
 
 
 def _boundary_roles(o: BisectionOutcome) -> list[tuple[float, str]]:

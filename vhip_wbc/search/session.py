@@ -57,6 +57,9 @@ class SearchRequest:
     trial_fn: str = "vhip_wbc.trial:run_scenario_mapping"
     scenario_loader: str = "vhip_wbc.trial:load_scenario_mapping"
     scenario_label: str | None = None  # how the spec names the scenario (default: as given)
+    #: start each pair's bisection from a finished neighbour's answer (same answers under
+    #: monotone outcomes, fewer trials; vhip_wbc.search.bisection)
+    warm_start: bool = True
 
 
 @dataclass(frozen=True)
@@ -147,7 +150,7 @@ def execute(prep: PreparedSearch, *, progress: bool = True) -> tuple[SearchRepor
         executor = make_executor(req.executor, req.workers, req.ray_address)
         report = run_search(prep.spec, prep.base_mapping, out, executor,
                             source=str(req.scenario_path), boundary_logs=req.boundary_logs,
-                            progress=Progress(progress))
+                            progress=Progress(progress), warm_start=req.warm_start)
         doc = results_document(report)
         write_outputs(out, doc)
     return report, doc
