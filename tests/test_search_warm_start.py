@@ -38,9 +38,18 @@ def test_a_good_guess_saves_trials() -> None:
     assert warm.outcome().trials <= plain.trials - 4
 
 
-def test_a_wrong_guess_falls_back_and_reuses_its_trials() -> None:
+def test_a_far_guess_gallops_to_the_same_answer() -> None:
     bracket = Bracket(resolution=0.005)
     plain = run(Bisection(bracket), 0.4321).outcome()
-    warm = run(Bisection(bracket, guess=0.2), 0.4321)
-    assert warm.guessed is False
-    assert warm.outcome().trials <= plain.trials + 2
+    for guess in (0.2, 0.7, 0.0):
+        warm = run(Bisection(bracket, guess=guess), 0.4321).outcome()
+        assert warm.max_normalized_impulse == plain.max_normalized_impulse
+        assert warm.trials <= 2 * plain.trials  # about 2 log2(grid points) at worst
+
+
+def test_recovered_at_the_top_expands_like_the_plain_method() -> None:
+    bracket = Bracket(resolution=0.01)
+    for boundary in (1.0, 1.7, 5.0):
+        plain = run(Bisection(bracket), boundary).outcome()
+        warm = run(Bisection(bracket, guess=0.98), boundary).outcome()
+        assert (warm.status, warm.max_normalized_impulse) == (plain.status, plain.max_normalized_impulse)

@@ -3,9 +3,10 @@
     git worktree add /tmp/base <commit>
     python experiments/speed/compare_torques.py --other /tmp/base
 
-Runs, in a child process per checkout, a 2 s unpushed stand and pushed trials (both thesis
-controllers; a recovered push and a fall) and compares the applied torques of every tick
-(max |Δτ|, N m), the tick counts and every result field except wall times.
+Runs, in a child process per checkout, 2 s unpushed stands and pushed trials (both thesis
+controllers; a recovered push and a fall), a pushed walking trial and an Atlas push, and
+compares the applied torques of every tick (max |Δτ|, N m), the tick counts and every
+result field except wall times.
 """
 
 from __future__ import annotations
@@ -34,14 +35,21 @@ CASES = {
         "push": {"kind": "force", "direction_deg": 200.0, "normalized_impulse": 0.7}},
 }
 
+#: scenario files run as they are (walking: swing-foot rows, contact switching)
+FILES = {"walking_push_front_vertical": "scenarios/walking_push_front_vertical.yaml",
+         "atlas_rear_vertical": "scenarios/atlas_rear_vertical.yaml"}
+
 CHILD = """
 import json, sys
 import numpy as np
-from vhip_wbc.scenario import parse_scenario
+from vhip_wbc.scenario import parse_scenario, read_scenario_mapping
 from vhip_wbc.trial import assemble, simulate
 cases = json.loads(sys.argv[1]); out = sys.argv[2]; arrays = {}; results = {}
 for name, m in cases.items():
-    mapping = {"robot": sys.argv[3], "motion": "standing", **m}
+    if isinstance(m, str):
+        mapping = read_scenario_mapping(m)
+    else:
+        mapping = {"robot": sys.argv[3], "motion": "standing", **m}
     run = simulate(assemble(parse_scenario(mapping, source=name)))
     arrays[name] = run.recorder.trimmed("tau_applied")
     r = dict(run.result); r.pop("wall_s", None)
@@ -51,9 +59,13 @@ open(out + ".json", "w").write(json.dumps(results, default=str))
 """
 
 
+ROOT = Path(__file__).resolve().parents[2]
+
+
 def run(pythonpath: str, robot: str, out: str) -> tuple[dict, dict]:
     env = dict(os.environ, PYTHONPATH=pythonpath)
-    subprocess.run([sys.executable, "-c", CHILD, json.dumps(CASES), out, robot], env=env, check=True)
+    cases = {**CASES, **{k: str(ROOT / v) for k, v in FILES.items()}}
+    subprocess.run([sys.executable, "-c", CHILD, json.dumps(cases), out, robot], env=env, check=True)
     arrays = dict(np.load(out + ".npz"))
     return arrays, json.loads(Path(out + ".json").read_text())
 
@@ -63,12 +75,12 @@ def main() -> None:
     ap.add_argument("--other", required=True, help="the other checkout (e.g. /tmp/base)")
     ap.add_argument("--robot", default="valkyrie_scale")
     args = ap.parse_args()
-    here = str(Path(__file__).resolve().parents[2])
+    here = str(ROOT)
     with tempfile.TemporaryDirectory() as tmp:
         a, ra = run(here, args.robot, os.path.join(tmp, "this"))
         b, rb = run(args.other, args.robot, os.path.join(tmp, "other"))
     print(f"{'case':40s} {'ticks':>11s} {'max |dtau| N m':>15s}  result fields that differ")
-    for name in CASES:
+    for name in [*CASES, *FILES]:
         ta, tb = a[name], b[name]
         n = min(len(ta), len(tb))
         diff = float(np.abs(ta[:n] - tb[:n]).max()) if n else 0.0

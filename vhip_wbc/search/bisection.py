@@ -28,16 +28,16 @@ exact: replaying the recorded outcomes reproduces the same requests.
 Warm starts (``guess``, issue 13): the plain method only ever tries points of one grid,
 ``min + k·δ`` with δ = (max − min)/2^N the first halving width ≤ the resolution, and
 under monotone outcomes its answer is the largest grid point that is recovered (the next
-one fails). A pair started from a finished neighbour's answer g first tries the two grid
-points ``g − W·δ`` and ``g + W·δ`` (W = :data:`GUESS_HALF_WIDTH_STEPS`); if the first is
-recovered and the second fails, it bisects between them *on the same grid* (midpoints
-rounded down to the grid) and so ends on the same grid cell — the same answer, same
-re-checks — under the same monotonicity the plain method assumes. If the guess is wrong
-(the lower point fails or the upper one is recovered) it falls back to the full plain
-bracket, reusing the two outcomes where the plain sequence asks for them. Only the trial
-sequence changes (it then depends on which neighbour had finished); a non-monotone pair
-may be reported differently, which is why searches are checked both ways
-(experiments/speed/README.md).
+one fails). A pair started from a finished neighbour's answer g tries the grid point
+nearest to g, then gallops on the grid (steps 1, 2, 4, ... δ, up while recovered, down
+while failing) until it holds a recovered and a failed grid point, and bisects between
+them on the same grid (midpoints rounded down to it): it ends on the same grid cell, so
+gives the same answer and the same re-checks, under the same monotonicity the plain
+method assumes. Reaching ``max`` recovered falls back to the plain method (expansion),
+reaching ``min`` uses its assumption (recovered); outcomes already known are reused.
+Only the trial sequence changes (it depends on which neighbour had finished); a
+non-monotone pair may be reported differently, which is why searches are checked both
+ways (experiments/speed/README.md).
 """
 
 from __future__ import annotations
@@ -50,9 +50,6 @@ from vhip_wbc.exceptions import SearchInputError
 #: Slack on the stopping rule so that a width equal to the resolution in exact arithmetic
 #: is not split once more because of rounding (m/s).
 _WIDTH_EPS = 1e-12
-
-#: half width of a warm start's bracket around the neighbour's answer, in grid steps
-GUESS_HALF_WIDTH_STEPS = 2
 
 #: Bracket limits (m/s) and why: a trial's impulse above 10 m/s (the whole robot at
 #: 36 km/h) is rejected by scenario validation anyway, and a resolution below 1e-4 m/s
@@ -194,19 +191,24 @@ class Bisection:
             self._phase = "verify"
             self._request(self.lo)
             return
-        lo0, hi0 = bracket.min_normalized_impulse, bracket.max_normalized_impulse
-        step = self.grid_step()
         if guess is not None and math.isfinite(guess):
-            k = round((guess - lo0) / step)
-            a = lo0 + (k - GUESS_HALF_WIDTH_STEPS) * step
-            b = lo0 + (k + GUESS_HALF_WIDTH_STEPS) * step
-            if a > lo0 + _WIDTH_EPS and b < hi0 - _WIDTH_EPS:
-                self._phase = "guess"
-                self._guess = (impulse_key(a), impulse_key(b))
-                self._request(a, b)
-                return
+            step = self.grid_step()
+            n = round((self.hi - self.lo) / step)
+            k = min(max(round((guess - self.lo) / step), 1), n)
+            self._n_grid = n
+            self._lo_j: int | None = None
+            self._hi_j: int | None = None
+            self._gallop = 1
+            self.guessed = True
+            self._phase = "gallop"
+            self._request(self._grid_point(k))
+            self._probe_j = k
+            return
         self._phase = "upper"
         self._request(self.hi)
+
+    def _grid_point(self, j: int) -> float:
+        return self.bracket.min_normalized_impulse + j * self.grid_step()
 
     def grid_step(self) -> float:
         """δ: the width of the plain method's last bracket (first halving ≤ resolution)."""
@@ -244,18 +246,38 @@ class Bisection:
 
     def _advance(self) -> None:
         b = self.bracket
-        if self._phase == "guess":
-            a, top = self._guess
-            if self._outcomes[a] and not self._outcomes[top]:
-                self.guessed = True
-                self.lo, self.hi = a, top
+        if self._phase == "gallop":
+            j = self._probe_j
+            if self._outcomes[impulse_key(self._grid_point(j))]:
+                self._lo_j = j
+                if j >= self._n_grid:  # max recovered: the plain method (expansion)
+                    self._phase = "upper"
+                    self._request(self.hi)
+                    self._settle()
+                    return
+            else:
+                self._hi_j = j
+            if self._lo_j is not None and self._hi_j is not None:
+                self.lo = impulse_key(self._grid_point(self._lo_j))
+                self.hi = impulse_key(self._grid_point(self._hi_j))
                 self._grid = self.grid_step()
                 self._phase = "bisect"
                 self._next_mid_or_recheck()
-            else:  # the guess was wrong: the full bracket, known outcomes reused
-                self.guessed = False
-                self._phase = "upper"
-                self._request(self.hi)
+                self._settle()
+                return
+            if self._hi_j is None:  # recovered so far: up
+                j = min(self._lo_j + self._gallop, self._n_grid)
+            else:  # failed so far: down; the bracket's lower end is assumed recovered
+                j = max(self._hi_j - self._gallop, 0)
+                if j == 0:
+                    self._probe_j = 0
+                    self._lo_j = 0
+                    self._outcomes.setdefault(impulse_key(self._grid_point(0)), True)
+                    self._advance()
+                    return
+            self._gallop *= 2
+            self._probe_j = j
+            self._request(self._grid_point(j))
             self._settle()
             return
         if self._phase == "verify":
@@ -348,8 +370,8 @@ class Bisection:
         """A guess of the trials still to run (for the ETA), assuming no more expansion."""
         if self.done:
             return 0
-        if self._phase == "guess":
-            return len(self.pending()) + 2 + self.bracket.rechecks
+        if self._phase == "gallop":
+            return len(self.pending()) + 3 + self.bracket.rechecks
         if self._phase in ("verify", "upper"):
             width = self.hi - self.lo
             extra = 1 if self._phase == "verify" else 0

@@ -1,0 +1,89 @@
+"""Search benchmark (issue 13 item 4): wall time, trials/s and trials per pair of the users' main job.
+
+    python experiments/bench_search.py                 # quick start, then the full polar
+    python experiments/bench_search.py --only quick    # the README's quick start only
+    python experiments/bench_search.py --no-warm-start # the plain bisection (for a ratio)
+
+* ``quick``: the README's quick start, ``vhip-wbc search scenarios/valkyrie_rear_default.yaml
+  --directions 0,90,180,270 --resolution 0.02`` (4 directions × 2 controllers);
+* ``full``: the full standing polar of experiments/search/README.md, 72 directions × 2
+  controllers at 0.005 m/s in [0, 0.6] m/s, one re-check, 2 workers.
+
+Each runs in a fresh temporary folder through the CLI (``python -m vhip_wbc search``, a
+child process: imports, pool start-up and numba's cache load included) without boundary
+logs. The machine is shared: the 1-minute load average before and after is printed with
+the numbers; compare runs with ``experiments/bench_instructions.py`` for the tick itself.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = "scenarios/valkyrie_rear_default.yaml"
+JOBS = {
+    "quick": ["--directions", "0,90,180,270", "--resolution", "0.02"],
+    "full": ["--directions", "0:360:5", "--resolution", "0.005", "--max-impulse", "0.6", "--rechecks", "1"],
+}
+
+
+def run_job(name: str, workers: int, warm_start: bool) -> dict:
+    with tempfile.TemporaryDirectory(prefix=f"bench_search_{name}_") as tmp:
+        out = Path(tmp) / "out"
+        cmd = [sys.executable, "-m", "vhip_wbc", "search", SCENARIO, *JOBS[name], "--workers", str(workers),
+               "--no-boundary-logs", "--quiet", "--json", "--out", str(out)]
+        if not warm_start:
+            cmd.append("--no-warm-start")
+        load0 = os.getloadavg()[0]
+        t0 = time.perf_counter()
+        proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=False)
+        wall = time.perf_counter() - t0
+        if proc.returncode != 0:
+            raise SystemExit(f"{name}: exit {proc.returncode}\n{proc.stderr[-3000:]}")
+        doc = json.loads(proc.stdout)
+    results = doc["results"]
+    trials = int(doc["stats"]["trials_run"])
+    return {
+        "job": name,
+        "warm_start": warm_start,
+        "workers": workers,
+        "pairs": len(results),
+        "trials": trials,
+        "trials_per_pair": trials / max(1, len(results)),
+        "wall_s": wall,
+        "search_wall_s": float(doc["stats"]["wall_s"]),
+        "trials_per_s": trials / wall,
+        "load_before": load0,
+        "load_after": os.getloadavg()[0],
+        "answers": {f"{r['direction_deg']:g}/{r['controller']}": r["max_normalized_impulse"] for r in results},
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--only", choices=sorted(JOBS), action="append", default=None)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--no-warm-start", dest="warm_start", action="store_false")
+    ap.add_argument("--json", type=Path, default=None, help="also write the rows (with every answer) here")
+    args = ap.parse_args()
+    rows = []
+    for name in args.only or ["quick", "full"]:
+        row = run_job(name, args.workers, args.warm_start)
+        rows.append(row)
+        print(f"{name:6s} warm_start={row['warm_start']!s:5s} workers={row['workers']} pairs={row['pairs']:4d} "
+              f"trials={row['trials']:5d} trials/pair={row['trials_per_pair']:.2f} wall={row['wall_s']:.1f} s "
+              f"trials/s={row['trials_per_s']:.2f} load={row['load_before']:.1f}->{row['load_after']:.1f}",
+              flush=True)
+    if args.json is not None:
+        args.json.write_text(json.dumps(rows, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
