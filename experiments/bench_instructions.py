@@ -9,6 +9,11 @@ the loop's cost per 2 ms tick, imports and set-up cancelled out.
 
 ``--pythonpath`` runs another checkout of the package (e.g. a worktree of an older commit)
 for a before/after ratio in one run.
+
+Compiled kernels (numba): valgrind reports a reduced CPU, so numba would miss its cache and
+compile inside the measured runs. Every run here uses its own cache folder and
+``NUMBA_CPU_NAME=generic`` (no host-specific instructions: a slight pessimism), filled by one
+warm-up run outside valgrind, so both measured runs load the same machine code.
 """
 
 from __future__ import annotations
@@ -30,10 +35,12 @@ print(r.ticks)
 """
 
 
-def instructions(robot: str, duration_s: float, pythonpath: str | None) -> tuple[int, int]:
-    env = dict(os.environ)
+def instructions(robot: str, duration_s: float, pythonpath: str | None, cache_dir: str) -> tuple[int, int]:
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, NUMBA_CPU_NAME="generic")
     if pythonpath:
         env["PYTHONPATH"] = pythonpath
+    # warm-up outside valgrind: fills the numba cache the measured runs load
+    subprocess.run([sys.executable, "-c", CHILD, robot, "0.01"], capture_output=True, text=True, env=env, check=True)
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "cg.out")
         proc = subprocess.run(
@@ -55,8 +62,9 @@ def main() -> None:
     args = ap.parse_args()
     rows = []
     for pp in args.pythonpath:
-        i0, n0 = instructions(args.robot, args.short, pp)
-        i1, n1 = instructions(args.robot, args.long, pp)
+        with tempfile.TemporaryDirectory() as cache:
+            i0, n0 = instructions(args.robot, args.short, pp, cache)
+            i1, n1 = instructions(args.robot, args.long, pp, cache)
         rows.append({"pythonpath": pp or "installed", "instructions_per_tick": (i1 - i0) / (n1 - n0),
                      "ticks": [n0, n1]})
     base = rows[0]["instructions_per_tick"]
