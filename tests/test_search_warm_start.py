@@ -53,3 +53,28 @@ def test_recovered_at_the_top_expands_like_the_plain_method() -> None:
         plain = run(Bisection(bracket), boundary).outcome()
         warm = run(Bisection(bracket, guess=0.98), boundary).outcome()
         assert (warm.status, warm.max_normalized_impulse) == (plain.status, plain.max_normalized_impulse)
+
+
+def test_search_both_ways_same_answers_fewer_trials(tmp_path, capsys) -> None:
+    """The CLI on the synthetic polar (tests/search_fakes.py), 5° apart, 1 and 2 workers."""
+    import json
+
+    from search_helpers import search_argv, write_scenario
+
+    from vhip_wbc.cli import main
+
+    scen = write_scenario(tmp_path, sleep_s=0)
+    docs = {}
+    for name, extra in (("plain", ["--no-warm-start", "--workers", "1"]), ("warm1", ["--workers", "1"]),
+                        ("warm2", ["--workers", "2"])):
+        assert main([*search_argv(scen, tmp_path / name, "--directions", "0:360:5", "--resolution", "0.005",
+                                  "--json", *extra)]) == 0
+        docs[name] = json.loads(capsys.readouterr().out)
+
+    def answers(doc: dict) -> dict:
+        return {(r["direction_deg"], r["controller"]): (r["status"], r["max_normalized_impulse"])
+                for r in doc["results"]}
+
+    assert answers(docs["warm1"]) == answers(docs["plain"]) == answers(docs["warm2"])
+    trials = {k: d["stats"]["trials_run"] for k, d in docs.items()}
+    assert trials["warm1"] < 0.75 * trials["plain"], trials
