@@ -9,9 +9,13 @@
 * ``full``: the full standing polar of experiments/search/README.md, 72 directions × 2
   controllers at 0.005 m/s in [0, 0.6] m/s, one re-check, 2 workers.
 
-Each runs in a fresh temporary folder through the CLI (``python -m vhip_wbc search``, a
+Each runs in a fresh temporary folder through the CLI (``python -P -m vhip_wbc search``, a
 child process: imports, pool start-up and numba's cache load included) without boundary
-logs. The machine is shared: the 1-minute load average before and after is printed with
+logs; ``-P`` so that the package comes from ``PYTHONPATH`` or the installation, not from
+the current folder (``PYTHONPATH=/tmp/base python experiments/bench_search.py`` measures
+another checkout). Besides wall time it reports the CPU seconds of the whole process tree
+(the search and its pool workers), a measure much less sensitive to the machine's load.
+The machine is shared: the 1-minute load average before and after is printed with
 the numbers; compare runs with ``experiments/bench_instructions.py`` for the tick itself.
 """
 
@@ -20,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -37,14 +42,17 @@ JOBS = {
 def run_job(name: str, workers: int, warm_start: bool) -> dict:
     with tempfile.TemporaryDirectory(prefix=f"bench_search_{name}_") as tmp:
         out = Path(tmp) / "out"
-        cmd = [sys.executable, "-m", "vhip_wbc", "search", SCENARIO, *JOBS[name], "--workers", str(workers),
+        cmd = [sys.executable, "-P", "-m", "vhip_wbc", "search", SCENARIO, *JOBS[name], "--workers", str(workers),
                "--no-boundary-logs", "--quiet", "--json", "--out", str(out)]
         if not warm_start:
             cmd.append("--no-warm-start")
         load0 = os.getloadavg()[0]
+        ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=False)
         wall = time.perf_counter() - t0
+        ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime)
         if proc.returncode != 0:
             raise SystemExit(f"{name}: exit {proc.returncode}\n{proc.stderr[-3000:]}")
         doc = json.loads(proc.stdout)
@@ -60,6 +68,8 @@ def run_job(name: str, workers: int, warm_start: bool) -> dict:
         "wall_s": wall,
         "search_wall_s": float(doc["stats"]["wall_s"]),
         "trials_per_s": trials / wall,
+        "cpu_s": cpu,
+        "cpu_s_per_trial": cpu / max(1, trials),
         "load_before": load0,
         "load_after": os.getloadavg()[0],
         "answers": {f"{r['direction_deg']:g}/{r['controller']}": r["max_normalized_impulse"] for r in results},
@@ -79,7 +89,8 @@ def main() -> None:
         rows.append(row)
         print(f"{name:6s} warm_start={row['warm_start']!s:5s} workers={row['workers']} pairs={row['pairs']:4d} "
               f"trials={row['trials']:5d} trials/pair={row['trials_per_pair']:.2f} wall={row['wall_s']:.1f} s "
-              f"trials/s={row['trials_per_s']:.2f} load={row['load_before']:.1f}->{row['load_after']:.1f}",
+              f"trials/s={row['trials_per_s']:.2f} cpu={row['cpu_s']:.1f} s ({row['cpu_s_per_trial']:.2f} s/trial) "
+              f"load={row['load_before']:.1f}->{row['load_after']:.1f}",
               flush=True)
     if args.json is not None:
         args.json.write_text(json.dumps(rows, indent=2) + "\n")
