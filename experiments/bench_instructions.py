@@ -8,7 +8,8 @@ the loop's cost per 2 ms tick, imports and set-up cancelled out.
     python experiments/bench_instructions.py [--robot valkyrie_scale] [--pythonpath DIR]
 
 ``--pythonpath`` runs another checkout of the package (e.g. a worktree of an older commit)
-for a before/after ratio in one run.
+for a before/after ratio in one run. The children run with ``python -P``: the package comes
+from ``PYTHONPATH`` or the installation, never from the current folder.
 
 Compiled kernels (numba): valgrind reports a reduced CPU, so numba would miss its cache and
 compile inside the measured runs. Every run here uses its own cache folder and
@@ -40,11 +41,12 @@ def instructions(robot: str, duration_s: float, pythonpath: str | None, cache_di
     if pythonpath:
         env["PYTHONPATH"] = pythonpath
     # warm-up outside valgrind: fills the numba cache the measured runs load
-    subprocess.run([sys.executable, "-c", CHILD, robot, "0.01"], capture_output=True, text=True, env=env, check=True)
+    subprocess.run([sys.executable, "-P", "-c", CHILD, robot, "0.01"], capture_output=True, text=True, env=env,
+                   check=True)
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "cg.out")
         proc = subprocess.run(
-            ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable, "-c", CHILD,
+            ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable, "-P", "-c", CHILD,
              robot, str(duration_s)], capture_output=True, text=True, env=env, check=True)
         ticks = int(proc.stdout.strip().splitlines()[-1])
         m = re.search(r"Collected : (\d+)", proc.stderr)
