@@ -1,0 +1,431 @@
+"""Compiled kernels (numba) for the numpy glue of the control tick and of the trial loop
+(imported lazily through :mod:`vhip_wbc.control.kernels`).
+
+Every kernel does the arithmetic of the numpy code it replaces, element by element, in
+the same order (numba compiles without fast-math, so no re-association and no fused
+multiply-add contraction): the results are the same floating-point numbers. Matrix
+products stay with numpy's BLAS in the callers (same calls as before, same bits).
+
+JIT compilation is cached (``cache=True``): numba writes the machine code next to this
+file in ``__pycache__`` or, when that is not writable (an installed package), into its
+user-wide cache directory (``NUMBA_CACHE_DIR`` overrides both), so pool workers and later
+runs load it instead of compiling (experiments/speed/README.md reports the one-time cost).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_JIT = {"cache": True, "nogil": True}
+
+
+# --------------------------------------------------------------------------------------
+# support polygon (Andrew's monotone chain, signed distance, clamp)
+
+
+@njit(**_JIT)
+def _cross(ox: float, oy: float, ax: float, ay: float, bx: float, by: float) -> float:
+    return (ax - ox) * (by - oy) - (ay - oy) * (bx - ox)
+
+
+@njit(**_JIT)
+def convex_hull_xy(points: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """CCW hull of the rows ``points[mask, :2]`` (all rows if none is selected); the
+    same vertices, in the same order, as the lexsort + monotone chain of
+    :func:`vhip_wbc.control.support_polygon.convex_hull`."""
+    n_all = points.shape[0]
+    count = 0
+    for i in range(n_all):
+        if mask[i]:
+            count += 1
+    use_all = count == 0
+    if use_all:
+        count = n_all
+    xs = np.empty(count)
+    ys = np.empty(count)
+    k = 0
+    for i in range(n_all):
+        if use_all or mask[i]:
+            # insertion sort by (x, y), stable like np.lexsort
+            x, y = points[i, 0], points[i, 1]
+            j = k
+            while j > 0 and (xs[j - 1] > x or (xs[j - 1] == x and ys[j - 1] > y)):
+                xs[j] = xs[j - 1]
+                ys[j] = ys[j - 1]
+                j -= 1
+            xs[j] = x
+            ys[j] = y
+            k += 1
+    if count <= 2:
+        out = np.empty((count, 2))
+        for i in range(count):
+            out[i, 0] = xs[i]
+            out[i, 1] = ys[i]
+        return out
+    hx = np.empty(2 * count)
+    hy = np.empty(2 * count)
+    m = 0
+    for i in range(count):  # lower chain
+        while m >= 2 and _cross(hx[m - 2], hy[m - 2], hx[m - 1], hy[m - 1], xs[i], ys[i]) <= 0:
+            m -= 1
+        hx[m] = xs[i]
+        hy[m] = ys[i]
+        m += 1
+    n_lower = m - 1  # without its last point (the upper chain's first)
+    ux = np.empty(count)
+    uy = np.empty(count)
+    u = 0
+    for i in range(count - 1, -1, -1):  # upper chain
+        while u >= 2 and _cross(ux[u - 2], uy[u - 2], ux[u - 1], uy[u - 1], xs[i], ys[i]) <= 0:
+            u -= 1
+        ux[u] = xs[i]
+        uy[u] = ys[i]
+        u += 1
+    n_upper = u - 1
+    out = np.empty((n_lower + n_upper, 2))
+    for i in range(n_lower):
+        out[i, 0] = hx[i]
+        out[i, 1] = hy[i]
+    for i in range(n_upper):
+        out[n_lower + i, 0] = ux[i]
+        out[n_lower + i, 1] = uy[i]
+    return out
+
+
+@njit(**_JIT)
+def polygon_edges(a: np.ndarray, edge: np.ndarray, normal: np.ndarray, edge_sq: np.ndarray) -> None:
+    """Edge vectors, outward unit normals (CCW polygon) and squared edge lengths."""
+    k = a.shape[0]
+    for i in range(k):
+        j = i + 1 if i + 1 < k else 0
+        ex = a[j, 0] - a[i, 0]
+        ey = a[j, 1] - a[i, 1]
+        edge[i, 0] = ex
+        edge[i, 1] = ey
+        nn = math.sqrt(ey * ey + ex * ex)
+        normal[i, 0] = ey / nn
+        normal[i, 1] = -ex / nn
+        edge_sq[i] = ex * ex + ey * ey
+
+
+@njit(**_JIT)
+def polygon_signed_distance(start: np.ndarray, edge: np.ndarray, normal: np.ndarray, edge_sq: np.ndarray,
+                            px: float, py: float) -> float:
+    """Distance of (px, py) to the polygon's boundary, + inside, − outside (m); NaN for NaN."""
+    if px != px or py != py:
+        return math.nan
+    k = start.shape[0]
+    dmax = -math.inf
+    for i in range(k):
+        d = (px - start[i, 0]) * normal[i, 0] + (py - start[i, 1]) * normal[i, 1]
+        if d > dmax:
+            dmax = d
+    if dmax <= 0.0:
+        return -dmax
+    best = math.inf
+    for i in range(k):
+        t = ((px - start[i, 0]) * edge[i, 0] + (py - start[i, 1]) * edge[i, 1]) / edge_sq[i]
+        t = min(max(t, 0.0), 1.0)
+        gx = start[i, 0] + t * edge[i, 0] - px
+        gy = start[i, 1] + t * edge[i, 1] - py
+        dist = math.sqrt(gx * gx + gy * gy)
+        if dist < best:
+            best = dist
+    return -best
+
+
+@njit(**_JIT)
+def polygon_clamp(start: np.ndarray, edge: np.ndarray, normal: np.ndarray, edge_sq: np.ndarray,
+                  px: float, py: float, out: np.ndarray) -> bool:
+    """Closest polygon point to (px, py) into ``out``; True if the point was outside."""
+    if polygon_signed_distance(start, edge, normal, edge_sq, px, py) >= 0.0:
+        out[0] = px
+        out[1] = py
+        return False
+    k = start.shape[0]
+    best = math.inf
+    for i in range(k):
+        t = ((px - start[i, 0]) * edge[i, 0] + (py - start[i, 1]) * edge[i, 1]) / edge_sq[i]
+        t = min(max(t, 0.0), 1.0)
+        qx = start[i, 0] + t * edge[i, 0]
+        qy = start[i, 1] + t * edge[i, 1]
+        gx = qx - px
+        gy = qy - py
+        d2 = gx * gx + gy * gy
+        if d2 < best:  # first minimum, like np.argmin
+            best = d2
+            out[0] = qx
+            out[1] = qy
+    return True
+
+
+# --------------------------------------------------------------------------------------
+# MuJoCo floor contacts (pyramidal cone, condim 3)
+
+
+@njit(**_JIT)
+def decode_contacts(geom: np.ndarray, efc_address: np.ndarray, dist: np.ndarray, dim: np.ndarray,
+                    friction: np.ndarray, frame: np.ndarray, pos: np.ndarray, efc_force: np.ndarray,
+                    is_ground: np.ndarray, slot_of_geom: np.ndarray, forces: np.ndarray,
+                    points: np.ndarray) -> tuple[int, float]:
+    """Ground forces on the foot spheres (world, N, summed per sphere) and their positions
+    from the pyramid-edge multipliers (f_n = Σ f_k, f_t,j = μ_j (f_2j − f_2j+1), as
+    ``mj_contactForce``), rotated to world by the contact frame and signed as the force
+    on the foot. Returns (status, worst |f_t|/(μ f_n)): status bit 0 = a non-foot geom
+    touches the ground; −1 = a foot contact is not condim 3 (the caller decodes it with
+    ``mj_contactForce``). ``forces`` must be zero and ``points`` NaN on entry."""
+    ncon = geom.shape[0]
+    body = 0
+    worst = 0.0
+    for c in range(ncon):
+        g0, g1 = geom[c, 0], geom[c, 1]
+        ground_first = is_ground[g0]
+        if not (ground_first or is_ground[g1]):
+            continue
+        s = slot_of_geom[g1] if ground_first else slot_of_geom[g0]
+        if s < 0:
+            if dist[c] < 0.0:
+                body = 1
+            continue
+        adr = efc_address[c]
+        if adr < 0:
+            continue
+        if dim[c] != 3:
+            return -1, 0.0
+        e0, e1, e2, e3 = efc_force[adr], efc_force[adr + 1], efc_force[adr + 2], efc_force[adr + 3]
+        fn = 0.0 + e0 + e1 + e2 + e3
+        ft1 = friction[c, 0] * (e0 - e1)
+        ft2 = friction[c, 1] * (e2 - e3)
+        sign = 1.0 if ground_first else -1.0
+        for j in range(3):
+            fw = frame[c, j] * fn + frame[c, 3 + j] * ft1 + frame[c, 6 + j] * ft2
+            forces[s, j] += sign * fw
+        points[s, 0] = pos[c, 0]
+        points[s, 1] = pos[c, 1]
+        points[s, 2] = pos[c, 2]
+        if fn > 1e-9:
+            r = math.hypot(ft1, ft2) / (friction[c, 0] * fn)
+            if r > worst:
+                worst = r
+    return body, worst
+
+
+# --------------------------------------------------------------------------------------
+# contact points of the feet (harness observer and the controller's kinematics)
+
+
+@njit(**_JIT)
+def foot_points(translation: np.ndarray, rotation: np.ndarray, offsets: np.ndarray, out: np.ndarray,
+                row0: int) -> None:
+    """out[row0 + k] = p + R o_k for the foot's contact points ``offsets`` (k, 3)."""
+    for k in range(offsets.shape[0]):
+        for i in range(3):
+            out[row0 + k, i] = translation[i] + (
+                offsets[k, 0] * rotation[i, 0] + offsets[k, 1] * rotation[i, 1] + offsets[k, 2] * rotation[i, 2])
+
+
+# --------------------------------------------------------------------------------------
+# the whole-body QP (Eq. 2-17) and the inverse dynamics glue (Eq. 2-19)
+
+
+@njit(**_JIT)
+def fill_momentum_constraint(points: np.ndarray, com: np.ndarray, basis: np.ndarray, Ag: np.ndarray,
+                             Q: np.ndarray, A_eq: np.ndarray, nv: int) -> None:
+    """Q = [β; r × β] per contact point and basis vector (moments about the CoM), and
+    A_eq = [A | −Q]."""
+    n_pts = points.shape[0]
+    nb = basis.shape[0]
+    for p in range(n_pts):
+        rx = points[p, 0] - com[0]
+        ry = points[p, 1] - com[1]
+        rz = points[p, 2] - com[2]
+        for k in range(nb):
+            col = p * nb + k
+            bx, by, bz = basis[k, 0], basis[k, 1], basis[k, 2]
+            Q[0, col] = bx
+            Q[1, col] = by
+            Q[2, col] = bz
+            Q[3, col] = ry * bz - rz * by
+            Q[4, col] = rz * bx - rx * bz
+            Q[5, col] = rx * by - ry * bx
+    for r in range(6):
+        for c in range(nv):
+            A_eq[r, c] = Ag[r, c]
+        for c in range(Q.shape[1]):
+            A_eq[r, nv + c] = -Q[r, c]
+
+
+@njit(**_JIT)
+def orientation_rows(b: np.ndarray, row0: int, kp: float, kd: float, err: np.ndarray, omega: np.ndarray,
+                     drift: np.ndarray) -> None:
+    for i in range(3):
+        b[row0 + i] = kp * err[i] - kd * omega[i] - drift[i]
+
+
+@njit(**_JIT)
+def foot_rows(b: np.ndarray, row0: int, swing: bool, tw: np.ndarray, acc_lin: np.ndarray, acc_ang: np.ndarray,
+              err: np.ndarray, pos: np.ndarray, swing_pos: np.ndarray, swing_vel: np.ndarray,
+              swing_acc: np.ndarray, lin_kp: float, lin_kd: float, ang_kp: float, ang_kd: float) -> None:
+    """Stance rows (−kd v − a_drift; kp e_R − kd ω − α_drift) or swing rows (a_d + kp (p_d − p)
+    + kd (v_d − v) − a_drift; angular as stance), Table A-1."""
+    for i in range(3):
+        if swing:
+            b[row0 + i] = swing_acc[i] + lin_kp * (swing_pos[i] - pos[i]) + lin_kd * (swing_vel[i] - tw[i]) \
+                - acc_lin[i]
+        else:
+            b[row0 + i] = -lin_kd * tw[i] - acc_lin[i]
+        b[row0 + 3 + i] = ang_kp * err[i] - ang_kd * tw[3 + i] - acc_ang[i]
+
+
+@njit(**_JIT)
+def joint_rows(b: np.ndarray, row0: int, idx_v: np.ndarray, q_nominal: np.ndarray, q: np.ndarray, v: np.ndarray,
+               kp: float, kd: float) -> None:
+    for k in range(idx_v.shape[0]):
+        j = idx_v[k] - 6
+        b[row0 + k] = kp * (q_nominal[j] - q[7 + j]) - kd * v[6 + j]
+
+
+@njit(**_JIT)
+def weight_rows(J: np.ndarray, w: np.ndarray, Jw: np.ndarray) -> None:
+    for r in range(J.shape[0]):
+        wr = w[r]
+        for c in range(J.shape[1]):
+            Jw[r, c] = J[r, c] * wr
+
+
+@njit(**_JIT)
+def finish_cost(H: np.ndarray, reg: np.ndarray, g: np.ndarray, jtb: np.ndarray, nv: int, jerk_w: float,
+                qdd_prev: np.ndarray, rho_rate_w: float, rho_prev: np.ndarray) -> None:
+    """H += diag(reg); g = −JᵀWb − w_jerk q̈_prev (q̈ part) − w_ρ̇ ρ_prev (ρ part)."""
+    n = H.shape[0]
+    for i in range(n):
+        H[i, i] = H[i, i] + reg[i]
+    for i in range(nv):
+        g[i] = -jtb[i] - jerk_w * qdd_prev[i]
+    for i in range(n - nv):
+        g[nv + i] = -jtb[nv + i] - rho_rate_w * rho_prev[i]
+
+
+@njit(**_JIT)
+def foot_wrenches(rho: np.ndarray, basis: np.ndarray, points: np.ndarray, foot_pos: np.ndarray,
+                  point_foot: np.ndarray, starts: np.ndarray, stops: np.ndarray, forces: np.ndarray,
+                  wrench: np.ndarray) -> None:
+    """Point forces f_j = Σ_k ρ_jk β_k and each foot's wrench about its origin
+    [Σ f_j; Σ (p_j − p_foot) × f_j] (sequential sums, as numpy's)."""
+    n_pts = points.shape[0]
+    nb = basis.shape[0]
+    for p in range(n_pts):
+        for i in range(3):
+            s = 0.0
+            for k in range(nb):
+                s += rho[p * nb + k] * basis[k, i]
+            forces[p, i] = s
+    for f in range(starts.shape[0]):
+        fx = fy = fz = 0.0
+        mx = my = mz = 0.0
+        for p in range(starts[f], stops[f]):
+            o = point_foot[p]
+            rx = points[p, 0] - foot_pos[o, 0]
+            ry = points[p, 1] - foot_pos[o, 1]
+            rz = points[p, 2] - foot_pos[o, 2]
+            fx += forces[p, 0]
+            fy += forces[p, 1]
+            fz += forces[p, 2]
+            mx += ry * forces[p, 2] - rz * forces[p, 1]
+            my += rz * forces[p, 0] - rx * forces[p, 2]
+            mz += rx * forces[p, 1] - ry * forces[p, 0]
+        wrench[f, 0], wrench[f, 1], wrench[f, 2] = fx, fy, fz
+        wrench[f, 3], wrench[f, 4], wrench[f, 5] = mx, my, mz
+
+
+@njit(**_JIT)
+def finish_torques(tau_full: np.ndarray, jtw: np.ndarray, damping: np.ndarray, v: np.ndarray, limit: np.ndarray,
+                   tau_d: np.ndarray, tau: np.ndarray) -> tuple[float, int]:
+    """τ_full −= Σ Jᵀ W; returns (max |base rows|, joints at the limit); τ_d = joint rows,
+    τ = clip(τ_d + d q̇, ±τ_max)."""
+    n = tau_full.shape[0]
+    for i in range(n):
+        tau_full[i] = tau_full[i] - jtw[i]
+    res = 0.0
+    for i in range(6):
+        a = abs(tau_full[i])
+        if a > res:
+            res = a
+    clamped = 0
+    for i in range(n - 6):
+        td = tau_full[6 + i]
+        tau_d[i] = td
+        c = td + damping[i] * v[6 + i]
+        lim = limit[i]
+        if abs(c) > lim:
+            clamped += 1
+        tau[i] = min(max(c, -lim), lim)
+    return res, clamped
+
+
+# --------------------------------------------------------------------------------------
+# harness read-out of the floor contacts (trial loop)
+
+
+@njit(**_JIT)
+def _numpy_sum(a: np.ndarray, n: int) -> float:
+    """Σ a[:n] in numpy's order (pairwise summation with 8 accumulators, n ≤ 128)."""
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[i]
+        return res
+    r0, r1, r2, r3, r4, r5, r6, r7 = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]
+    m = n - n % 8
+    for i in range(8, m, 8):
+        r0 += a[i]
+        r1 += a[i + 1]
+        r2 += a[i + 2]
+        r3 += a[i + 3]
+        r4 += a[i + 4]
+        r5 += a[i + 5]
+        r6 += a[i + 6]
+        r7 += a[i + 7]
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    for i in range(m, n):
+        res += a[i]
+    return res
+
+
+@njit(**_JIT)
+def contact_summary(forces: np.ndarray, points: np.ndarray, starts: np.ndarray, stops: np.ndarray,
+                    loaded_n: float, loaded: np.ndarray, mask: np.ndarray, cop: np.ndarray) -> None:
+    """Per foot: loaded (Σ f_z > ``loaded_n``) and its rows in ``mask``; the measured CoP
+    Σ p_i f_z,i / Σ f_z,i over f_z > 0 (NaN if Σ f_z ≤ 1e-6 N): numpy's sums, in its order."""
+    n = forces.shape[0]
+    buf = np.empty(n)
+    for f in range(starts.shape[0]):
+        k = 0
+        for p in range(starts[f], stops[f]):
+            buf[k] = forces[p, 2]
+            k += 1
+        on = _numpy_sum(buf, k) > loaded_n
+        loaded[f] = on
+        for p in range(starts[f], stops[f]):
+            mask[p] = on
+    for p in range(n):
+        buf[p] = forces[p, 2]
+    if not _numpy_sum(buf, n) > 1e-6:
+        cop[0] = math.nan
+        cop[1] = math.nan
+        return
+    k = 0
+    sx = sy = 0.0
+    for p in range(n):
+        fz = forces[p, 2]
+        if fz > 0:
+            sx += points[p, 0] * fz
+            sy += points[p, 1] * fz
+            buf[k] = fz
+            k += 1
+    total = _numpy_sum(buf, k)
+    cop[0] = sx / total
+    cop[1] = sy / total
