@@ -13,8 +13,9 @@ Each runs in a fresh temporary folder through the CLI (``python -P -m vhip_wbc s
 child process: imports, pool start-up and numba's cache load included) without boundary
 logs; ``-P`` so that the package comes from ``PYTHONPATH`` or the installation, not from
 the current folder (``PYTHONPATH=/tmp/base python experiments/bench_search.py`` measures
-another checkout). Besides wall time it reports the CPU seconds of the whole process tree
-(the search and its pool workers), a measure much less sensitive to the machine's load.
+another checkout). It also prints the CPU seconds reported for the child process tree
+(``RUSAGE_CHILDREN``); on this machine it came out equal for two checkouts whose trials
+differ 1.5x in CPU time, so do not use it as the speed measure.
 The machine is shared: the 1-minute load average before and after is printed with
 the numbers; compare runs with ``experiments/bench_instructions.py`` for the tick itself.
 """
