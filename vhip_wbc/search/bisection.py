@@ -25,9 +25,19 @@ this pair's earlier trials, so results do not depend on the executor, on the num
 workers or on the order in which other pairs finish. This is also what makes resuming
 exact: replaying the recorded outcomes reproduces the same requests.
 
-Warm starts from a neighbouring direction's bracket are deliberately not used: a
-different starting bracket yields a different midpoint sequence and hence (within one
-resolution step) a different answer, so it would break "same results as the plain method".
+Warm starts (``guess``, issue 13): the plain method only ever tries points of one grid,
+``min + k·δ`` with δ = (max − min)/2^N the first halving width ≤ the resolution, and
+under monotone outcomes its answer is the largest grid point that is recovered (the next
+one fails). A pair started from a finished neighbour's answer g tries the grid point
+nearest to g, then gallops on the grid (steps 1, 2, 4, ... δ, up while recovered, down
+while failing) until it holds a recovered and a failed grid point, and bisects between
+them on the same grid (midpoints rounded down to it): it ends on the same grid cell, so
+gives the same answer and the same re-checks, under the same monotonicity the plain
+method assumes. Reaching ``max`` recovered falls back to the plain method (expansion),
+reaching ``min`` uses its assumption (recovered); outcomes already known are reused.
+Only the trial sequence changes (it depends on which neighbour had finished); a
+non-monotone pair may be reported differently, which is why searches are checked both
+ways (experiments/speed/README.md).
 """
 
 from __future__ import annotations
@@ -165,7 +175,9 @@ class Bisection:
     re-checks); once all of them are recorded, the next step is decided.
     """
 
-    def __init__(self, bracket: Bracket):
+    def __init__(self, bracket: Bracket, guess: float | None = None):
+        """``guess``: a neighbouring pair's answer (m/s) to start from (see the module
+        docstring); ignored unless the bracket around it lies inside (min, max)."""
         self.bracket = bracket
         self.lo = bracket.min_normalized_impulse
         self.hi = bracket.max_normalized_impulse
@@ -173,12 +185,38 @@ class Bisection:
         self._order: list[float] = []
         self._pending: tuple[float, ...] = ()
         self.status: str | None = None
+        self._grid: float | None = None  # grid step δ while bisecting a guessed bracket
+        self.guessed: bool | None = None  # None: no guess; True/False: it held / fell back
         if bracket.verify_lower:
             self._phase = "verify"
             self._request(self.lo)
-        else:
-            self._phase = "upper"
-            self._request(self.hi)
+            return
+        if guess is not None and math.isfinite(guess):
+            step = self.grid_step()
+            n = round((self.hi - self.lo) / step)
+            k = min(max(round((guess - self.lo) / step), 1), n)
+            self._n_grid = n
+            self._lo_j: int | None = None
+            self._hi_j: int | None = None
+            self._gallop = 1
+            self.guessed = True
+            self._phase = "gallop"
+            self._request(self._grid_point(k))
+            self._probe_j = k
+            return
+        self._phase = "upper"
+        self._request(self.hi)
+
+    def _grid_point(self, j: int) -> float:
+        return self.bracket.min_normalized_impulse + j * self.grid_step()
+
+    def grid_step(self) -> float:
+        """δ: the width of the plain method's last bracket (first halving ≤ resolution)."""
+        b = self.bracket
+        width = b.max_normalized_impulse - b.min_normalized_impulse
+        while width > b.resolution + _WIDTH_EPS:
+            width /= 2.0
+        return width
 
     # -- state machine ------------------------------------------------------------------
     def _request(self, *impulses: float) -> None:
@@ -201,8 +239,47 @@ class Bisection:
         if not self.pending():
             self._advance()
 
+    def _settle(self) -> None:
+        """Advance while what is requested is already known (a fallback reusing outcomes)."""
+        while self._phase != "done" and not self.pending():
+            self._advance()
+
     def _advance(self) -> None:
         b = self.bracket
+        if self._phase == "gallop":
+            j = self._probe_j
+            if self._outcomes[impulse_key(self._grid_point(j))]:
+                self._lo_j = j
+                if j >= self._n_grid:  # max recovered: the plain method (expansion)
+                    self._phase = "upper"
+                    self._request(self.hi)
+                    self._settle()
+                    return
+            else:
+                self._hi_j = j
+            if self._lo_j is not None and self._hi_j is not None:
+                self.lo = impulse_key(self._grid_point(self._lo_j))
+                self.hi = impulse_key(self._grid_point(self._hi_j))
+                self._grid = self.grid_step()
+                self._phase = "bisect"
+                self._next_mid_or_recheck()
+                self._settle()
+                return
+            if self._hi_j is None:  # recovered so far: up
+                j = min(self._lo_j + self._gallop, self._n_grid)
+            else:  # failed so far: down; the bracket's lower end is assumed recovered
+                j = max(self._hi_j - self._gallop, 0)
+                if j == 0:
+                    self._probe_j = 0
+                    self._lo_j = 0
+                    self._outcomes.setdefault(impulse_key(self._grid_point(0)), True)
+                    self._advance()
+                    return
+            self._gallop *= 2
+            self._probe_j = j
+            self._request(self._grid_point(j))
+            self._settle()
+            return
         if self._phase == "verify":
             if not self._outcomes[impulse_key(self.lo)]:
                 self._finish("lower_failed")
@@ -218,9 +295,11 @@ class Bisection:
                     return
                 self.hi = min(2.0 * self.hi, b.cap_normalized_impulse)
                 self._request(self.hi)
+                self._settle()
                 return
             self._phase = "bisect"
             self._next_mid_or_recheck()
+            self._settle()
             return
         if self._phase == "bisect":
             mid = self._pending[0]
@@ -229,6 +308,7 @@ class Bisection:
             else:
                 self.hi = mid
             self._next_mid_or_recheck()
+            self._settle()
             return
         if self._phase == "recheck":
             self._finish("converged")
@@ -237,7 +317,11 @@ class Bisection:
 
     def _next_mid_or_recheck(self) -> None:
         if self.hi - self.lo > self.bracket.resolution + _WIDTH_EPS:
-            self._request((self.lo + self.hi) / 2.0)
+            if self._grid is None:
+                self._request((self.lo + self.hi) / 2.0)
+            else:  # a guessed bracket: the midpoint rounded down to the plain method's grid
+                steps = round((self.hi - self.lo) / self._grid)
+                self._request(self.lo + (steps // 2) * self._grid)
             return
         k = self.bracket.rechecks
         points = []
@@ -286,6 +370,8 @@ class Bisection:
         """A guess of the trials still to run (for the ETA), assuming no more expansion."""
         if self.done:
             return 0
+        if self._phase == "gallop":
+            return len(self.pending()) + 3 + self.bracket.rechecks
         if self._phase in ("verify", "upper"):
             width = self.hi - self.lo
             extra = 1 if self._phase == "verify" else 0
