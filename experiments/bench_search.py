@@ -2,7 +2,7 @@
 
     python experiments/bench_search.py                 # quick start, then the full polar
     python experiments/bench_search.py --only quick    # the README's quick start only
-    python experiments/bench_search.py --no-warm-start # the plain bisection (for a ratio)
+    python experiments/bench_search.py --warm-start    # bisections started from neighbours
 
 * ``quick``: the README's quick start, ``vhip-wbc search scenarios/valkyrie_rear_default.yaml
   --directions 0,90,180,270 --resolution 0.02`` (4 directions × 2 controllers);
@@ -45,8 +45,8 @@ def run_job(name: str, workers: int, warm_start: bool) -> dict:
         out = Path(tmp) / "out"
         cmd = [sys.executable, "-P", "-m", "vhip_wbc", "search", SCENARIO, *JOBS[name], "--workers", str(workers),
                "--no-boundary-logs", "--quiet", "--json", "--out", str(out)]
-        if not warm_start:
-            cmd.append("--no-warm-start")
+        if warm_start:
+            cmd.append("--warm-start")
         load0 = os.getloadavg()[0]
         ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
@@ -81,7 +81,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--only", choices=sorted(JOBS), action="append", default=None)
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--no-warm-start", dest="warm_start", action="store_false")
+    ap.add_argument("--warm-start", dest="warm_start", action="store_true")
     ap.add_argument("--json", type=Path, default=None, help="also write the rows (with every answer) here")
     args = ap.parse_args()
     rows = []

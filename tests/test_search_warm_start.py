@@ -65,8 +65,8 @@ def test_search_both_ways_same_answers_fewer_trials(tmp_path, capsys) -> None:
 
     scen = write_scenario(tmp_path, sleep_s=0)
     docs = {}
-    for name, extra in (("plain", ["--no-warm-start", "--workers", "1"]), ("warm1", ["--workers", "1"]),
-                        ("warm2", ["--workers", "2"])):
+    for name, extra in (("plain", ["--workers", "1"]), ("warm1", ["--warm-start", "--workers", "1"]),
+                        ("warm2", ["--warm-start", "--workers", "2"])):
         assert main([*search_argv(scen, tmp_path / name, "--directions", "0:360:5", "--resolution", "0.005",
                                   "--json", *extra)]) == 0
         docs[name] = json.loads(capsys.readouterr().out)

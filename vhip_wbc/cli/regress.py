@@ -199,7 +199,7 @@ def run(args: argparse.Namespace) -> int:
         trial_fn=base.spec.trial_fn,
         scenario_loader=base.scenario_loader,
         scenario_label=base.spec.scenario,
-        warm_start=getattr(args, "warm_start", True),
+        warm_start=getattr(args, "warm_start", False),
     )
     mc = preps = None
     if base.montecarlo is not None:

@@ -133,10 +133,11 @@ def add_search_arguments(p: argparse.ArgumentParser, *, scenario: bool) -> None:
                         "--port PORT), 'auto' (the cluster started on this machine) or "
                         "ray://HOST:10001 (Ray Client); without it --executor ray starts a "
                         "private local Ray")
-    p.add_argument("--no-warm-start", dest="warm_start", action="store_false",
-                   help="start every direction's bisection from the full bracket (default: from "
-                        "a finished neighbouring direction's answer; the same answers under "
-                        "monotone outcomes, fewer trials)")
+    p.add_argument("--warm-start", dest="warm_start", action="store_true",
+                   help="start each direction's bisection from a finished neighbouring "
+                        "direction's answer (within 2 steps and 15 deg): the same answers under "
+                        "monotone outcomes with ~30 %% fewer trials; opt-in until shown "
+                        "result-neutral on a full polar (default: the full bracket)")
     p.add_argument("--no-boundary-logs", dest="boundary_logs", action="store_false",
                    help="write no MCAP logs (default: keep the boundary trials' logs)")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
@@ -171,7 +172,7 @@ def request_from_args(args: argparse.Namespace) -> SearchRequest:
         boundary_logs=args.boundary_logs,
         trial_fn=args.trial_fn,
         scenario_loader=args.scenario_loader,
-        warm_start=getattr(args, "warm_start", True),
+        warm_start=getattr(args, "warm_start", False),
     )
 
 
