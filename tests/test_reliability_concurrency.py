@@ -68,8 +68,8 @@ def test_two_concurrent_searches_one_wins(tmp_path):
     scen = write_scenario(tmp_path, sleep_s=0.05)
     out = tmp_path / "s"
     argv = [sys.executable, "-m", "vhip_wbc",
-            *search_argv(scen, out, "--directions", "0,90", "--workers", "1",
-                         trial=SLOW_TRIAL)]
+            *search_argv(scen, out, "--directions", "0:360:30", "--workers", "1",
+                         trial=SLOW_TRIAL)]  # long enough to outlast the second's start-up
     env = {**os.environ, "PYTHONPATH": str(REPO_ROOT)}
     first = subprocess.Popen(argv, cwd=REPO_ROOT, env=env, stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True)
@@ -79,7 +79,8 @@ def test_two_concurrent_searches_one_wins(tmp_path):
         time.sleep(0.01)
     second = subprocess.run([*argv, "--resume"], cwd=REPO_ROOT, env=env,
                             capture_output=True, text=True, timeout=60)
-    first.communicate(timeout=120)
+    assert first.poll() is None, "the race did not happen: the first search ended first"
+    first.communicate(timeout=300)
     assert first.returncode == 0
     assert second.returncode == 2 and BUSY in second.stderr, second.stderr
     keys = [r.key for r in read_records(out / "trials.jsonl")]
