@@ -59,8 +59,8 @@ from vhip_wbc.recording.geometry import (
     RobotGeometry,
     vertex_normals,
 )
-from vhip_wbc.recording.mcap_log import TrialLog, read_trial_log, temporary_path
-from vhip_wbc.recording.trial_log import TrialInfo, joint_column, trial_info
+from vhip_wbc.recording.mcap_log import TrialLog, temporary_path
+from vhip_wbc.recording.trial_log import REQUIRED_FIELDS, TrialInfo, joint_column, read_trial_recording, trial_info
 from vhip_wbc.recording.viewer import HEADLESS_HINT, check_viewer_available
 
 __all__ = [
@@ -84,17 +84,6 @@ FLOOR_HALF_SIZE_M = foxglove_scene.FLOOR_HALF_SIZE_M
 FLOOR_RGBA = (70, 72, 78, 255)
 MAX_GENERIC_WIDTH = 12
 
-#: The only fields a log must have to be replayed; every other topic/field is optional.
-REQUIRED_FIELDS: dict[str, tuple[str, ...]] = {
-    "/state": ("qpos", "qvel"),
-    "/torque": ("applied",),
-    "/com": ("position", "velocity"),
-    "/icp": ("position",),
-    "/cop": ("measured",),
-    "/polygon": ("vertices", "n_vertices", "margin"),
-    "/contact": ("mj_forces", "points"),
-    "/push": ("force", "point"),
-}
 #: Topics the 3D view and the Fig. 5-3 rows use; the others are plotted generically.
 FIGURE_TOPICS = ("/state", "/torque", "/com", "/icp", "/cop", "/polygon", "/contact", "/push",
                  "/momentum", "/height")
@@ -135,20 +124,7 @@ def _entity_name(text: str) -> str:
 
 def read_replay_log(path: Path) -> TrialLog:
     """Read a log and check it has :data:`REQUIRED_FIELDS` and ticks (LogFileError)."""
-    log = read_trial_log(Path(path))
-    src = str(path)
-    n = log.n_ticks
-    if n == 0:
-        raise LogFileError("empty trial log (no ticks)", source=src)
-    for topic, fields in REQUIRED_FIELDS.items():
-        have = log.channels.get(topic)
-        if have is None:
-            raise LogFileError(f"not a vhip_wbc trial log: no channel {topic!r}", source=src)
-        lacking = [f for f in fields if f not in have]
-        if lacking:
-            raise LogFileError(f"not a vhip_wbc trial log: channel {topic!r} lacks {', '.join(lacking)}",
-                               source=src)
-    return log
+    return read_trial_recording(Path(path))
 
 
 def trial_geometry(log: TrialLog, info: TrialInfo, source: str) -> RobotGeometry:
