@@ -11,7 +11,7 @@ The order, lowest first (the README's "How it works" has the same list):
 5. ``sim``         — the MuJoCo side: simulator, perturbations, observer, fall criteria
 6. ``scenario``    — YAML files into ``spec`` dataclasses
 7. ``recording``   — recorder, MCAP logs, replay, plots
-8. ``registry``, ``trial``, ``bench`` — plug-in lookup and the one trial loop
+8. ``registry``, ``trial``, ``shared_prefix``, ``bench`` — plug-in lookup and the one trial loop
 9. ``search``      — maximum-push searches, baselines, regressions
 10. ``cli``        — the command line
 
@@ -35,7 +35,7 @@ LAYERS = {
     "sim": 5,
     "scenario": 6,
     "recording": 7,
-    "registry": 8, "trial": 8, "bench": 8,
+    "registry": 8, "trial": 8, "shared_prefix": 8, "bench": 8,
     "search": 9,
     "cli": 10, "__main__": 10,
 }

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -274,12 +275,17 @@ class TrialRun:
     trial: Trial
 
 
-def simulate(trial: Trial, *, profile: bool = False) -> TrialRun:
+def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = None,
+             on_pause: Callable[[], None] | None = None) -> TrialRun:
     """Run an assembled trial to its end; returns the result fields and the recording.
 
     ``profile``: also record each tick's wall times (s) of the loop's sections in
     ``recorder.profile`` (``state``, ``controller``, ``harness``: observer, contacts,
     recording and checks, ``mj_step``), for the benchmark.
+
+    ``on_pause`` is called once, before tick ``pause_tick`` does anything; the loop then
+    reads ``trial.scenario`` and ``trial.perturbations`` again, so the callback may put
+    in another push that has not acted yet (:mod:`vhip_wbc.shared_prefix` forks there).
     """
     wall0 = time.perf_counter()
     clock = time.perf_counter
@@ -319,7 +325,14 @@ def simulate(trial: Trial, *, profile: bool = False) -> TrialRun:
     point_mask = np.zeros(n_pts, dtype=np.bool_)  # rows of the loaded feet (none: all rows)
     cop = np.empty(2)
     ctrl.reset(float(d.time), state)
-    for _ in range(n_ticks):
+    for tick in range(n_ticks):
+        if tick == pause_tick and on_pause is not None:
+            spent = clock() - wall0
+            on_pause()  # returns with the trial's own push in place (shared_prefix)
+            wall0 = clock() - spent
+            sc, perturbations = trial.scenario, trial.perturbations
+            pushed_step = None if sc.push is None else sc.push.step
+            steps_needed = walking.steps_needed(pushed_step) if walking is not None else 0
         t = float(d.time)
         t0 = clock() if prof else 0.0
         q[:] = robot.q_pin(d.qpos)
@@ -539,7 +552,16 @@ def run_trial(scenario: Scenario, *, out_dir: Path | None = None, log: bool = Fa
     """Simulate ``scenario``; with ``log`` write its MCAP into ``out_dir`` (default ``runs/``)."""
     wall0 = time.perf_counter()
     run = simulate(assemble(scenario))
-    result = run.result
+    return finish_run(run, out_dir=out_dir, log=log, log_name=log_name,
+                      wall_before_s=time.perf_counter() - wall0 - run.result["wall_s"])
+
+
+def finish_run(run: TrialRun, *, out_dir: Path | None = None, log: bool = False,
+               log_name: str | None = None, wall_before_s: float = 0.0) -> TrialResult:
+    """The :class:`TrialResult` of a simulated trial, its MCAP written with ``log``
+    (``wall_before_s``: wall time spent before :func:`simulate`, e.g. assembling)."""
+    wall0 = time.perf_counter() - run.result["wall_s"] - wall_before_s
+    result, scenario = run.result, run.trial.scenario
     if log:
         from vhip_wbc.recording.trial_log import trial_log_path, write_trial_recording
 
@@ -592,6 +614,7 @@ __all__ = [
     "TrialResult",
     "TrialRun",
     "assemble",
+    "finish_run",
     "load_scenario_mapping",
     "run_scenario_mapping",
     "run_trial",

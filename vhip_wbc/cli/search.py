@@ -138,6 +138,10 @@ def add_search_arguments(p: argparse.ArgumentParser, *, scenario: bool) -> None:
                         "direction's answer (within 2 steps and 15 deg): the same answers under "
                         "monotone outcomes with ~30 %% fewer trials; opt-in until shown "
                         "result-neutral on a full polar (default: the full bracket)")
+    p.add_argument("--no-shared-prefix", dest="share_prefix", action="store_false",
+                   help="simulate every trial from t = 0 (default: trials that differ only in "
+                        "their push fork from one simulated unpushed prefix, with bit-identical "
+                        "results; not with --executor ray)")
     p.add_argument("--no-boundary-logs", dest="boundary_logs", action="store_false",
                    help="write no MCAP logs (default: keep the boundary trials' logs)")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
@@ -173,6 +177,7 @@ def request_from_args(args: argparse.Namespace) -> SearchRequest:
         trial_fn=args.trial_fn,
         scenario_loader=args.scenario_loader,
         warm_start=getattr(args, "warm_start", False),
+        share_prefix=getattr(args, "share_prefix", True),
     )
 
 

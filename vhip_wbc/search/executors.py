@@ -7,6 +7,10 @@ imports the trial function named ``"module:function"`` (default
 results never depend on the executor because the bisection decides what runs next
 from each pair's own outcomes only.
 
+Trials that differ only in their push share their unpushed prefix (:mod:`vhip_wbc.shared_prefix`,
+``TrialTask.share_prefix``; bit-identical results) in this process and in the local pool's
+workers; Ray tasks always run from t = 0.
+
 - ``serial``: one trial at a time in this process (``--workers 1``);
 - ``local``: :class:`concurrent.futures.ProcessPoolExecutor` with spawned workers
   (default; workers = cores); 70-140 µs per task plus a one-off import per worker;
@@ -83,6 +87,9 @@ class TrialTask:
     source: str
     out_dir: str | None
     log: bool
+    #: run through :mod:`vhip_wbc.shared_prefix` (the default trial function only): trials
+    #: that differ only in their push fork from one simulated unpushed prefix
+    share_prefix: bool = False
 
 
 def absolute_task(task: TrialTask) -> TrialTask:
@@ -94,10 +101,14 @@ def absolute_task(task: TrialTask) -> TrialTask:
 
 def run_task(task: TrialTask) -> dict:
     """Run one trial in whatever process this is; returns the trial's result dict."""
-    fn = resolve_callable(task.trial_fn)
     out_dir = Path(task.out_dir) if task.out_dir else None
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
+    if task.share_prefix and task.trial_fn == DEFAULT_TRIAL_FN:
+        from vhip_wbc.shared_prefix import run_mapping
+
+        return run_mapping(task.mapping, source=task.source, out_dir=out_dir, log=task.log)
+    fn = resolve_callable(task.trial_fn)
     return dict(fn(task.mapping, source=task.source, out_dir=out_dir, log=task.log))
 
 
@@ -130,6 +141,10 @@ class SerialExecutor(Executor):
     def wait(self) -> list[tuple[Hashable, dict]]:
         tag, task = self._queue.pop(0)
         return [(tag, run_task(task))]
+
+    def close(self, *, cancel: bool = False) -> None:
+        if "vhip_wbc.shared_prefix" in sys.modules:  # this process's parked prefixes
+            sys.modules["vhip_wbc.shared_prefix"].release_all()
 
 
 class LocalPoolExecutor(Executor):
@@ -319,7 +334,9 @@ class RayExecutor(Executor):
         self._refs: dict[Any, Hashable] = {}
 
     def submit(self, tag: Hashable, task: TrialTask) -> None:
-        self._refs[self._remote.remote(absolute_task(task))] = tag
+        # no fork in a Ray worker (its gRPC threads): every trial runs from t = 0
+        task = dataclasses.replace(absolute_task(task), share_prefix=False)
+        self._refs[self._remote.remote(task)] = tag
 
     def wait(self) -> list[tuple[Hashable, dict]]:
         ready, _ = self._ray.wait(list(self._refs), num_returns=1)

@@ -173,6 +173,7 @@ def run_search(
     progress: Progress | None = None,
     on_trial: Callable[[TrialRecord], None] | None = None,
     warm_start: bool = False,
+    share_prefix: bool = True,
 ) -> SearchReport:
     """Run (or finish) the search ``spec`` into ``out_dir``; the caller validated everything.
 
@@ -310,6 +311,7 @@ def run_search(
                         source=f"{source} [search {c} {d:g} deg i={impulse:g} m/s]",
                         out_dir=str(trial_dir) if boundary_logs else None,
                         log=boundary_logs,
+                        share_prefix=share_prefix,
                     )
                     executor.submit((pair, impulse), task)
                     state.in_flight.add(impulse)

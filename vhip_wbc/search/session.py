@@ -60,6 +60,9 @@ class SearchRequest:
     #: start each pair's bisection from a finished neighbour's answer (same answers under
     #: monotone outcomes, fewer trials; vhip_wbc.search.bisection)
     warm_start: bool = False  # opt-in (--warm-start): not yet shown neutral on a full polar
+    #: fork the trials from one simulated unpushed prefix (vhip_wbc.shared_prefix;
+    #: bit-identical results); off: every trial from t = 0 (--no-shared-prefix)
+    share_prefix: bool = True
 
 
 @dataclass(frozen=True)
@@ -150,7 +153,8 @@ def execute(prep: PreparedSearch, *, progress: bool = True) -> tuple[SearchRepor
         executor = make_executor(req.executor, req.workers, req.ray_address)
         report = run_search(prep.spec, prep.base_mapping, out, executor,
                             source=str(req.scenario_path), boundary_logs=req.boundary_logs,
-                            progress=Progress(progress), warm_start=req.warm_start)
+                            progress=Progress(progress), warm_start=req.warm_start,
+                            share_prefix=req.share_prefix)
         doc = results_document(report)
         write_outputs(out, doc)
     return report, doc
