@@ -14,7 +14,10 @@ from ``PYTHONPATH`` or the installation, never from the current folder.
 Compiled kernels (numba): valgrind reports a reduced CPU, so numba would miss its cache and
 compile inside the measured runs. Every run here uses its own cache folder and
 ``NUMBA_CPU_NAME=generic`` (no host-specific instructions: a slight pessimism), filled by one
-warm-up run outside valgrind, so both measured runs load the same machine code.
+warm-up run outside valgrind as long as the longest measured run (a shorter warm-up leaves
+kernels that only later ticks call uncompiled: the short measured run then compiled them
+under valgrind and the difference came out negative), so both measured runs load the same
+machine code.
 """
 
 from __future__ import annotations
@@ -36,13 +39,21 @@ print(r.ticks)
 """
 
 
-def instructions(robot: str, duration_s: float, pythonpath: str | None, cache_dir: str) -> tuple[int, int]:
+def _env(pythonpath: str | None, cache_dir: str) -> dict[str, str]:
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, NUMBA_CPU_NAME="generic")
     if pythonpath:
         env["PYTHONPATH"] = pythonpath
-    # warm-up outside valgrind: fills the numba cache the measured runs load
-    subprocess.run([sys.executable, "-P", "-c", CHILD, robot, "0.01"], capture_output=True, text=True, env=env,
-                   check=True)
+    return env
+
+
+def warm_up(robot: str, duration_s: float, pythonpath: str | None, cache_dir: str) -> None:
+    """Outside valgrind: fill the numba cache with every kernel the measured runs call."""
+    subprocess.run([sys.executable, "-P", "-c", CHILD, robot, str(duration_s)], capture_output=True, text=True,
+                   env=_env(pythonpath, cache_dir), check=True)
+
+
+def instructions(robot: str, duration_s: float, pythonpath: str | None, cache_dir: str) -> tuple[int, int]:
+    env = _env(pythonpath, cache_dir)
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "cg.out")
         proc = subprocess.run(
@@ -65,6 +76,7 @@ def main() -> None:
     rows = []
     for pp in args.pythonpath:
         with tempfile.TemporaryDirectory() as cache:
+            warm_up(args.robot, max(args.short, args.long), pp, cache)
             i0, n0 = instructions(args.robot, args.short, pp, cache)
             i1, n1 = instructions(args.robot, args.long, pp, cache)
         rows.append({"pythonpath": pp or "installed", "instructions_per_tick": (i1 - i0) / (n1 - n0),

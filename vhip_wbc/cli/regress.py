@@ -200,6 +200,7 @@ def run(args: argparse.Namespace) -> int:
         scenario_loader=base.scenario_loader,
         scenario_label=base.spec.scenario,
         warm_start=getattr(args, "warm_start", False),
+        share_prefix=getattr(args, "share_prefix", True),
     )
     mc = preps = None
     if base.montecarlo is not None:

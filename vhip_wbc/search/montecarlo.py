@@ -163,7 +163,8 @@ def execute_montecarlo(mc: MonteCarloRequest, preps: list[PreparedSearch], *,
                     report = run_search(prep.spec, prep.base_mapping, sub, shared,
                                         source=str(req.scenario_path),
                                         boundary_logs=req.boundary_logs,
-                                        progress=Progress(progress))
+                                        progress=Progress(progress),
+                                        share_prefix=req.share_prefix)
                     write_outputs(sub, results_document(report), plot=False)
                 reports.append(report)
         finally:
