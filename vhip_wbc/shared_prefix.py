@@ -31,9 +31,11 @@ the worker's to handle).
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import ctypes
 import json
+import multiprocessing.util
 import os
 import signal
 import socket
@@ -141,6 +143,9 @@ def _park(key: str, mapping: dict, source: str) -> _Parked:
         finally:
             os._exit(0)
     theirs.close()
+    if not _STATS["parked"]:  # end them when this process ends: plain exit or pool worker
+        atexit.register(release_all)
+        multiprocessing.util.Finalize(None, release_all, exitpriority=10)
     _STATS["parked"] += 1
     parked = _PARKED[key] = _Parked(pid, Connection(ours.detach()))
     return parked
