@@ -135,9 +135,11 @@ def add_search_arguments(p: argparse.ArgumentParser, *, scenario: bool) -> None:
                         "private local Ray")
     p.add_argument("--warm-start", dest="warm_start", action="store_true",
                    help="start each direction's bisection from a finished neighbouring "
-                        "direction's answer (within 2 steps and 15 deg): the same answers under "
-                        "monotone outcomes with ~30 %% fewer trials; opt-in until shown "
-                        "result-neutral on a full polar (default: the full bracket)")
+                        "direction's answer (within 2 steps and 15 deg): ~30 %% fewer trials, the "
+                        "same answers where the outcome is monotone in the impulse; it probes other "
+                        "impulses, so where it is not (islands of recovery above a fall: 5 of 144 "
+                        "pairs of the 5-deg standing polar) answers can differ (default: the full "
+                        "bracket)")
     p.add_argument("--no-shared-prefix", dest="share_prefix", action="store_false",
                    help="simulate every trial from t = 0 (default: trials that differ only in "
                         "their push fork from one simulated unpushed prefix, with bit-identical "

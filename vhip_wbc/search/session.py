@@ -59,7 +59,7 @@ class SearchRequest:
     scenario_label: str | None = None  # how the spec names the scenario (default: as given)
     #: start each pair's bisection from a finished neighbour's answer (same answers under
     #: monotone outcomes, fewer trials; vhip_wbc.search.bisection)
-    warm_start: bool = False  # opt-in (--warm-start): not yet shown neutral on a full polar
+    warm_start: bool = False  # opt-in (--warm-start): not neutral where outcomes are non-monotone
     #: fork the trials from one simulated unpushed prefix (vhip_wbc.shared_prefix;
     #: bit-identical results); off: every trial from t = 0 (--no-shared-prefix)
     share_prefix: bool = True
