@@ -115,3 +115,23 @@ def test_what_cannot_share_runs_plainly():
     shared_prefix.release_all()
     assert after["plain"] - before["plain"] == 2 and after["shared"] == before["shared"]
     assert same(strip(result), strip(run_scenario_mapping(early))) and same(strip(result), strip(again))
+
+
+def test_pushed_walking_trial_from_a_shared_prefix():
+    """Walking: the push's step and the steps still needed are read again after the pause
+    (the parked trial had another push); the forked trial equals the plain one."""
+    from vhip_wbc.search.spec import trial_mapping
+    from vhip_wbc.trial import load_scenario_mapping
+
+    base = load_scenario_mapping("scenarios/walking_push_search.yaml",
+                                 ["walking.steps=5", "push.step=0"])  # the shortest pushed walk
+    first, m = trial_mapping(base, 90.0, "default", 0.05), trial_mapping(base, 0.0, "default", 0.1)
+    shared_prefix.release_all()
+    shared_prefix.run_mapping(first)  # parks the prefix with the 90-degree push
+    forked = shared_prefix.run_mapping(m)
+    stats = shared_prefix.stats()
+    shared_prefix.release_all()
+    plain = run_scenario_mapping(m)
+    assert stats["shared"] >= 2
+    assert plain["steps_completed"] is not None and plain["direction_deg"] == 0.0
+    assert same(strip(plain), strip(forked))
