@@ -14,6 +14,9 @@ from vhip_wbc.trial import run_scenario_mapping, run_trial
 
 #: The issue asks for < 1 cm; measured 9.0 mm worst step (see experiments/walking).
 FOOTSTEP_ERROR_BOUND_M = 0.010
+#: Issue 17: stance-foot slip ≤ 5 mm unpushed (measured 3.0 / 1.9 mm, 10 steps, with the
+#: robot's noslip contact and the walking QP's 25 ms internal-force decay).
+SLIP_BOUND_M = 0.005
 
 WALK = {"robot": "valkyrie_scale", "motion": "walking"}
 
@@ -23,7 +26,8 @@ def test_three_steps_default():
     assert r["recovered"] and r["reason"] == "recovered"
     assert r["steps_completed"] == 3
     assert r["max_footstep_error_m"] < FOOTSTEP_ERROR_BOUND_M
-    assert r["max_foot_slip_m"] < 0.05
+    assert r["max_foot_slip_m"] < SLIP_BOUND_M
+    assert r["tau_clamped_ticks"] == 0
 
 
 @pytest.mark.slow
@@ -35,6 +39,9 @@ def test_ten_steps_unpushed(controller):
     assert r["max_footstep_error_m"] < FOOTSTEP_ERROR_BOUND_M
     assert r["max_com_drift_m"] > 4.5  # it really walked 10 × 0.5 m
     assert r["tau_clamped_ticks"] == 0  # issue 17: reach height profile + k̇ objective
+    assert r["max_foot_slip_m"] < SLIP_BOUND_M  # issue 17: noslip contact, ρ decay
+    knee = max(v for k, v in r["peak_torque_nm"].items() if "knee" in k)
+    assert knee < 350.0  # within the knee's budget, not at its limit
 
 
 @pytest.mark.slow

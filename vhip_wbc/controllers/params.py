@@ -36,6 +36,11 @@ class ThesisParams:
     CoM is beyond the base. knee_budget: walking, the prepare action lowers only to
     the height from which the stance knee can push the body up at z̈_c within its
     torque limit, and is off if that is not below the walking height (issue 17).
+    walking_rho_decay_s: walking, the time constant [s] with which the QP's contact-force
+    regularization (ρ weight against ρ-rate weight, Table A-1) lets internal forces between
+    the feet decay, a squeeze that moves no CoM and turns no body; Table A-1's weights give
+    ≈ 2.5 s at the 2 ms tick, and the squeeze left from each double support made the feet
+    creep (issue 17); 0 = Table A-1's ρ-rate weight (the thesis's QP; standing ignores it).
     trigger: ``threshold`` (the thesis's activation, section 5-1)
     or ``predictive`` (thesis 7-1-1: fire only when the force-constrained capture theory
     of chapter 3 says height variation captures, :mod:`vhip_wbc.control.capture_trigger`).
@@ -59,6 +64,7 @@ class ThesisParams:
     z_min_m: float | None = field(default=None, metadata=_POS)
     lower_first: bool = True
     knee_budget: bool = True
+    walking_rho_decay_s: float = field(default=0.025, metadata={"lo": 0.0, "hi": 10.0})
     trigger: str = field(default="threshold", metadata={"choices": ("threshold", "predictive")})
     anticipate_s: float = field(default=0.0, metadata={"lo": 0.0, "hi": 1.0})
     profile: bool = False

@@ -16,7 +16,11 @@ is the small PD part, and with r_cmp,d inside the polygon it equals Eq. (5-6) to
 order. The QP also gets an angular momentum rate objective k̇_d = 0 with weight
 ``ANGULAR_MOMENTUM_WEIGHT`` (not in Table A-1; issue 17): without it the swing leg's
 momentum rate went to the ground, put the CoP at the toe edge early and behind the ankle
-late in single support, overloaded the stance knee and pivoted the stance foot.
+late in single support, overloaded the stance knee and pivoted the stance foot. Its
+ρ-rate weight is lowered so that internal forces between the feet (a squeeze that moves no
+CoM) decay in ``walking_rho_decay_s`` = 25 ms instead of Table A-1's 2.5 s
+(:func:`rho_rate_weight_for_decay`): the squeeze left from each double support was
+~70 N and made both feet creep (issue 17).
 
 **CMP knots.** In single support the reference CMP moves from ``CMP_HEEL_M`` behind to
 ``CMP_TOE_M`` ahead of the stance sole's centre (two knots per foothold, the first step
@@ -55,6 +59,7 @@ next single support (the foot has settled), or at the plan's end for the last st
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -100,6 +105,22 @@ ANGULAR_MOMENTUM_WEIGHT = (0.05, 0.05, 0.05)
 ANGULAR_MOMENTUM_KD = 0.0
 
 
+def rho_rate_weight_for_decay(params: WbcParams, decay_s: float, dt_s: float) -> float:
+    """The ρ-rate weight with which internal contact forces decay with time constant
+    ``decay_s`` (0: ``params.rho_rate_weight``, Table A-1), never above Table A-1's.
+
+    A squeeze between the feet (equal and opposite tangential forces along the line
+    between them) is in the null space of every QP row but the regularization
+    w_ρ ‖ρ‖² + (w_ρ̇ / dt²) ‖ρ − ρ_prev‖² (Eq. 2-17 with Table A-1's weights), so per tick
+    it shrinks by the factor w_ρ̇/dt² / (w_ρ + w_ρ̇/dt²): a time constant of
+    (1 + w_ρ̇ / (w_ρ dt²)) dt, 2.5 s for Table A-1 at dt = 2 ms.
+    """
+    if decay_s <= 0.0:
+        return params.rho_rate_weight
+    ticks = max(decay_s / dt_s - 1.0, 0.0)
+    return min(params.rho_rate_weight, ticks * params.rho_weight * dt_s**2)
+
+
 class WalkingController:
     """``default`` / ``vertical_motion`` for ``motion: walking`` (the public contract)."""
 
@@ -127,16 +148,13 @@ class WalkingController:
         self._geo = leg_geometry(robot)
         self._hip_lateral = self._geo.hip_lateral_m
         self.z_walk = walking_height(robot, walking, source)
-        self.wbc = WholeBodyController(
-            robot,
-            wbc_params
-            or WbcParams(
-                friction_mu=robot.description.friction_mu,
-                momentum_angular_weight=ANGULAR_MOMENTUM_WEIGHT,
-                momentum_angular_kd=ANGULAR_MOMENTUM_KD,
-            ),
-            dt_s,
-        )
+        if wbc_params is None:
+            table = WbcParams(friction_mu=robot.description.friction_mu,
+                              momentum_angular_weight=ANGULAR_MOMENTUM_WEIGHT,
+                              momentum_angular_kd=ANGULAR_MOMENTUM_KD)
+            wbc_params = replace(table, rho_rate_weight=rho_rate_weight_for_decay(
+                table, params.walking_rho_decay_s, dt_s))
+        self.wbc = WholeBodyController(robot, wbc_params, dt_s)
         self.timing = WalkingTiming(walking)
         # mean of the two feet's contact-point centres, in the foot frame (feet kept level)
         self.sole_offset_xy = 0.5 * sum(

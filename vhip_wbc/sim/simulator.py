@@ -6,7 +6,9 @@ every geom of MuJoCo's world body): a contact counts when one of its geoms is gr
 Physics runs at ``physics_dt_s`` (default 1 ms, implicitfast): the feet touch the floor
 through 5 mm spheres with MuJoCo's default contact softness (solref time constant
 0.02 s), which needs a step of at most a tenth of that time constant to stay stiff and
-stable; 1 ms also resolves the 0.15 s push and the 2 ms control period with two steps per
+stable (the robot MJCF's ``noslip_iterations`` removes the soft friction's creep of a
+loaded foot below its friction limit, valkyrie_scale: experiments/walking/README.md);
+1 ms also resolves the 0.15 s push and the 2 ms control period with two steps per
 tick. The control torque is held constant over the tick (zero-order hold). The state
 given to the controller is MuJoCo's own (perfect state estimation).
 """
