@@ -50,6 +50,20 @@ Decisions the thesis leaves open, made here:
 * The jerk limit applies to the vertical-motion law's output in every phase.
 * DEFAULT / RETURN track z_ref with its ż_ref, z̈_ref fed forward (the walking height
   may follow the legs' reach through the step).
+* The rise's switch (Eq. 27) and the circle also stay below the height at which the swing
+  leg reaches this touchdown's foothold from the *measured* CoM (the walking profile's
+  bound, controllers.walking): after a frontal push the CoM is behind its plan, and a
+  circle held at 1.0 m left the swing leg straight against its knee limit 4 cm short
+  of the foothold (0.275 m/s, issue 17).
+* Once an action has fired, the phases that can push up (BANG_UP, CIRCLE, RETURN) ask
+  at most ``SingleSupportInfo.zdd_up_max_mps2``, the z̈ at which the stance knee carries
+  the planned ground force within its torque budget (controllers.walking,
+  ``knee_budget_rise``; issue 17; inf = the thesis's law): from the front the bang-up's
+  m (g + z̈_c) on a knee bent 1.0-1.1 rad asked −480 N m of 350, the clamped wrench moved
+  the CoP to the toe and the foot tipped. The bound may be below zero (the knee cannot
+  hold the body with the CoP at the heel: the CoM is let down instead of the knee
+  clamping). The downward phases (BANG_DOWN with Eq. 27's α z̈_c, LOWER) are unchanged,
+  and so is the law before an action fires (it is the default controller's then).
 * PREPARE is off (``prepare_enabled``) when the stance knee could not lift the body at
   z̈_c from below the walking height (controllers.params, ``knee_budget``); else its
   z_min is raised to the knee-budget height.
@@ -134,6 +148,12 @@ class SingleSupportInfo:
     #: horizontal ankle − hip offsets (m) of the swing leg at this touchdown and of the
     #: trailing leg at the next liftoff, from the planned CoM (empty: no such bound)
     swing_events_hip_to_ankle_xy_m: tuple[np.ndarray, ...] = ()
+    #: the largest z̈ (m/s²) the stance knee can carry within its torque budget this tick
+    #: (controllers.walking, ``knee_budget_rise``; inf: no bound, the thesis's z̈_c)
+    zdd_up_max_mps2: float = math.inf
+    #: the highest CoM height (m) at which the swing leg reaches this touchdown's foothold
+    #: from the measured CoM (controllers.walking; inf: no bound)
+    touchdown_reach_height_m: float = math.inf
 
 
 @dataclass(frozen=True)
@@ -300,7 +320,7 @@ class WalkingHeightLaw:
             ahead = SingleSupportInfo(max(ss.remaining_s - t_apex, 0.0), ss.duration_s,
                                       ss.planned_com_end_xy_m, ss.stance_ankle_in_world_m,
                                       ss.swing_events_hip_to_ankle_xy_m)
-            z_max_apex = self.z_max_at(ahead)
+            z_max_apex = min(self.z_max_at(ahead), ss.touchdown_reach_height_m)
         if phase == WalkingHeightPhase.BANG_UP and z_m + zd_mps * abs(zd_mps) / (2.0 * p.alpha * p.zdd_c) > z_max_apex:
             phase = WalkingHeightPhase.BANG_DOWN
         elif phase == WalkingHeightPhase.BANG_DOWN and zd_mps < 0.0:
@@ -334,8 +354,9 @@ class WalkingHeightLaw:
                 z_c = p.ankle_height_m + math.sqrt(r2)
                 zd_c = -dx * xd / math.sqrt(r2)
                 target += p.gains.kp * (z_c - z_m) + p.gains.kd * (zd_c - zd_mps)
-            if z_m > z_max:  # not above the Fig. 6-5 bound
-                target = min(target, p.gains.kp * (z_max - z_m) - p.gains.kd * zd_mps)
+            bound = min(z_max, ss.touchdown_reach_height_m)
+            if z_m > bound:  # not above the Fig. 6-5 bound, nor above the touchdown's reach
+                target = min(target, p.gains.kp * (bound - z_m) - p.gains.kd * zd_mps)
             target = max(-p.zdd_c, min(p.zdd_c, target))
         elif phase == WalkingHeightPhase.LOWER:
             assert ss is not None
@@ -343,6 +364,9 @@ class WalkingHeightLaw:
             target = prepare_acceleration(z_m, zd_mps, max(t_lower, 1e-3), p.z_min_m, p.zdd_c, p.alpha)
         else:
             target = pd
+        if ss is not None and phase in (WalkingHeightPhase.BANG_UP, WalkingHeightPhase.CIRCLE,
+                                        WalkingHeightPhase.RETURN):
+            target = min(target, ss.zdd_up_max_mps2)  # within the stance knee's budget
         step = p.jerk_max * self.dt
         prev = self._zdd_prev
         target = min(prev + step, max(prev - step, target))

@@ -36,6 +36,10 @@ class ThesisParams:
     CoM is beyond the base. knee_budget: walking, the prepare action lowers only to
     the height from which the stance knee can push the body up at z̈_c within its
     torque limit, and is off if that is not below the walking height (issue 17).
+    knee_budget_rise: walking, once an action has fired the vertical-motion law asks at
+    most the z̈ at which the stance knee carries the planned ground force within
+    ``KNEE_BUDGET_SHARE`` of its torque limit (the moment of that force about the knee)
+    in its rise, circle and return phases (issue 17); false = the thesis's law (z̈_c).
     walking_rho_decay_s: walking, the time constant [s] with which the QP's contact-force
     regularization (ρ weight against ρ-rate weight, Table A-1) lets internal forces between
     the feet decay, a squeeze that moves no CoM and turns no body; Table A-1's weights give
@@ -64,6 +68,7 @@ class ThesisParams:
     z_min_m: float | None = field(default=None, metadata=_POS)
     lower_first: bool = True
     knee_budget: bool = True
+    knee_budget_rise: bool = True
     walking_rho_decay_s: float = field(default=0.025, metadata={"lo": 0.0, "hi": 10.0})
     trigger: str = field(default="threshold", metadata={"choices": ("threshold", "predictive")})
     anticipate_s: float = field(default=0.0, metadata={"lo": 0.0, "hi": 1.0})

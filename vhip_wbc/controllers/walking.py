@@ -59,6 +59,7 @@ next single support (the foot has settled), or at the plan's end for the last st
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from typing import Any
 
@@ -103,6 +104,10 @@ SWING_HORIZONTAL_END = 0.95
 TOUCHDOWN_REACH_TOL_M = 0.003
 ANGULAR_MOMENTUM_WEIGHT = (0.05, 0.05, 0.05)
 ANGULAR_MOMENTUM_KD = 0.0
+#: share of the knee's torque limit the vertical-motion law's rise may plan for (the
+#: knee torque of the inverse dynamics is the ground force's moment about the knee to
+#: 1-2 % plus ~15 N m of the shank's own load; measured, experiments/walking/README.md)
+KNEE_BUDGET_SHARE = 0.95
 
 
 def rho_rate_weight_for_decay(params: WbcParams, decay_s: float, dt_s: float) -> float:
@@ -165,6 +170,49 @@ class WalkingController:
         self.cmp_heel_toe_xy = (np.array([CMP_HEEL_M, 0.0]), np.array([CMP_TOE_M, 0.0]))
         self.plan: FootstepPlan | None = None
         self.icp_plan: IcpPlan | None = None
+        self._knees = self._knee_joints() if (vertical_motion and params.knee_budget_rise) else None
+
+    def _knee_joints(self) -> tuple[tuple[int, int, float], ...] | None:
+        """Per foot (left, right): the knee's Pinocchio joint id, the axis column of its
+        placement's rotation (RX/RY/RZ joints) and its torque limit; None without knees."""
+        model, names = self.robot.pin_model, self.robot.joint_names
+        out = []
+        for side in ("left", "right"):
+            hits = [k for k, n in enumerate(names) if n.startswith(side) and "knee" in n]
+            if not hits:
+                return None
+            jid = model.getJointId(names[hits[0]])
+            kind = model.joints[jid].shortname()
+            axis = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2}.get(kind)
+            if axis is None:
+                return None
+            out.append((jid, axis, float(self.robot.torque_limit_nm[hits[0]])))
+        return tuple(out)
+
+    def _knee_zdd_max(self, stance: int, kin: Kinematics, cmp: np.ndarray, cop: np.ndarray) -> float:
+        """Largest z̈ (m/s²) with the stance knee within ``KNEE_BUDGET_SHARE`` of its limit.
+
+        In single support the stance foot carries the whole planned force, linear in z̈
+        by Eq. (6-4): F = [(c − r_cmp)/z0 m g + (c − r_cop)/z m z̈, m (g + z̈)], applied at
+        r_cop on the sole; the knee must hold its moment τ = ((p_knee − r_cop) × F)·a_knee
+        = τ0 + τ1 z̈ (the inverse dynamics' knee torque to 1-2 %, issue 17).
+        """
+        assert self._knees is not None
+        jid, axis, limit = self._knees[stance]
+        place = self.wbc.data.oMi[jid]
+        a = place.rotation[:, axis]
+        c = kin.com_m
+        sole_z = float(kin.contact_points_m[self._point_foot == stance, 2].mean())
+        r = place.translation - np.array([cop[0], cop[1], sole_z])
+        m, g = self.mass, GRAVITY_MPS2
+        f0 = np.array([*((c[:2] - cmp) / self.z_walk * m * g), m * g])
+        f1 = np.array([*((c[:2] - cop) / float(c[2]) * m), m])
+        tau0 = float(np.cross(r, f0) @ a)
+        tau1 = float(np.cross(r, f1) @ a)
+        if abs(tau1) < 1e-9:
+            return math.inf
+        budget = KNEE_BUDGET_SHARE * limit
+        return (math.copysign(budget, tau1) - tau0) / tau1
 
     # ------------------------------------------------------------------ setup
     def reset(self, t_s: float, state: RobotState) -> None:
@@ -269,6 +317,23 @@ class WalkingController:
         events = [self._hip_to_ankle(tm.single_end_s(k), plan.swing_side(k), plan.steps[k].position_in_world_m)]
         if k + 1 < plan.n_steps:
             events.append(self._hip_to_ankle(tm.single_start_s(k + 1), plan.stance_side(k), plan.stance_position(k)))
+        return tuple(events)
+
+    def _swing_events_measured(self, t_s: float, k: int, com_xy: np.ndarray) -> tuple[np.ndarray, ...]:
+        """:meth:`_swing_events_of` with the hip predicted from the *measured* CoM plus the
+        plan's remaining motion (as :meth:`_touchdown_reach_height`): a CoM pushed behind
+        its plan needs more reach at touchdown, so the law's z_max,end comes down too."""
+        plan, tm, icp_plan = self.plan, self.timing, self.icp_plan
+        assert plan is not None and icp_plan is not None
+        now = icp_plan.com_at(t_s)
+
+        def offset(t: float, side: int, foot: np.ndarray) -> np.ndarray:
+            lat = self._hip_lateral if side == LEFT else -self._hip_lateral
+            return foot[:2] - (com_xy + icp_plan.com_at(t) - now + np.array([0.0, lat]))
+
+        events = [offset(tm.single_end_s(k), plan.swing_side(k), plan.steps[k].position_in_world_m)]
+        if k + 1 < plan.n_steps:
+            events.append(offset(tm.single_start_s(k + 1), plan.stance_side(k), plan.stance_position(k)))
         return tuple(events)
 
     def _sole(self, foot_pos: np.ndarray) -> np.ndarray:
@@ -394,18 +459,23 @@ class WalkingController:
             cmp = cop + (raw - cop) * (allowed / gap)
         err = xi - ref.icp_xy_m
         ss = None
+        z_td = math.inf
         if phase == WalkPhase.SINGLE and self.plan is not None:
+            z_td = self._touchdown_reach_height(t_s, k, c[:2])
             t_end = self.timing.single_end_s(k)
             ss = SingleSupportInfo(
                 remaining_s=t_end - t_s,
                 duration_s=self.timing.single_support_s,
                 planned_com_end_xy_m=self.icp_plan.com_at(t_end),
                 stance_ankle_in_world_m=kin.foot_pos_m[self.plan.stance_side(k)],
-                swing_events_hip_to_ankle_xy_m=self._swing_events[k],
+                swing_events_hip_to_ankle_xy_m=(self._swing_events[k] if self.profile is None
+                                                else self._swing_events_measured(t_s, k, c[:2])),
+                zdd_up_max_mps2=(math.inf if self._knees is None else
+                                 self._knee_zdd_max(self.plan.stance_side(k), kin, cmp, cop)),
+                touchdown_reach_height_m=z_td if self.profile is not None else math.inf,
             )
         z_ref, zd_ref, zdd_ref = self._z_ref(t_s)
         if phase == WalkPhase.SINGLE and self.profile is not None:
-            z_td = self._touchdown_reach_height(t_s, k, c[:2])
             if z_td < z_ref - TOUCHDOWN_REACH_TOL_M:
                 z_ref, zd_ref, zdd_ref = z_td, 0.0, 0.0
         height = self.height_law.update(
@@ -450,6 +520,7 @@ class WalkingController:
             "walking/phi_f": height.phi_f_rad,
             "walking/delta_f": height.delta_f_m,
             "walking/z_max_now": height.z_max_now_m,
+            "walking/zdd_knee_max": math.nan if ss is None else min(ss.zdd_up_max_mps2, 1e3),
             "walking/steps_completed": self.steps_completed,
         })
         return ControllerOutput(sol.tau_nm, signals)
