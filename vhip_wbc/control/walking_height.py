@@ -314,7 +314,7 @@ class WalkingHeightLaw:
             t_lower = (ss.remaining_s if ss else 0.0) - t_up  # Eq. (6-11)
             if t_lower < 0.0:
                 phase = WalkingHeightPhase.BANG_UP
-        z_max_apex = z_max
+        z_max_apex = z_max if ss is None else min(z_max, ss.touchdown_reach_height_m)
         if ss is not None and zd_mps > 0.0:  # z_max(t) where the rise would stop (Fig. 6-5)
             t_apex = zd_mps / (p.alpha * p.zdd_c) + 2.0 * p.zdd_c / p.jerk_max
             ahead = SingleSupportInfo(max(ss.remaining_s - t_apex, 0.0), ss.duration_s,
