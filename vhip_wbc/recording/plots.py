@@ -86,6 +86,13 @@ def load_plot_trials(paths: Sequence[Path]) -> list[PlotTrial]:
 
 
 def _push_time(t: PlotTrial) -> float:
+    """The push's start: the first tick with a push force in the log (a walking push is
+    placed by step and support fraction, not ``start_s``), else the scenario's."""
+    force = t.log.channels.get("/push", {}).get("force")
+    if force is not None and len(force):
+        on = np.flatnonzero(np.abs(np.asarray(force)).sum(axis=1) > 0.0)
+        if on.size:
+            return float(t.log.time_s[on[0]])
     return t.info.push_start_s if t.info.push_start_s is not None else 0.0
 
 
