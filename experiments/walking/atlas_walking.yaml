@@ -1,7 +1,6 @@
 # Atlas walking (thesis 6-3-2): atlas_scale, 0.4 m steps with Table 6-1's timing
-# (single support 0.6 s, double support 0.25 s), vertical-motion controller; a push from
-# behind is added with --set push.direction_deg=0 --set push.normalized_impulse=I
-# --set push.duration_s=0.03 --set push.step=2 --set push.support_fraction=0.0.
+# (single support 0.6 s, double support 0.25 s), vertical-motion controller, a push from
+# behind at the start of single support 2 (the positive-alignment action fires).
 robot: atlas_scale
 motion: walking
 controller:
@@ -12,3 +11,9 @@ walking:
   step_width_m: 0.275
   single_support_s: 0.6
   double_support_s: 0.25
+push:                    # the shown push (unpushed 10-step walk: this section removed)
+  direction_deg: 0
+  normalized_impulse: 0.2
+  duration_s: 0.03
+  step: 2
+  support_fraction: 0.0
