@@ -93,3 +93,16 @@ def test_bad_input_is_one_line_exit_2(logs, tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("vhip-wbc plot: error: ") and why in err[0], err
     assert not (tmp_path / "o").exists()
+
+
+def test_push_time_is_the_first_tick_with_a_push_force(logs):
+    """A standing log: the scenario's start_s (0.2 s) is where the force begins; a
+    walking push, placed by step and support fraction, is found the same way."""
+    from vhip_wbc.recording.plots import _push_time
+
+    t = load_plot_trials(logs[:1])[0]
+    assert _push_time(t) == pytest.approx(0.2, abs=0.0025)
+    force = t.log.channels["/push"]["force"]
+    force[:] = 0.0
+    force[150:165, 0] = 100.0  # as if pushed at tick 150 (0.3 s)
+    assert _push_time(t) == pytest.approx(float(t.log.time_s[150]))
