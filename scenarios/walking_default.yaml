@@ -9,3 +9,6 @@ walking:
   step_width_m: 0.25
   single_support_s: 0.6
   double_support_s: 0.25
+sim:
+  # MuJoCo's noslip post-solver: no soft-friction creep of the stance foot (issue 17)
+  noslip_iterations: 10

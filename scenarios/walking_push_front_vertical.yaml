@@ -15,3 +15,6 @@ push:
   duration_s: 0.03
   step: 2                # single supports counted from 0; even = right foot stance
   support_fraction: 0.0  # Δ_push,SS
+sim:
+  # MuJoCo's noslip post-solver: no soft-friction creep of the stance foot (issue 17)
+  noslip_iterations: 10

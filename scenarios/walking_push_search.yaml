@@ -19,3 +19,6 @@ push:
   duration_s: 0.03
   step: 2
   support_fraction: 0.0
+sim:
+  # MuJoCo's noslip post-solver: no soft-friction creep of the stance foot (issue 17)
+  noslip_iterations: 10

@@ -2,7 +2,7 @@
 
 1. MuJoCo's soft friction creeps: a loaded contact below its friction limit slides at the
    steady state of the regularised constraint, v_t = −R f_t / (2 b μ²) per pyramid edge
-   pair (R = efc_R, b = 2 / (d_max t_c)); the robots' MJCF turn on MuJoCo's noslip
+   pair (R = efc_R, b = 2 / (d_max t_c)); the walking scenarios turn on MuJoCo's noslip
    post-solver, which removes the creep and leaves sliding at the cone limit.
 2. The QP's internal forces: a squeeze between the feet is in the null space of every row
    of Eq. (2-17) but the ρ / ρ-rate regularization, so it decays with the time constant
@@ -19,7 +19,9 @@ import pytest
 from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.control.wbc import WbcParams, WholeBodyController
 from vhip_wbc.controllers.walking import rho_rate_weight_for_decay
+from vhip_wbc.paths import SCENARIOS_DIR
 from vhip_wbc.robot.model import load_robot
+from vhip_wbc.scenario import parse_scenario, read_scenario_mapping
 
 DT = 0.002
 
@@ -80,7 +82,8 @@ def test_soft_friction_creep_is_the_regularised_constraint_and_noslip_removes_it
     speed, predicted = _creep(noslip=0, ratio=0.07)
     assert speed > 0.005  # ~10 mm/s of creep far inside the friction cone (μ = 1)
     assert speed == pytest.approx(predicted, rel=0.02)
-    robot_noslip = load_robot("valkyrie_scale").mj_model.opt.noslip_iterations
+    walking = SCENARIOS_DIR / "walking_default.yaml"
+    robot_noslip = parse_scenario(read_scenario_mapping(walking), source=str(walking)).noslip_iterations
     assert robot_noslip > 0
     still, _ = _creep(noslip=robot_noslip, ratio=0.07)
     assert abs(still) < 2e-4  # < 0.2 mm/s
@@ -136,3 +139,18 @@ def test_internal_squeeze_decays_with_the_walking_time_constant(decay_s):
         assert left < 0.4  # gone within a tenth of Table 6-1's double support
     else:
         assert left > 0.98  # Table A-1: the squeeze outlives the double support
+
+
+def test_noslip_is_on_for_walking_and_off_for_standing():
+    """Walking trials run MuJoCo's noslip post-solver by default, standing trials do not (the
+    committed standing results are MuJoCo's default friction); the scenario's value reaches
+    the model MuJoCo steps, also after a walking trial set it on the shared robot model."""
+    from vhip_wbc.trial import assemble
+
+    walk = parse_scenario({"robot": "valkyrie_scale", "motion": "walking"}, source="w.yaml")
+    stand = parse_scenario({"robot": "valkyrie_scale"}, source="s.yaml")
+    assert walk.noslip_iterations == 10 and stand.noslip_iterations == 0
+    assert assemble(walk).sim.model.opt.noslip_iterations == 10
+    assert assemble(stand).sim.model.opt.noslip_iterations == 0
+    own = parse_scenario({"robot": "valkyrie_scale", "sim": {"noslip_iterations": 3}}, source="o.yaml")
+    assert assemble(own).sim.model.opt.noslip_iterations == 3

@@ -90,6 +90,11 @@ class ControllerSpec:
     params: Mapping[str, Any] = field(default_factory=dict)
 
 
+#: default ``sim.noslip_iterations`` of walking scenarios: a stance foot under a sustained
+#: lateral load creeps ≈ 6 mm per step in MuJoCo's soft friction without it
+WALKING_NOSLIP_ITERATIONS = 10
+
+
 @dataclass(frozen=True)
 class Scenario:
     robot: str
@@ -107,6 +112,11 @@ class Scenario:
     initial: InitialStateSpec | None = None
     #: the model-to-robot gap; None (no ``hardware:`` section) = the perfect robot
     hardware: HardwareSpec | None = None
+    #: MuJoCo's noslip post-solver iterations (``sim.noslip_iterations``; default
+    #: WALKING_NOSLIP_ITERATIONS walking, 0 standing): removes the soft friction's creep of a
+    #: loaded foot below its friction limit (experiments/walking/README.md, issue 17);
+    #: standing keeps MuJoCo's default, on which the committed standing results were made
+    noslip_iterations: int = 0
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(_plain(self.mapping), sort_keys=False)
@@ -414,11 +424,13 @@ def parse_scenario(mapping: Mapping[str, Any], source: str = "<scenario>") -> Sc
     hardware_r = r.sub("hardware")
     hardware = _parse_hardware(hardware_r) if hardware_r is not None else None
     sim_r = r.sub("sim")
-    physics_dt, control_dt, early_stop = 0.001, 0.002, True
+    noslip_default = WALKING_NOSLIP_ITERATIONS if motion == "walking" else 0
+    physics_dt, control_dt, early_stop, noslip = 0.001, 0.002, True, noslip_default
     if sim_r is not None:
         physics_dt = sim_r.number("physics_dt_s", 0.001, lo=1e-5, hi=0.002)
         control_dt = sim_r.number("control_dt_s", 0.002, lo=1e-4, hi=0.02)
         early_stop = sim_r.boolean("early_stop", True)
+        noslip = sim_r.integer("noslip_iterations", noslip_default, lo=0, hi=1000)
         sim_r.finish()
     ratio = control_dt / physics_dt
     if abs(ratio - round(ratio)) > 1e-9:
@@ -449,6 +461,7 @@ def parse_scenario(mapping: Mapping[str, Any], source: str = "<scenario>") -> Sc
         push=push,
         physics_dt_s=physics_dt,
         early_stop=early_stop,
+        noslip_iterations=noslip,
         control_dt_s=control_dt,
         source=source,
         mapping=copy.deepcopy(dict(mapping)),

@@ -230,7 +230,7 @@ def assemble(scenario: Scenario) -> Trial:
                                 "(see vhip_wbc.contract.Controller)", source=scenario.source,
                                 field="controller.type")
     sim = Simulator(robot, scenario.physics_dt_s, scenario.control_dt_s, perturbations=perturbations,
-                    qpos0=qpos0)
+                    qpos0=qpos0, noslip_iterations=scenario.noslip_iterations)
     if hardware is not None:  # the model-to-robot gap (vhip_wbc.sim.hardware)
         hardware.attach(sim)
         controller = hardware.wrap(controller)

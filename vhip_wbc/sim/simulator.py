@@ -6,8 +6,9 @@ every geom of MuJoCo's world body): a contact counts when one of its geoms is gr
 Physics runs at ``physics_dt_s`` (default 1 ms, implicitfast): the feet touch the floor
 through 5 mm spheres with MuJoCo's default contact softness (solref time constant
 0.02 s), which needs a step of at most a tenth of that time constant to stay stiff and
-stable (the robot MJCF's ``noslip_iterations`` removes the soft friction's creep of a
-loaded foot below its friction limit, valkyrie_scale: experiments/walking/README.md);
+stable (``noslip_iterations`` > 0 — the scenario's ``sim.noslip_iterations``, on in the
+walking scenarios — runs MuJoCo's noslip post-solver, which removes the soft friction's
+creep of a loaded foot below its friction limit: experiments/walking/README.md);
 1 ms also resolves the 0.15 s push and the 2 ms control period with two steps per
 tick. The control torque is held constant over the tick (zero-order hold). The state
 given to the controller is MuJoCo's own (perfect state estimation).
@@ -30,7 +31,7 @@ class Simulator:
     (:class:`vhip_wbc.contract.Perturbation`)."""
 
     def __init__(self, robot: RobotModel, physics_dt_s: float, control_dt_s: float, *,
-                 perturbations: tuple = (), qpos0: np.ndarray | None = None):
+                 perturbations: tuple = (), qpos0: np.ndarray | None = None, noslip_iterations: int = 0):
         self.robot = robot
         model = robot.mj_model
         model.opt.timestep = physics_dt_s
@@ -45,6 +46,7 @@ class Simulator:
                 model, geom_id = extended, p.geom_id
         self.model = model
         self.model.opt.timestep = physics_dt_s
+        self.model.opt.noslip_iterations = noslip_iterations  # the robot's model is shared: always set
         self.perturbations = tuple(perturbations)
         self.actuator = None  # ideal: the commanded torques, held over the tick
         self.data = mujoco.MjData(self.model)
