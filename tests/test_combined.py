@@ -150,3 +150,49 @@ def test_predictive_trigger_and_combined_are_standing_only():
                        ("controller.type=combined", "standing")):
         with pytest.raises(Exception, match=match):
             assemble(parse_scenario(load_scenario_mapping(src, [key]), source=src))
+
+
+def _side_step(robot, vy_mps: float, **params):
+    """One ``combined`` tick in the nominal posture with the whole body (feet fixed) moving
+    sideways at ``vy_mps``: the ICP is outside the polygon, the CMP is asked outside."""
+    from vhip_wbc.contract import RobotState
+    from vhip_wbc.controllers.combined import CombinedController, CombinedParams
+
+    qpos, _ = robot.standing_state()
+    q = robot.q_pin(qpos)
+    ctrl = CombinedController(robot, CombinedParams(**params), 0.002)
+    ctrl.reset(0.0, RobotState(q, np.zeros(robot.nv), q))
+    model, data = robot.pin_model, robot.pin_model.createData()
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    jf = np.vstack([pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)
+                    for f in (robot.left_foot_frame, robot.right_foot_frame)])
+    v = np.zeros(robot.nv)
+    v[1] = vy_mps  # base sideways; joint velocities that keep both feet still
+    v[6:] = np.linalg.lstsq(jf[:, 6:], -jf[:, :6] @ v[:6], rcond=None)[0]
+    assert np.abs(jf @ v).max() < 1e-9
+    out = ctrl.step(0.0, RobotState(q, v, q))
+    return ctrl, q, v, out
+
+
+def _feet_acc(robot, q, v, qdd):
+    """Oracle: the feet's classical linear accelerations J q̈ + J̇ q̇ on a fresh Pinocchio data."""
+    model, data = robot.pin_model, robot.pin_model.createData()
+    pin.forwardKinematics(model, data, q, v, qdd)
+    pin.updateFramePlacements(model, data)
+    return [np.linalg.norm(pin.getFrameClassicalAcceleration(model, data, f, pin.LOCAL_WORLD_ALIGNED).linear)
+            for f in (robot.left_foot_frame, robot.right_foot_frame)]
+
+
+def test_a_lateral_cmp_outside_keeps_the_stance_feet_still(robot):
+    """Issue 15's side loss: with the trunk/arm weights relaxed, Table A-1's stance-foot
+    weight let the QP buy roll angular momentum with foot accelerations; the unloaded inner
+    foot then moved 5 cm in the air (foot_slipped). ``stance_foot_weight_scale`` (100)
+    keeps the planned foot accelerations ~0 while k̇ is still asked."""
+    ctrl, q, v, out = _side_step(robot, 1.0)
+    assert out.signals["cmp/outside"] and abs(out.signals["momentum/kdot_desired"][0]) > 10.0
+    held = _feet_acc(robot, q, v, ctrl.solution.qdd)
+    loose_ctrl, _, _, _ = _side_step(robot, 1.0, stance_foot_weight_scale=1.0)
+    loose = _feet_acc(robot, q, v, loose_ctrl.solution.qdd)
+    assert max(held) < 0.05 < 0.2 < max(loose)
+    np.testing.assert_allclose(out.signals["feet/qp_linear_acc"], held, atol=1e-6)

@@ -60,8 +60,9 @@ class PredictiveTrigger:
 
     def __init__(self, z0_m: float, z_max_m: float, zdd_c: float, z_min_m: float | None = None,
                  levels: tuple[float, ...] = (0.25, 0.5, 0.75, 1.0),
-                 fire_uncapturable: bool = True, g: float = GRAVITY_MPS2):
+                 fire_uncapturable: bool = True, g: float = GRAVITY_MPS2, margin_m: float = 0.0):
         self.z0_m = float(z0_m)
+        self.margin_m = float(margin_m)
         self.lower_available = z_min_m is not None
         self.levels = tuple(sorted(float(s) for s in levels))
         self.fire_uncapturable = fire_uncapturable
@@ -83,7 +84,8 @@ class PredictiveTrigger:
         if xd0 <= 0.0:
             return NO_FIRE
         reach = float((reach_vertices_xy @ u).max()) + reach_extra_m
-        dist = reach - float(com_xy_m[0] * u[0] + com_xy_m[1] * u[1])
+        beyond = reach - float(com_xy_m[0] * u[0] + com_xy_m[1] * u[1])  # D, geometric
+        dist = beyond - self.margin_m  # D − ε: what the CoP/CMP can use with margin
         margin = dist - self.lip_gain_s * xd0
         if margin >= 0.0:
             return TriggerDecision(False, margin_m=margin)
@@ -93,4 +95,4 @@ class PredictiveTrigger:
                     return TriggerDecision(True, False, s, margin)
         if not self.fire_uncapturable:
             return TriggerDecision(False, margin_m=margin)
-        return TriggerDecision(True, dist <= 0.0 and self.lower_available, 1.0, margin)
+        return TriggerDecision(True, beyond <= 0.0 and self.lower_available, 1.0, margin)

@@ -25,7 +25,7 @@ The height law is the thesis's bang-bang (section 5-1) with the predictive trigg
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -77,6 +77,8 @@ class CombinedParams(ThesisParams):
     joint_limit_horizon_s: float = field(default=0.15, metadata={"lo": 0.0, "lo_open": True})
     torque_limits: bool = True
     cmp_budget_s: float | None = field(default=None, metadata={"lo": 0.0, "lo_open": True})
+    cmp_outside_lateral_m: float | None = field(default=None, metadata=_NONNEG)
+    stance_foot_weight_scale: float = field(default=100.0, metadata={"lo": 0.0, "lo_open": True})
 
 
 class CombinedController(StandingController):
@@ -87,6 +89,10 @@ class CombinedController(StandingController):
                         angular_momentum_task=params.angular_momentum,
                         joint_limit_horizon_s=params.joint_limit_horizon_s if params.joint_limits else 0.0,
                         torque_limits=params.torque_limits)
+        if params.stance_foot_weight_scale != 1.0:
+            k = params.stance_foot_weight_scale
+            wbc = replace(wbc, foot_linear_weight=tuple(k * w for w in wbc.foot_linear_weight),
+                          foot_angular_weight=tuple(k * w for w in wbc.foot_angular_weight))
         super().__init__(robot, params, dt_s, vertical_motion=params.vertical_motion,
                          source="controller", wbc_params=wbc)
         self.cparams = params
@@ -110,8 +116,12 @@ class CombinedController(StandingController):
             gap = cmd.cop_unclamped_xy_m - cop_d
             dist = float(np.hypot(gap[0], gap[1]))
             if dist > 0.0:
-                cmp_d = cop_d + gap * (min(dist, p.cmp_outside_m) / dist)
-                outside = True
+                gap = gap * (min(dist, p.cmp_outside_m) / dist)
+                lat = p.cmp_outside_lateral_m
+                if lat is not None:  # lateral (world y, the robot faces x) margin of its own
+                    gap[1] = min(max(gap[1], -lat), lat)
+                cmp_d = cop_d + gap
+                outside = bool(np.hypot(gap[0], gap[1]) > 0.0)
         err = xi - self.ref_xy
         n = float(np.hypot(err[0], err[1]))
         beyond = n > 0.0 and float((cop_d - c[:2]) @ err) < 0.0
@@ -149,6 +159,11 @@ class CombinedController(StandingController):
         self.solution = sol
         check_solution(sol, t_s)
         signals = qp_signals(sol, ldot)
+        # the stance feet's planned linear accelerations (the foot rows' residual, m/s²):
+        # the ground stops a loaded foot, an unloaded one moves (invariant, issue 15)
+        J, b, nv = self.wbc.J, self.wbc.b, self.robot.nv
+        res = J[9:21, :nv] @ sol.qdd - b[9:21]
+        signals["feet/qp_linear_acc"] = np.array([np.linalg.norm(res[0:3]), np.linalg.norm(res[6:9])])
         signals.update({
             "icp/reference": self.ref_xy,
             "icp/error": cmd.icp_error_m,
@@ -165,6 +180,7 @@ class CombinedController(StandingController):
         })
         if decision is not None:
             signals["trigger/margin"] = float(min(decision.margin_m, 1.0))
+            signals["trigger/fire"] = int(decision.fire)
             signals["disturbance/force_xy"] = self.f_ext_xy_n
         return ControllerOutput(sol.tau_nm, signals)
 

@@ -42,6 +42,9 @@ class ThesisParams:
     anticipate_s: predictive only; > 0: a momentum-based estimate of the external force
     (m Δċ/Δt − the QP's contact force of the last tick, low-passed) is assumed to act this
     much longer [s], and the CoM velocity it adds enters the capture test (0 = off).
+    trigger_margin_m: predictive only; the CoP/CMP "captures" only with the ICP this far
+    inside its reach (ε, m; the CoP cannot be held on the edge: the foot is about to roll).
+    trigger_strength: predictive only; ``weakest`` bang that captures, or ``full`` z̈_c.
     profile: emit per-phase wall times as ``profile/*`` signals
     (the benchmark's breakdown). ``walking`` is filled by the harness for
     ``motion: walking``.
@@ -61,6 +64,8 @@ class ThesisParams:
     knee_budget: bool = True
     trigger: str = field(default="threshold", metadata={"choices": ("threshold", "predictive")})
     anticipate_s: float = field(default=0.0, metadata={"lo": 0.0, "hi": 1.0})
+    trigger_margin_m: float = field(default=0.0, metadata={"lo": 0.0, "hi": 0.5})
+    trigger_strength: str = field(default="weakest", metadata={"choices": ("weakest", "full")})
     profile: bool = False
     walking: WalkingSpec | None = field(default=None, metadata={"injected": True})
 

@@ -91,7 +91,9 @@ class StandingController:
         if self.vertical_motion:
             vm = vertical_motion_params(self.robot, self.params, self.source, z0_m)
             if self.params.trigger == "predictive":
-                self.trigger = PredictiveTrigger(vm.z0_m, vm.z_max_m, vm.zdd_c, vm.z_min_m)
+                levels = (1.0,) if self.params.trigger_strength == "full" else (0.25, 0.5, 0.75, 1.0)
+                self.trigger = PredictiveTrigger(vm.z0_m, vm.z_max_m, vm.zdd_c, vm.z_min_m,
+                                                 levels=levels, margin_m=self.params.trigger_margin_m)
             return BangBangHeightLaw(vm, self.dt_s)
         return DefaultHeightLaw(z0_m, self.params.gains)
 
@@ -175,6 +177,7 @@ class StandingController:
         })
         if decision is not None:
             signals["trigger/margin"] = float(min(decision.margin_m, 1.0))
+            signals["trigger/fire"] = int(decision.fire)
             signals["disturbance/force_xy"] = self.f_ext_xy_n
         if profile:
             signals["profile/pinocchio"] = t1 - t0
