@@ -196,3 +196,63 @@ def test_a_lateral_cmp_outside_keeps_the_stance_feet_still(robot):
     loose = _feet_acc(robot, q, v, loose_ctrl.solution.qdd)
     assert max(held) < 0.05 < 0.2 < max(loose)
     np.testing.assert_allclose(out.signals["feet/qp_linear_acc"], held, atol=1e-6)
+
+
+def test_trigger_margin_keeps_the_icp_off_the_edge_and_lowers_on_geometry():
+    """With ε the CoP "captures" only with the LIP's capture point (Eq. 2-8) ε inside the
+    reach; lowering first still needs the CoM geometrically beyond the reach."""
+    eps = 0.02
+    t = PredictiveTrigger(Z0, ZMAX, ZDDC, ZMIN, margin_m=eps)
+    xd0 = 0.3
+    lip = xd0 * math.sqrt(Z0 / GRAVITY_MPS2)
+    assert not _decide(t, lip + eps * 1.05, xd0).fire
+    assert _decide(t, lip + eps * 0.95, xd0).fire  # captured by the LIP, but inside ε
+    assert not _decide(PredictiveTrigger(Z0, ZMAX, ZDDC, ZMIN), lip + eps * 0.95, xd0).fire
+    dec = _decide(t, 0.5 * eps, xd0)  # within ε of the edge, not beyond it
+    assert dec.fire and not dec.lower
+    assert _decide(t, -0.001, xd0).lower
+    full = PredictiveTrigger(Z0, ZMAX, ZDDC, ZMIN, levels=(1.0,))
+    x_cp_weak = capture_position_search(Z0, ZMAX, 0.25 * ZDDC, xd0, rel_tol=1e-7)
+    dec = _decide(full, x_cp_weak * 1.002, xd0)  # a quarter bang would do; full asked
+    assert dec.fire and dec.scale == 1.0
+
+
+def test_lip_with_push_matches_the_integrated_pendulum():
+    """Closed form of ẍ = ω² (x − r) + a against an RK4 integration (independent oracle)."""
+    from vhip_wbc.control.capture_trigger import lip_with_push
+
+    w, r, a, x, xd, tau = math.sqrt(GRAVITY_MPS2 / Z0), 0.12, 2.3, 0.03, 0.25, 0.11
+    h, n = 1e-5, 11000
+    s = np.array([x, xd])
+
+    def f(y):
+        return np.array([y[1], w * w * (y[0] - r) + a])
+
+    for _ in range(n):
+        k1 = f(s)
+        k2 = f(s + 0.5 * h * k1)
+        k3 = f(s + 0.5 * h * k2)
+        k4 = f(s + h * k3)
+        s = s + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    np.testing.assert_allclose(lip_with_push(x, xd, r, a, tau, w), s, rtol=1e-9, atol=1e-12)
+
+
+def test_trigger_tests_the_state_at_the_end_of_the_push_and_uses_the_heel_margin():
+    """A push still acting: no fire on the current state's LIP test, fire on the state at
+    the push's end (when its capture point is beyond the reach); the heel margin applies
+    with the ICP error pointing backwards."""
+    from vhip_wbc.control.capture_trigger import lip_with_push
+
+    t = PredictiveTrigger(Z0, ZMAX, ZDDC, ZMIN, margin_m=0.025, margin_heel_m=0.0)
+    w = math.sqrt(GRAVITY_MPS2 / Z0)
+    c, cd, a, left = np.array([0.02, 0.0]), np.array([0.12, 0.0]), 1.5, 0.06
+    assert c[0] + cd[0] / w < 0.1 - 0.025  # the current state's capture point is inside
+    xe, xde = lip_with_push(0.02, 0.12, 0.1, a, left, w)
+    assert 0.1 - 0.025 < xe + xde / w < 0.1  # the one at the push's end is within ε
+    fwd = np.array([1.0, 0.0])
+    assert not t.decide(c, cd, U, SQUARE, forward_xy=fwd).fire
+    assert t.decide(c, cd, U, SQUARE, push_accel_mps2=a, push_left_s=left, forward_xy=fwd).fire
+    # the same numbers backwards (heel): margin 0 → fire only if beyond the reach itself
+    back = -fwd
+    assert not t.decide(-c, -cd, -U, SQUARE, push_accel_mps2=a, push_left_s=left, forward_xy=fwd).fire
+    assert t.decide(-c, -cd, -U, SQUARE, push_accel_mps2=a, push_left_s=left, forward_xy=back).fire

@@ -44,6 +44,35 @@ def main() -> None:
             out["kdot_err_max_Nm"] = float(e.max())
             out["kdot_ratio_median"] = float(np.median(
                 (ka[on, :2] * kd[on, :2]).sum(1) / np.maximum((kd[on, :2] ** 2).sum(1), 1e-9)))
+    # where the CMP actually is (from the achieved momentum rate, r_cmp = c − z l̇_xy / f_z)
+    # against the desired one, along the push direction, while the CMP is asked outside
+    cmp_d = sig("cmp/desired")
+    if cmp_d is not None and sig("cmp/outside").astype(bool).any():
+        on = sig("cmp/outside").astype(bool)
+        com = rec.trimmed("com")
+        mass = trial.robot.total_mass_kg
+        fz = la[:, 2] + mass * 9.81
+        cmp_a = com[:, :2] - com[:, 2:3] * la[:, :2] / fz[:, None]
+        th = np.radians(trial.scenario.push.direction_deg)
+        u = np.array([np.cos(th), np.sin(th)])
+        cop_m = rec.trimmed("cop_measured")
+        ahead = (cmp_d[on] - sig("cop/desired")[on]) @ u
+        out["cmp_desired_outside_median_mm"] = float(np.median(ahead) * 1e3)
+        out["cmp_achieved_minus_cop_measured_median_mm"] = float(np.median((cmp_a[on] - cop_m[on]) @ u) * 1e3)
+        out["cmp_achieved_minus_desired_median_mm"] = float(np.median((cmp_a[on] - cmp_d[on]) @ u) * 1e3)
+    # joint-limit activity (within 0.5° of a position limit) and torque-limit activity
+    model = trial.robot.pin_model
+    lo, hi = model.lowerPositionLimit[7:], model.upperPositionLimit[7:]
+    qj = rec.trimmed("qpos")[:, 7:]
+    near = (qj < lo + np.radians(0.5)) | (qj > hi - np.radians(0.5))
+    out["joint_limit_ticks"] = int(near.any(axis=1).sum())
+    names = list(model.names)[2:]
+    out["joints_at_limit"] = sorted({names[k] for k in np.nonzero(near.any(axis=0))[0]})
+    td = sig("torque/desired")
+    lim = np.asarray(trial.robot.torque_limit_nm)
+    at = np.abs(td) >= 0.999 * lim
+    out["torque_limit_ticks"] = int(at.any(axis=1).sum())
+    out["joints_at_torque_limit"] = sorted({names[k] for k in np.nonzero(at.any(axis=0))[0]})
     f = sig("contact/qp_forces")  # (T, P, 3)
     mu = trial.robot.description.friction_mu
     fz = f[..., 2]

@@ -78,6 +78,7 @@ class CombinedParams(ThesisParams):
     torque_limits: bool = True
     cmp_budget_s: float | None = field(default=None, metadata={"lo": 0.0, "lo_open": True})
     cmp_outside_lateral_m: float | None = field(default=None, metadata=_NONNEG)
+    trigger_cmp_reach_m: float | None = field(default=0.0, metadata=_NONNEG)
     stance_foot_weight_scale: float = field(default=100.0, metadata={"lo": 0.0, "lo_open": True})
 
 
@@ -125,10 +126,11 @@ class CombinedController(StandingController):
         err = xi - self.ref_xy
         n = float(np.hypot(err[0], err[1]))
         beyond = n > 0.0 and float((cop_d - c[:2]) @ err) < 0.0
-        if p.anticipate_s > 0.0:
+        self._t_s = t_s
+        if self.observes_disturbance:
             self._observe_disturbance(kin)
-        decision = self._trigger_decision(
-            kin, polygon, err, n, p.cmp_outside_m if p.angular_momentum else 0.0)
+        extra = p.cmp_outside_m if p.trigger_cmp_reach_m is None else p.trigger_cmp_reach_m
+        decision = self._trigger_decision(kin, polygon, err, n, extra if p.angular_momentum else 0.0)
         height = self.height_law.update(
             t_s, float(c[2]), float(cd[2]), cmd.icp_error_m, cmd.cop_saturated, beyond,
             trigger=decision)

@@ -43,8 +43,19 @@ class ThesisParams:
     (m Δċ/Δt − the QP's contact force of the last tick, low-passed) is assumed to act this
     much longer [s], and the CoM velocity it adds enters the capture test (0 = off).
     trigger_margin_m: predictive only; the CoP/CMP "captures" only with the ICP this far
-    inside its reach (ε, m; the CoP cannot be held on the edge: the foot is about to roll).
+    inside its reach (ε, m): the default controller recovers from behind with 16 mm of ICP
+    margin at the end of the push and falls with 12 mm (the CoP cannot be held on the
+    edge), so 0.025 fires just before the CoP-only limit.
+    trigger_margin_heel_m: ε when the ICP error points backwards (the CoP on the heels;
+    None = ``trigger_margin_m``): 0, fire only when the LIP says the CoP alone cannot
+    capture, because a bang with the CoP on the heels loses it (issue 15: the foot rolls
+    on its heel and slaps flat at the bang down, the CoP 4 cm off the edge for 0.1 s).
     trigger_strength: predictive only; ``weakest`` bang that captures, or ``full`` z̈_c.
+    push_duration_s: predictive only; 0 = off; else the push detected by the force
+    estimate (its onset: |f̂| > ``push_onset_n`` N) is assumed to last this long from its
+    onset (thesis 5-2-1: pushes of 0.15 s), and the capture test is made on the LIP state at
+    its end with the CoP on the reach (the thesis, 7-1-2: MPC capture tests assume the push
+    has stopped, "the increase in error is not an instant event").
     profile: emit per-phase wall times as ``profile/*`` signals
     (the benchmark's breakdown). ``walking`` is filled by the harness for
     ``motion: walking``.
@@ -64,8 +75,11 @@ class ThesisParams:
     knee_budget: bool = True
     trigger: str = field(default="threshold", metadata={"choices": ("threshold", "predictive")})
     anticipate_s: float = field(default=0.0, metadata={"lo": 0.0, "hi": 1.0})
-    trigger_margin_m: float = field(default=0.0, metadata={"lo": 0.0, "hi": 0.5})
-    trigger_strength: str = field(default="weakest", metadata={"choices": ("weakest", "full")})
+    trigger_margin_m: float = field(default=0.025, metadata={"lo": 0.0, "hi": 0.5})
+    trigger_margin_heel_m: float | None = field(default=0.0, metadata={"lo": 0.0, "hi": 0.5})
+    push_duration_s: float = field(default=0.15, metadata={"lo": 0.0, "hi": 2.0})
+    push_onset_n: float = field(default=30.0, metadata={"lo": 0.0, "lo_open": True})
+    trigger_strength: str = field(default="full", metadata={"choices": ("weakest", "full")})
     profile: bool = False
     walking: WalkingSpec | None = field(default=None, metadata={"injected": True})
 

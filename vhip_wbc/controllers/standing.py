@@ -83,6 +83,8 @@ class StandingController:
         self.trigger: PredictiveTrigger | None = None
         self.f_ext_xy_n = np.zeros(2)
         self._vcom_prev: np.ndarray | None = None
+        self._push_onset_s: float | None = None  # when |f̂| last rose above push_onset_n
+        self._t_s = 0.0
         self.height_law = self._height_law(self.z0_m)
         self.ref_xy = np.zeros(2)
         self.solution: WbcSolution | None = None
@@ -93,7 +95,8 @@ class StandingController:
             if self.params.trigger == "predictive":
                 levels = (1.0,) if self.params.trigger_strength == "full" else (0.25, 0.5, 0.75, 1.0)
                 self.trigger = PredictiveTrigger(vm.z0_m, vm.z_max_m, vm.zdd_c, vm.z_min_m,
-                                                 levels=levels, margin_m=self.params.trigger_margin_m)
+                                                 levels=levels, margin_m=self.params.trigger_margin_m,
+                                                 margin_heel_m=self.params.trigger_margin_heel_m)
             return BangBangHeightLaw(vm, self.dt_s)
         return DefaultHeightLaw(z0_m, self.params.gains)
 
@@ -105,11 +108,22 @@ class StandingController:
         law = self.height_law
         if n <= 0.0 or not isinstance(law, BangBangHeightLaw) or law.phase != HeightPhase.IDLE:
             return NO_FIRE
-        gain = 0.0
+        gain = accel = left = 0.0
         if self.params.anticipate_s > 0.0:
             gain = float(self.f_ext_xy_n @ (err / n)) / self.mass * self.params.anticipate_s
+        if self.params.push_duration_s > 0.0 and self._push_onset_s is not None:
+            accel = float(self.f_ext_xy_n @ (err / n)) / self.mass
+            left = max(0.0, self.params.push_duration_s - (self._t_s - self._push_onset_s))
+        forward = kin.foot_rot[0][:2, 0] + kin.foot_rot[1][:2, 0]  # the feet's mean heading
         return self.trigger.decide(kin.com_m[:2], kin.com_vel_mps[:2], err / n,
-                                   polygon.vertices_xy, reach_extra_m, gain)
+                                   polygon.vertices_xy, reach_extra_m, gain, accel, left,
+                                   forward_xy=forward)
+
+    @property
+    def observes_disturbance(self) -> bool:
+        """The force estimate runs only for the predictive trigger that uses it."""
+        return self.trigger is not None and (
+            self.params.anticipate_s > 0.0 or self.params.push_duration_s > 0.0)
 
     def _observe_disturbance(self, kin: Kinematics) -> None:
         """Momentum-based estimate of the horizontal external force (N): m Δċ/Δt minus the
@@ -121,6 +135,11 @@ class StandingController:
             a = self.dt_s / (0.01 + self.dt_s)
             self.f_ext_xy_n = self.f_ext_xy_n + a * (raw - self.f_ext_xy_n)
         self._vcom_prev = v.copy()
+        big = float(np.hypot(self.f_ext_xy_n[0], self.f_ext_xy_n[1])) > self.params.push_onset_n
+        if big and self._push_onset_s is None:
+            self._push_onset_s = self._t_s
+        elif not big:
+            self._push_onset_s = None
 
     def reset(self, t_s: float, state: RobotState) -> None:
         """References from the nominal posture the scenario asks for (``state.nominal_q``)."""
@@ -135,6 +154,7 @@ class StandingController:
         self.height_law.reset()
         self.f_ext_xy_n = np.zeros(2)
         self._vcom_prev = None
+        self._push_onset_s = None
 
     def step(self, t_s: float, state: RobotState) -> ControllerOutput:
         profile = self.params.profile
@@ -149,7 +169,8 @@ class StandingController:
         n = float(np.hypot(err[0], err[1]))
         # δ = (r_cop,d − c)·ξ_e/|ξ_e| < 0: the CoM is beyond the base (lower first)
         beyond = n > 0.0 and float((cmd.cop_desired_xy_m - c[:2]) @ err) < 0.0
-        if self.params.anticipate_s > 0.0:
+        self._t_s = t_s
+        if self.observes_disturbance:
             self._observe_disturbance(kin)
         decision = self._trigger_decision(kin, polygon, err, n)
         height = self.height_law.update(
