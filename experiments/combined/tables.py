@@ -50,6 +50,14 @@ def main() -> None:
         for n in names:
             means.append(sum(cols[n][d]["max_normalized_impulse"] for d in common) / len(common))
         mref = means[names.index(ref)]
+        for label, group in (("rear (0)", (0.0,)), ("side (mean of 90, 270)", (90.0, 270.0)),
+                             ("front (180)", (180.0,))):
+            if all(d in common for d in group) and len(common) > len(group):
+                vals = [sum(cols[n][d]["max_normalized_impulse"] for d in group) / len(group) for n in names]
+                vref = vals[names.index(ref)]
+                print(f"| {label} | " + " | ".join(
+                    f"{v:.4f}" + ("" if n == ref else f" ({100 * (v - vref) / vref:+.1f} %)")
+                    for n, v in zip(names, vals, strict=True)) + " |")
         print("| mean of " + ", ".join(f"{d:g}" for d in common) + " | " + " | ".join(
             f"{m:.4f}" + ("" if n == ref else f" ({100 * (m - mref) / mref:+.1f} %)")
             for n, m in zip(names, means, strict=True)) + " |")

@@ -62,6 +62,15 @@ class CombinedParams(ThesisParams):
     cmp_budget_s: None, or how long [s] the CMP may stay outside per saturation episode
     (the trunk and arms have a finite range: a flywheel's bang, thesis 3-4); the episode
     ends when the desired CoP is inside the polygon again.
+    cmp_outside_lateral_m: None, or a smaller lateral (world y) bound of the CMP's excursion.
+    trigger_cmp_reach_m: the CMP reach the predictive trigger counts beyond the polygon
+    (None: ``cmp_outside_m``); 0 by default, since only ~1/3 of the asked k̇ is delivered
+    (spine pitch on its torque and joint limits), issue 15.
+    stance_foot_weight_scale: factor on Table A-1's stance-foot task weights (100): with
+    the trunk and arm weights relaxed, the nominal ones let the QP buy angular momentum
+    with stance-foot accelerations (0.6 m/s² planned at a side push), which the unloaded
+    inner foot then performs in the air (5 cm: foot_slipped), issue 15.
+    stance_foot_kd: velocity damping of the stance feet's linear task [1/s] (0 = Table A-1).
     """
 
     trigger: str = field(default="predictive", metadata={"choices": ("threshold", "predictive")})
@@ -80,6 +89,7 @@ class CombinedParams(ThesisParams):
     cmp_outside_lateral_m: float | None = field(default=None, metadata=_NONNEG)
     trigger_cmp_reach_m: float | None = field(default=0.0, metadata=_NONNEG)
     stance_foot_weight_scale: float = field(default=100.0, metadata={"lo": 0.0, "lo_open": True})
+    stance_foot_kd: float = field(default=0.0, metadata=_NONNEG)
 
 
 class CombinedController(StandingController):
@@ -90,6 +100,8 @@ class CombinedController(StandingController):
                         angular_momentum_task=params.angular_momentum,
                         joint_limit_horizon_s=params.joint_limit_horizon_s if params.joint_limits else 0.0,
                         torque_limits=params.torque_limits)
+        if params.stance_foot_kd > 0.0:  # damp a stance foot's velocity (an unloaded one drifts)
+            wbc = replace(wbc, foot_linear_kd=params.stance_foot_kd)
         if params.stance_foot_weight_scale != 1.0:
             k = params.stance_foot_weight_scale
             wbc = replace(wbc, foot_linear_weight=tuple(k * w for w in wbc.foot_linear_weight),
