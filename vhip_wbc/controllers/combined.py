@@ -14,6 +14,8 @@ the CoP (on the polygon's edge) to the CMP outside it, since k̇ = (r_cop − c)
 weights of the chest/pelvis orientation, spine and arm posture tasks scaled down by
 ``relax_scale`` so that the trunk and arms produce it; outside those ticks the rows ask for
 k̇_d = −k_k k (damping the angular momentum back, weight ``angular_momentum_weight_idle``).
+The stance-foot task weights are Table A-1's × ``stance_foot_weight_scale`` (100), so that the
+relaxed QP cannot buy that momentum with foot accelerations (issue 15's side loss).
 Joint position limits enter as acceleration bounds (``joint_limits``), torques are clamped
 as for every controller.
 
@@ -175,8 +177,8 @@ class CombinedController(StandingController):
         signals = qp_signals(sol, ldot)
         # the stance feet's planned linear accelerations (the foot rows' residual, m/s²):
         # the ground stops a loaded foot, an unloaded one moves (invariant, issue 15)
-        J, b, nv = self.wbc.J, self.wbc.b, self.robot.nv
-        res = J[9:21, :nv] @ sol.qdd - b[9:21]
+        rows, nv = self.wbc.r_feet, self.robot.nv  # per foot: 3 linear, then 3 angular rows
+        res = self.wbc.J[rows, :nv] @ sol.qdd - self.wbc.b[rows]
         signals["feet/qp_linear_acc"] = np.array([np.linalg.norm(res[0:3]), np.linalg.norm(res[6:9])])
         signals.update({
             "icp/reference": self.ref_xy,
