@@ -14,6 +14,8 @@ the CoP (on the polygon's edge) to the CMP outside it, since k̇ = (r_cop − c)
 weights of the chest/pelvis orientation, spine and arm posture tasks scaled down by
 ``relax_scale`` so that the trunk and arms produce it; outside those ticks the rows ask for
 k̇_d = −k_k k (damping the angular momentum back, weight ``angular_momentum_weight_idle``).
+The stance-foot task weights are Table A-1's × ``stance_foot_weight_scale`` (100), so that the
+relaxed QP cannot buy that momentum with foot accelerations (issue 15's side loss).
 Joint position limits enter as acceleration bounds (``joint_limits``), torques are clamped
 as for every controller.
 
@@ -25,7 +27,7 @@ The height law is the thesis's bang-bang (section 5-1) with the predictive trigg
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -62,6 +64,15 @@ class CombinedParams(ThesisParams):
     cmp_budget_s: None, or how long [s] the CMP may stay outside per saturation episode
     (the trunk and arms have a finite range: a flywheel's bang, thesis 3-4); the episode
     ends when the desired CoP is inside the polygon again.
+    cmp_outside_lateral_m: None, or a smaller lateral (world y) bound of the CMP's excursion.
+    trigger_cmp_reach_m: the CMP reach the predictive trigger counts beyond the polygon
+    (None: ``cmp_outside_m``); 0 by default, since only ~1/3 of the asked k̇ is delivered
+    (spine pitch on its torque and joint limits), issue 15.
+    stance_foot_weight_scale: factor on Table A-1's stance-foot task weights (100): with
+    the trunk and arm weights relaxed, the nominal ones let the QP buy angular momentum
+    with stance-foot accelerations (0.6 m/s² planned at a side push), which the unloaded
+    inner foot then performs in the air (5 cm: foot_slipped), issue 15.
+    stance_foot_kd: velocity damping of the stance feet's linear task [1/s] (0 = Table A-1).
     """
 
     trigger: str = field(default="predictive", metadata={"choices": ("threshold", "predictive")})
@@ -77,6 +88,10 @@ class CombinedParams(ThesisParams):
     joint_limit_horizon_s: float = field(default=0.15, metadata={"lo": 0.0, "lo_open": True})
     torque_limits: bool = True
     cmp_budget_s: float | None = field(default=None, metadata={"lo": 0.0, "lo_open": True})
+    cmp_outside_lateral_m: float | None = field(default=None, metadata=_NONNEG)
+    trigger_cmp_reach_m: float | None = field(default=0.0, metadata=_NONNEG)
+    stance_foot_weight_scale: float = field(default=100.0, metadata={"lo": 0.0, "lo_open": True})
+    stance_foot_kd: float = field(default=0.0, metadata=_NONNEG)
 
 
 class CombinedController(StandingController):
@@ -87,6 +102,12 @@ class CombinedController(StandingController):
                         angular_momentum_task=params.angular_momentum,
                         joint_limit_horizon_s=params.joint_limit_horizon_s if params.joint_limits else 0.0,
                         torque_limits=params.torque_limits)
+        if params.stance_foot_kd > 0.0:  # damp a stance foot's velocity (an unloaded one drifts)
+            wbc = replace(wbc, foot_linear_kd=params.stance_foot_kd)
+        if params.stance_foot_weight_scale != 1.0:
+            k = params.stance_foot_weight_scale
+            wbc = replace(wbc, foot_linear_weight=tuple(k * w for w in wbc.foot_linear_weight),
+                          foot_angular_weight=tuple(k * w for w in wbc.foot_angular_weight))
         super().__init__(robot, params, dt_s, vertical_motion=params.vertical_motion,
                          source="controller", wbc_params=wbc)
         self.cparams = params
@@ -110,15 +131,20 @@ class CombinedController(StandingController):
             gap = cmd.cop_unclamped_xy_m - cop_d
             dist = float(np.hypot(gap[0], gap[1]))
             if dist > 0.0:
-                cmp_d = cop_d + gap * (min(dist, p.cmp_outside_m) / dist)
-                outside = True
+                gap = gap * (min(dist, p.cmp_outside_m) / dist)
+                lat = p.cmp_outside_lateral_m
+                if lat is not None:  # lateral (world y, the robot faces x) margin of its own
+                    gap[1] = min(max(gap[1], -lat), lat)
+                cmp_d = cop_d + gap
+                outside = bool(np.hypot(gap[0], gap[1]) > 0.0)
         err = xi - self.ref_xy
         n = float(np.hypot(err[0], err[1]))
         beyond = n > 0.0 and float((cop_d - c[:2]) @ err) < 0.0
-        if p.anticipate_s > 0.0:
+        self._t_s = t_s
+        if self.observes_disturbance:
             self._observe_disturbance(kin)
-        decision = self._trigger_decision(
-            kin, polygon, err, n, p.cmp_outside_m if p.angular_momentum else 0.0)
+        extra = p.cmp_outside_m if p.trigger_cmp_reach_m is None else p.trigger_cmp_reach_m
+        decision = self._trigger_decision(kin, polygon, err, n, extra if p.angular_momentum else 0.0)
         height = self.height_law.update(
             t_s, float(c[2]), float(cd[2]), cmd.icp_error_m, cmd.cop_saturated, beyond,
             trigger=decision)
@@ -149,6 +175,11 @@ class CombinedController(StandingController):
         self.solution = sol
         check_solution(sol, t_s)
         signals = qp_signals(sol, ldot)
+        # the stance feet's planned linear accelerations (the foot rows' residual, m/s²):
+        # the ground stops a loaded foot, an unloaded one moves (invariant, issue 15)
+        rows, nv = self.wbc.r_feet, self.robot.nv  # per foot: 3 linear, then 3 angular rows
+        res = self.wbc.J[rows, :nv] @ sol.qdd - self.wbc.b[rows]
+        signals["feet/qp_linear_acc"] = np.array([np.linalg.norm(res[0:3]), np.linalg.norm(res[6:9])])
         signals.update({
             "icp/reference": self.ref_xy,
             "icp/error": cmd.icp_error_m,
@@ -165,6 +196,7 @@ class CombinedController(StandingController):
         })
         if decision is not None:
             signals["trigger/margin"] = float(min(decision.margin_m, 1.0))
+            signals["trigger/fire"] = int(decision.fire)
             signals["disturbance/force_xy"] = self.f_ext_xy_n
         return ControllerOutput(sol.tau_nm, signals)
 
