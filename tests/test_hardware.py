@@ -11,6 +11,7 @@ import pinocchio as pin
 import pytest
 
 from vhip_wbc.cli import main
+from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.exceptions import ScenarioError
 from vhip_wbc.paths import SCENARIOS_DIR
 from vhip_wbc.robot.model import load_robot
@@ -200,6 +201,33 @@ def test_sensor_noise_statistics_and_seed():
         assert np.array_equal(va, vb) and np.array_equal(qa, q)
         errs.append(va[6])
     assert np.std(errs) == pytest.approx(0.1, rel=0.05)
+
+
+def test_base_velocity_noise_moves_the_measured_icp_by_sigma_over_omega():
+    """The ICP the height law tests (experiments/model_gap 2b): base linear velocity noise
+    σ (Pinocchio's local frame) reaches the CoM velocity as R σ-noise exactly (joints and
+    base at rest: ċ = R v_base), so the ICP offset ċ/ω has σ/ω per world axis (Eq. 2-9)."""
+    robot = load_robot("valkyrie_scale")
+    qpos, _ = robot.standing_state()
+    q = robot.q_pin(qpos)
+    v = np.zeros(robot.nv)
+    sigma = 0.03
+    sensor = Sensor(SensingSpec(base_velocity_noise_mps=sigma), robot.nq, robot.nv, streams(0)[1])
+    model = robot.pin_model
+    data = model.createData()
+    q_out, v_out = np.empty(robot.nq), np.empty(robot.nv)
+    offsets = []
+    for _ in range(2000):
+        sensor.measure(0.0, q, v, q_out, v_out)
+        assert np.array_equal(q_out, q) and not v_out[3:].any()
+        pin.centerOfMass(model, data, q_out, v_out, False)
+        rot = pin.Quaternion(q_out[6], *q_out[3:6]).toRotationMatrix()
+        np.testing.assert_allclose(data.vcom[0], rot @ v_out[:3], atol=1e-12)
+        omega = math.sqrt(GRAVITY_MPS2 / data.com[0][2])
+        offsets.append(data.vcom[0][:2] / omega)
+    std = np.std(np.array(offsets), axis=0)
+    omega = math.sqrt(GRAVITY_MPS2 / data.com[0][2])
+    np.testing.assert_allclose(std, sigma / omega, rtol=0.06)  # 2000 draws: SE of a std 1.6 %
 
 
 def test_model_error_com_bias_and_masses_exact():
