@@ -33,3 +33,27 @@ def test_foreign_line_is_an_error(tmp_path):
     path.write_text('{"hello": 1}\n')
     with pytest.raises(SearchInputError, match="line 1 is not a trial record"):
         read_records(path)
+
+
+def test_scenario_digest_follows_a_profile_csv_content(tmp_path, monkeypatch):
+    """A push profile read from a CSV decides the results: editing the CSV (not the YAML)
+    gives another digest, so a resume or a baseline refuses the old store; without a CSV the
+    digest is the YAML's and the overrides' only."""
+    from vhip_wbc.search.spec import scenario_digest
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "f.csv").write_text("t_s,force_n\n0,0\n0.05,100\n0.1,0\n")
+    yml = tmp_path / "s.yaml"
+    yml.write_text("robot: valkyrie_scale\npush: {direction_deg: 0, normalized_impulse: 0.2, "
+                   "profile: samples, profile_csv: f.csv}\n")
+    a = scenario_digest(yml, ())
+    assert scenario_digest(yml, ()) == a
+    (tmp_path / "f.csv").write_text("t_s,force_n\n0,0\n0.02,100\n0.1,0\n")
+    assert scenario_digest(yml, ()) != a
+    (tmp_path / "g.csv").write_text("t_s,force_n\n0,0\n0.05,100\n0.1,0\n")
+    assert scenario_digest(yml, ("push.profile_csv=g.csv",)) != scenario_digest(yml, ())
+    plain = tmp_path / "p.yaml"  # no CSV: the digest committed stores and baselines carry
+    plain.write_text("robot: valkyrie_scale\npush: {direction_deg: 90}\n")
+    expected = hashlib.sha256(json.dumps({"scenario": {"robot": "valkyrie_scale", "push": {"direction_deg": 90}},
+                                          "overrides": []}, sort_keys=True).encode()).hexdigest()
+    assert scenario_digest(plain, ()) == expected

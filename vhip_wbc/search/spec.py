@@ -24,9 +24,30 @@ def scenario_digest(path: Path, overrides: tuple[str, ...]) -> str:
     from vhip_wbc.scenario import read_yaml_file
 
     raw = read_yaml_file(path)  # size-bounded (no alias bomb reaches json.dumps below)
-    text = json.dumps({"scenario": raw, "overrides": list(overrides)}, sort_keys=True,
-                      default=str)
+    doc: dict = {"scenario": raw, "overrides": list(overrides)}
+    csv = _profile_csv(raw, overrides, path)
+    if csv is not None:  # a push profile read from a file: its content decides the results too
+        doc["profile_csv_sha256"] = hashlib.sha256(csv.read_bytes()).hexdigest()
+    text = json.dumps(doc, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _profile_csv(raw: object, overrides: tuple[str, ...], path: Path) -> Path | None:
+    """The file ``push.profile_csv`` names after the overrides (relative to the working
+    directory, as the scenario reads it), if it is one."""
+    from vhip_wbc.exceptions import InputError
+    from vhip_wbc.scenario import apply_overrides
+
+    if not isinstance(raw, dict):
+        return None
+    try:
+        mapping = apply_overrides(raw, list(overrides), str(path))
+    except InputError:
+        return None  # the scenario's own validation reports it
+    push = mapping.get("push")
+    name = push.get("profile_csv") if isinstance(push, dict) else None
+    csv = Path(name) if isinstance(name, str) else None
+    return csv if csv is not None and csv.is_file() else None
 
 
 def robot_name(mapping: dict) -> str:
