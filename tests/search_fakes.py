@@ -5,12 +5,16 @@ depends on direction and controller in the thesis's pattern (vertical motion +9 
 behind, +4 % from the side, −7 % from the front). ``fake.non_monotone: true`` in the
 scenario adds a band of falls well below the threshold (0.30-0.36 of it, default
 controller only), to check that inversions are reported. ``slow_trial`` sleeps
-``fake.sleep_s`` (default 0.25 s) first, for the kill/resume test.
+``fake.sleep_s`` (default 0.25 s) first, for the kill/resume test. The first
+``gated_trial`` (of any process) creates ``fake.gate_dir``/started and then waits (up to
+120 s) for ``fake.gate_dir``/open, so that a test knows a search is inside its locked
+region for as long as the test wants; every later one runs at once.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import time
 from pathlib import Path
 
@@ -98,4 +102,16 @@ def trial(mapping: dict, *, source: str = "<mapping>", out_dir: Path | None = No
 
 def slow_trial(mapping: dict, **kwargs) -> dict:
     time.sleep(float((mapping.get("fake") or {}).get("sleep_s", 0.25)))
+    return trial(mapping, **kwargs)
+
+
+def gated_trial(mapping: dict, **kwargs) -> dict:
+    gate = Path((mapping.get("fake") or {})["gate_dir"])
+    try:
+        os.close(os.open(gate / "started", os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+    except FileExistsError:  # not the first trial: no wait
+        return trial(mapping, **kwargs)
+    deadline = time.monotonic() + 120.0  # a safety net only: the test opens the gate
+    while not (gate / "open").exists() and time.monotonic() < deadline:
+        time.sleep(0.01)
     return trial(mapping, **kwargs)

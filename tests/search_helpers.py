@@ -12,6 +12,7 @@ if str(REPO_ROOT) not in sys.path:  # so that "tests.search_fakes:trial" imports
 
 FAKE_TRIAL = "tests.search_fakes:trial"
 SLOW_TRIAL = "tests.search_fakes:slow_trial"
+GATED_TRIAL = "tests.search_fakes:gated_trial"
 FAKE_LOADER = "tests.search_fakes:load_scenario"
 
 SCENARIO = """\

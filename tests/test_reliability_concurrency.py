@@ -3,6 +3,7 @@ line and exit 2, writes nothing), unique temporary names, a duplicate-free store
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -10,8 +11,9 @@ import time
 from pathlib import Path
 
 import pytest
-from search_helpers import SLOW_TRIAL, search_argv, tree_snapshot, write_scenario
+from search_helpers import GATED_TRIAL, search_argv, tree_snapshot, write_scenario
 
+import tests.search_fakes as fakes
 from vhip_wbc.cli import main
 from vhip_wbc.outputs import LOCK_NAME, FolderLock, OutputBusyError, temp_path, write_atomic
 from vhip_wbc.paths import REPO_ROOT, SCENARIOS_DIR
@@ -64,27 +66,44 @@ def test_second_search_into_a_busy_folder(tmp_path, capsys, resume):
 
 def test_two_concurrent_searches_one_wins(tmp_path):
     """Real processes racing for one folder: one finishes, the other exits 2; the store
-    has no duplicate and no interleaved line."""
-    scen = write_scenario(tmp_path, sleep_s=0.05)
+    has no duplicate and no interleaved line. Load-independent: the first search's first
+    trial waits at a gate (a file) until the second search has ended, so the first is
+    known to be inside its locked region the whole time the second runs."""
+    gate = tmp_path / "gate"
+    gate.mkdir()
+    scen = write_scenario(tmp_path, sleep_s=0)
+    scen.write_text(scen.read_text() + f"  gate_dir: {str(gate)!r}\n")
     out = tmp_path / "s"
     argv = [sys.executable, "-m", "vhip_wbc",
-            *search_argv(scen, out, "--directions", "0:360:30", "--workers", "1",
-                         trial=SLOW_TRIAL)]  # long enough to outlast the second's start-up
+            *search_argv(scen, out, "--directions", "0:360:90", "--workers", "1",
+                         trial=GATED_TRIAL)]
     env = {**os.environ, "PYTHONPATH": str(REPO_ROOT)}
     first = subprocess.Popen(argv, cwd=REPO_ROOT, env=env, stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    while not (out / "trials.jsonl").exists():
-        assert time.monotonic() < deadline and first.poll() is None
-        time.sleep(0.01)
-    second = subprocess.run([*argv, "--resume"], cwd=REPO_ROOT, env=env,
-                            capture_output=True, text=True, timeout=60)
-    assert first.poll() is None, "the race did not happen: the first search ended first"
-    first.communicate(timeout=300)
-    assert first.returncode == 0
+    try:
+        deadline = time.monotonic() + 120  # a safety net only; nothing races on it
+        while not (gate / "started").exists():
+            assert first.poll() is None, first.communicate()
+            assert time.monotonic() < deadline, "the first search never started a trial"
+            time.sleep(0.01)
+        second = subprocess.run([*argv, "--resume"], cwd=REPO_ROOT, env=env,
+                                capture_output=True, text=True, timeout=120)
+        assert first.poll() is None  # held at the gate: it cannot have ended
+    finally:
+        (gate / "open").touch()
+    _, first_err = first.communicate(timeout=300)
+    assert first.returncode == 0, first_err
     assert second.returncode == 2 and BUSY in second.stderr, second.stderr
-    keys = [r.key for r in read_records(out / "trials.jsonl")]
+    assert second.stderr.count("\n") == 1 and str(out) in second.stderr
+    records = read_records(out / "trials.jsonl")
+    keys = [r.key for r in records]
     assert len(keys) == len(set(keys))
+    # the winner's result is the fake's threshold (search_fakes.threshold), per direction
+    results = json.loads((out / "results.json").read_text())["results"]
+    assert len(results) == 8  # 4 directions x 2 controllers, each to the default resolution
+    for r in results:
+        thr = fakes.threshold(r["direction_deg"], r["controller"])
+        assert r["max_normalized_impulse"] <= thr < r["min_failed_normalized_impulse"]
 
 
 def test_trial_into_a_busy_folder(tmp_path, capsys):
