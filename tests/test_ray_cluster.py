@@ -1,8 +1,10 @@
-"""--executor ray against a real local cluster (`ray start --head`) and the one-line errors
-of bad --ray-address values. Runs whenever ray is installed (CI installs vhip_wbc[ray])."""
+"""--executor ray against a real local cluster (`ray start --head`), also through Ray Client
+(ray://), and the one-line errors of bad --ray-address values. Runs in the default suite
+whenever ray is installed (CI installs vhip_wbc[ray])."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import socket
@@ -14,6 +16,7 @@ from pathlib import Path
 import pytest
 from search_helpers import search_argv, write_scenario
 
+import tests.search_fakes as fakes
 from vhip_wbc.paths import REPO_ROOT
 
 ray = pytest.importorskip("ray")
@@ -174,9 +177,10 @@ def test_auto_address_to_a_dead_cluster_is_bounded(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.slow  # Ray Client's proxy takes 10-60 s to start a server on the loaded 2 cores
 def test_ray_client_address(tmp_path, ray_head):
-    """ray://HOST:PORT (Ray Client, from the `ray` extra) runs the same search."""
+    """ray://HOST:PORT (Ray Client, from the `ray` extra) runs the same search and finds
+    the fake trial's threshold (in the default run: one pair, ~5 s on the idle machine;
+    Ray Client's proxy takes 10-60 s to start a server on the loaded 2 cores)."""
     pytest.importorskip("grpc")
     _, head_cwd, client_address = ray_head
     scen = write_scenario(tmp_path, sleep_s=0)
@@ -190,3 +194,7 @@ def test_ray_client_address(tmp_path, ray_head):
         time.sleep(5)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert len(list((tmp_path / "out").glob("boundary/**/*.mcap"))) == 2
+    assert not list(head_cwd.rglob("*")), "nothing may land in the head's working directory"
+    (res,) = json.loads((tmp_path / "out" / "results.json").read_text())["results"]
+    thr = fakes.threshold(180.0, "default")  # the oracle: search_fakes' synthetic boundary
+    assert res["max_normalized_impulse"] <= thr < res["min_failed_normalized_impulse"]
