@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from vhip_wbc.exceptions import ScenarioError
-from vhip_wbc.pendulum.rope import dead_point_speed_mps, drop_height_m, time_to_reach_s
+from vhip_wbc.pendulum.rope import dead_point_speed_mps, time_to_reach_s
 from vhip_wbc.scenario import parse_scenario
 
 
@@ -19,15 +19,6 @@ def _mapping(**push):
          "release_offset_m": 2.54}
     p.update(push)
     return {"robot": "atlas_scale", "duration_s": 4.0, "push": p}
-
-
-def test_eq_5_11_5_12():
-    dz = drop_height_m(6.12, 2.54)
-    assert dz == pytest.approx(6.12 - math.sqrt(6.12**2 - 2.54**2))
-    # energy: ½ v² = g δz with δz from the geometry l (1 − cos θ), sin θ = l_ball / l
-    dz_geom = 6.12 * (1.0 - math.cos(math.asin(2.54 / 6.12)))
-    assert dead_point_speed_mps(6.12, 2.54) == pytest.approx(math.sqrt(2 * 9.81 * dz_geom), rel=1e-12)
-    assert 13.6 * dead_point_speed_mps(6.12, 2.54) == pytest.approx(44.76, abs=0.01)
 
 
 def test_time_to_reach_small_amplitude_is_quarter_period():

@@ -30,9 +30,19 @@ def test_bounds_json(capsys):
             "--json",
         ],
     )
-    assert set(out) == {"lip", "ballistic", "zmax_bound", "zmin_bound"}
-    assert out == pytest.approx(pendulum.height_bounds(1.0, 0.935, 1.065, 1.0).as_dict())
+    assert set(out) == {"lip", "ballistic", "zmax_bound", "zmin_bound"}  # the --json keys
+    # oracles: the LIP capture point √(z0/g)·ẋ0 (Eq. 2-8), the unsupported CoM landing
+    # after √(2 z0/g) (Eq. 3-6), and Lemma 1 (every bang-bang capture of RK4 + bisection,
+    # up to z_max or down to z_min, lies inside [zmax_bound, zmin_bound])
+    assert out["lip"] == pytest.approx((1.0 / 9.81) ** 0.5, rel=1e-12)
+    assert out["ballistic"] == pytest.approx((2.0 / 9.81) ** 0.5, rel=1e-12)
     assert out["zmax_bound"] < out["lip"] < out["zmin_bound"] < out["ballistic"]
+    for zdd in (2.4, 50.0):
+        assert out["zmax_bound"] < pendulum.capture_position_search(1.0, 1.065, zdd, 1.0) < out["lip"]
+        assert out["lip"] < pendulum.capture_position_search(1.0, 0.935, zdd, 1.0) < out["zmin_bound"]
+    # the impulsive limit reaches the bounds (Fig. 3-3)
+    assert pendulum.capture_position_search(1.0, 1.065, 5000.0, 1.0) == pytest.approx(
+        out["zmax_bound"], rel=0.02)
 
 
 def test_bangbang_and_velocity_json(capsys):
@@ -55,23 +65,12 @@ def test_bangbang_and_velocity_json(capsys):
     # the thesis method (RK4 + bisection), not the closed form the CLI itself calls
     assert out["capture_position"] == pytest.approx(
         pendulum.capture_position_search(1.0, 1.065, 2.4, 1.0, dt=1e-3), rel=1e-4)
-    back = _json(
-        capsys,
-        [
-            "capture",
-            "velocity",
-            "--z0",
-            "1.0",
-            "--zbound",
-            "1.065",
-            "--zdd",
-            "2.4",
-            "--x0",
-            str(out["capture_position"]),
-            "--json",
-        ],
-    )
-    assert back["capture_velocity"] == pytest.approx(1.0, rel=1e-12)
+    # the velocity command: integrating the thesis's method at the printed velocity
+    # captures at the requested distance (not the round trip x0/gain = 1 for x0 = gain)
+    back = _json(capsys, ["capture", "velocity", "--z0", "1.0", "--zbound", "1.065", "--zdd",
+                          "2.4", "--x0", "0.25", "--json"])
+    assert pendulum.capture_position_search(1.0, 1.065, 2.4, back["capture_velocity"],
+                                            dt=1e-3) == pytest.approx(0.25, rel=1e-4)
 
 
 def test_g_option_changes_the_answer(capsys):
@@ -110,6 +109,11 @@ def test_g_option_changes_the_answer(capsys):
         ],
     )
     assert moon["capture_position"] > 2 * earth["capture_position"]
+    # each against the thesis's integration + bisection with its own g
+    assert moon["capture_position"] == pytest.approx(
+        pendulum.capture_position_search(1.0, 0.9, 1.0, 1.0, g=1.62, dt=1e-3), rel=1e-4)
+    assert earth["capture_position"] == pytest.approx(
+        pendulum.capture_position_search(1.0, 0.9, 1.0, 1.0, dt=1e-3), rel=1e-4)
 
 
 def test_human_readable_output(capsys):

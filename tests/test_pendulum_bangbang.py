@@ -1,6 +1,5 @@
 """Force-constrained capture under the bang-bang height law (section 3-3, Figs. 3-3, 3-4)."""
 
-import math
 
 import numpy as np
 import pytest
@@ -117,4 +116,11 @@ def test_gain_is_cached_per_profile():
         bangbang.capture_position(1.0, 1.07, 3.3, v)
     info = bangbang._cached_gain.cache_info()
     assert info.misses == 1 and info.hits == 2
-    assert math.isfinite(bangbang.capture_gain(1.0, 1.07, 3.3))
+    # the cached gain is x_cp/ẋ0 of the thesis's integration + bisection, and another
+    # profile gets its own (a key that dropped an argument would reuse this one)
+    assert bangbang.capture_gain(1.0, 1.07, 3.3) == pytest.approx(
+        bangbang.capture_position_search(1.0, 1.07, 3.3, 1.0), rel=1e-4)
+    assert bangbang.capture_gain(1.0, 1.07, 6.6) == pytest.approx(
+        bangbang.capture_position_search(1.0, 1.07, 6.6, 1.0), rel=1e-4)
+    assert bangbang.capture_position(1.0, 1.07, 3.3, 0.3) == pytest.approx(
+        bangbang.capture_position_search(1.0, 1.07, 3.3, 0.3), rel=1e-4)

@@ -50,12 +50,33 @@ def test_zmax_bound_matches_its_construction():
     assert x_apex + xd_after * math.sqrt(zmax / G) == pytest.approx(0.0, abs=1e-12)
 
 
+def _impact_then_lip_capture(z: float, xd: float, zd: float) -> float:
+    """Distance behind the base from which the mass is captured when an impact at height z
+    stops its vertical velocity zd < 0, then the LIP at z takes over (the thesis's method,
+    written out from momentum alone): the ground force acts along the leg (base → CoM),
+    so its impulse changes (ẋ, ż) by λ (x, z) with λ = −zd / z; with x = −d the mass
+    leaves the impact at ẋ0 − λ d and is captured iff −d + (ẋ0 − λ d)·√(z/g) = 0."""
+    lam = -zd / z
+    t_lip = math.sqrt(z / G)
+    # −d + (xd − λ d) t_lip = 0, solved for d by bisection (no closed form retyped)
+    lo, hi = 0.0, 10.0 * xd * t_lip
+    for _ in range(200):
+        d = 0.5 * (lo + hi)
+        if -d + (xd - lam * d) * t_lip > 0.0:  # the ICP is still beyond the base: farther
+            lo = d
+        else:
+            hi = d
+    return 0.5 * (lo + hi)
+
+
 def test_zmin_bound_matches_its_construction():
-    # Eqs. 3-22, 3-23: a free fall to z_min, then the impact capture point there
-    z0, zmin, xd0 = 1.0, 0.7, 1.0
-    fall_time = math.sqrt(2 * (z0 - zmin) / G)
-    after = capture.impact_capture_point(zmin, xd0, -G * fall_time)
-    assert capture.zmin_bound(z0, zmin, xd0) == pytest.approx(fall_time * xd0 + after, rel=1e-14)
+    # Eqs. 3-22, 3-23: a free fall to z_min (ẋ constant), then an impact that stops the fall
+    # and the LIP capture at z_min — integrated here from the fall and momentum, not from
+    # the package's own impact function
+    for z0, zmin, xd0 in ((1.0, 0.7, 1.0), (1.1, 0.95, 0.6), (0.9, 0.3, 1.4)):
+        fall_time = math.sqrt(2 * (z0 - zmin) / G)
+        after = _impact_then_lip_capture(zmin, xd0, -G * fall_time)
+        assert capture.zmin_bound(z0, zmin, xd0) == pytest.approx(fall_time * xd0 + after, rel=1e-9)
 
 
 def test_impact_capture_point_without_fall_is_lip():
@@ -63,6 +84,10 @@ def test_impact_capture_point_without_fall_is_lip():
         lip.lip_capture_point(1.0, 1.0)
     )
     assert capture.impact_capture_point(1.0, 1.0, -1.0) < lip.lip_capture_point(1.0, 1.0)
+    # Eq. 3-21 against the impact written out from momentum (any height, speed, fall)
+    for z, xd, zd in ((1.0, 1.0, -1.0), (0.8, 0.5, -0.3), (1.2, 1.7, -2.5)):
+        assert capture.impact_capture_point(z, xd, zd) == pytest.approx(
+            _impact_then_lip_capture(z, xd, zd), rel=1e-9)
 
 
 def _random_profile(rng, z0, zmin, zmax):

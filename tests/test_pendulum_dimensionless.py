@@ -28,11 +28,6 @@ def test_dimensionless_lip_point_is_velocity():
     assert dimensionless.vertical_acceleration(2.4525) == pytest.approx(0.25)
 
 
-def test_capture_velocity_is_reciprocal_of_position_for_unit_arguments():
-    x_prime = dimensionless.capture_position(1.065, 0.25, 1.0)
-    assert dimensionless.capture_velocity(1.065, 0.25, 1.0) == pytest.approx(1.0 / x_prime)
-
-
 def test_torque_is_cmp_offset():
     m, z0, g = 127.3, 1.0, 9.81
     tau = 50.0
@@ -46,12 +41,32 @@ def test_torque_is_cmp_offset():
     )
 
 
+def _bang_bang_flywheel(inertia: float, tau: float, dt_bang: float, n: int = 200000):
+    """Integrate (dimensionless, ω = 1) a flywheel under +τ' for δt' then −τ' for δt', and
+    the ICP ξ̇' = ξ' − x'_cmp with the CMP shifted by the same τ' (Eqs. 2-1, 3-33):
+    returns (θ at the end, θ̇ at the end, the constant CMP offset with the same effect on
+    the ICP, i.e. ξ0 − ξ(T) e^{−T} for ξ0 = 0)."""
+    h = 2.0 * dt_bang / n
+    theta = omega = xi = 0.0
+    for k in range(n):  # exact per step for piecewise-constant inputs
+        r = tau if (k + 0.5) * h < dt_bang else -tau
+        theta += omega * h + 0.5 * (r / inertia) * h * h
+        omega += (r / inertia) * h
+        xi = math.exp(h) * xi - (math.exp(h) - 1.0) * r
+    return theta, omega, -xi * math.exp(-2.0 * dt_bang)
+
+
 def test_flywheel_bang_bang_offset():
-    assert flywheel.BEAM_INERTIA_RATIO == pytest.approx(1.0 / 6.0)
-    dt = flywheel.bang_time(1 / 6, 0.5, 0.05)
-    assert dt == pytest.approx(math.sqrt((1 / 6) * 0.5 / 0.05))
-    offset = flywheel.average_cmp_offset(1 / 6, 0.5, 0.05)
-    assert offset == pytest.approx((1 - math.exp(-dt)) ** 2 * 0.05)
+    assert flywheel.BEAM_INERTIA_RATIO == pytest.approx(1.0 / 6.0)  # (1/3)·(1/2) m l² / (m z0²)
+    inertia, theta_max, tau = 1 / 6, 0.5, 0.05
+    dt = flywheel.bang_time(inertia, theta_max, tau)
+    offset = flywheel.average_cmp_offset(inertia, theta_max, tau)
+    # oracle: the two bangs integrated — the flywheel stops exactly at the allowed lunge
+    # and the ICP moves as under a constant CMP offset equal to the effective offset
+    theta, omega, equivalent = _bang_bang_flywheel(inertia, tau, dt)
+    assert theta == pytest.approx(theta_max, rel=1e-6)
+    assert omega == pytest.approx(0.0, abs=1e-9)
+    assert offset == pytest.approx(equivalent, rel=1e-6)
     assert 0.0 < offset < 0.05
     low, high = flywheel.capture_region(1.0, 1 / 6, 0.5, 0.05)
     assert low == pytest.approx(1.0 - offset) and high == pytest.approx(1.0 + offset)

@@ -61,16 +61,25 @@ def test_koolen_cubic_with_zero_final_velocity_is_a_capture_trajectory():
         0.0, abs=1e-12
     )
     assert traj.height(0.0) == pytest.approx(1.0)
-    assert traj.horizontal_velocity(-1e-9) == pytest.approx(0.0, abs=1e-6)
-    x = np.linspace(-0.3, -0.01, 50)
-    assert np.all(traj.horizontal_velocity(x) > 0.0)
+    # oracle: the dynamics on the constraint integrated (RK4), not the energy formula —
+    # the mass moves towards the base without turning back, and its instantaneous capture
+    # point x + ẋ √(z/g) tends to the base (a capture trajectory, ẋ_f = 0)
+    xs, vs = _integrate_on_constraint(traj)
+    assert np.all(vs > 0.0) and np.all(xs < 0.0)
+    assert xs[-1] > -0.06  # 0.6 s later the mass is close to the base ...
+    icp = xs[-1] + vs[-1] * np.sqrt(traj.height(xs[-1]) / G)
+    assert abs(icp) < 0.01 * 0.3  # ... and its capture point is at the base
+    assert np.allclose(vs, traj.horizontal_velocity(xs), rtol=1e-9)
 
 
 def test_gradient_row_gives_flat_final_height():
     traj = oe.cubic_trajectory(-0.25, 1.0, 1.0, z_f=1.1, xd_f=0.55, final="gradient")
     assert traj.slope(0.0) == pytest.approx(0.0, abs=1e-12)
-    # z_f stays in the energy row (thesis), so ẋ(0) = ẋ_f z_f / f(0)
-    assert traj.horizontal_velocity(0.0) == pytest.approx(0.55 * 1.1 / traj.height(0.0), rel=1e-12)
+    # z_f stays in the energy row (thesis), so ẋ(0) = ẋ_f z_f / f(0): checked on the
+    # integrated dynamics (RK4 up to 1 mm before the base), not on the energy formula
+    xs, vs = _integrate_on_constraint(traj)
+    assert xs[-1] > -1.1e-3
+    assert vs[-1] == pytest.approx(0.55 * 1.1 / traj.height(0.0), rel=1e-4)
 
 
 def test_algorithm1_reproduces_figure_4_1():
