@@ -53,12 +53,30 @@ def test_infeasible_initial_state(robot, initial, field):
 
 
 def test_initial_velocity_trial_starts_moving():
-    from vhip_wbc.trial import run_trial
+    """The reported initial velocity is the one the CoM really moves at: MuJoCo's CoM of
+    the logged states (not the harness's or the solver's) advances by ≈ 0.2 m/s · t in
+    the first 20 ms (the feet decelerate it a little), and not sideways."""
+    import mujoco
+
+    from vhip_wbc.trial import assemble, simulate
 
     sc = parse_scenario({"robot": "atlas_scale", "duration_s": 0.02,
                          "initial": {"com_velocity_mps": [0.2, 0.0]}})
-    r = run_trial(sc)
-    assert r.initial_com_velocity_mps[0] == pytest.approx(0.2, abs=1e-6)
+    run = simulate(assemble(sc))
+    assert run.result["initial_com_velocity_mps"][0] == pytest.approx(0.2, abs=1e-6)
+    m = run.trial.sim.model
+    d = mujoco.MjData(m)
+    qpos = run.recorder.trimmed("qpos")
+    com = []
+    for q in (qpos[0], qpos[-1]):
+        d.qpos[:] = q
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        com.append(d.subtree_com[1].copy())
+    elapsed = run.recorder.trimmed("t")[-1] - run.recorder.trimmed("t")[0]
+    moved = com[1] - com[0]
+    assert 0.8 * 0.2 * elapsed < moved[0] < 1.02 * 0.2 * elapsed
+    assert abs(moved[1]) < 0.05 * moved[0]
 
 
 def test_initial_height_is_the_controllers_z0_in_the_result_and_the_log(tmp_path):

@@ -76,7 +76,10 @@ def test_alias_bomb_rejected_before_search_fingerprints(tmp_path, capsys):
 
 def test_depth_limit_is_generous_for_real_files():
     nested = "a: " + "{b: " * (MAX_YAML_DEPTH - 2) + "1" + "}" * (MAX_YAML_DEPTH - 2)
-    assert isinstance(load_yaml_text(nested, "x"), dict)
+    expected: object = 1
+    for _ in range(MAX_YAML_DEPTH - 2):
+        expected = {"b": expected}
+    assert load_yaml_text(nested, "x") == {"a": expected}  # read whole, to the innermost 1
 
 
 def test_scientific_notation_is_a_number_in_files_and_set(tmp_path):

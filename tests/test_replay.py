@@ -210,16 +210,22 @@ def test_a_log_lacking_a_guaranteed_field_is_named(logs, tmp_path, capsys):
 # No display, --save onto a directory, failures leave nothing, corrupt chunks
 
 
-def test_headless_replay_says_what_to_do_in_one_line_at_once(logs, monkeypatch, capsys):
-    import time
+def test_headless_replay_says_what_to_do_in_one_line_at_once(logs, tmp_path, monkeypatch, capsys):
+    """Before reading any log or starting a viewer (no timing: a log that does not exist
+    is never opened, and neither the reader nor the viewer is called)."""
+    from vhip_wbc.recording import rerun_replay
+
+    def never(*args, **kwargs):
+        raise AssertionError("read a log or started a viewer before the display check")
 
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     monkeypatch.setattr(sys, "platform", "linux")
-    t0 = time.perf_counter()
-    assert main(["replay", str(logs["default"])]) == 2
-    assert time.perf_counter() - t0 < 1.0  # before reading the log or starting a viewer
+    for name in ("show_replay", "save_replay", "load_replay_trials"):
+        monkeypatch.setattr(rerun_replay, name, never)
+    assert main(["replay", str(logs["default"]), str(tmp_path / "missing.mcap")]) == 2
     line = _one_line_error(capsys, "replay")
+    assert "no such log file" not in line
     assert "no display" in line and "--save OUT.rrd" in line and "rerun OUT.rrd" in line
 
 

@@ -11,7 +11,7 @@ import yaml
 
 from vhip_wbc import paths
 from vhip_wbc.exceptions import InputError, RobotError
-from vhip_wbc.robot import available_robots, load_description, load_robot
+from vhip_wbc.robot import load_description, load_robot
 
 ROBOTS = ["valkyrie_scale", "atlas_scale"]
 
@@ -56,10 +56,6 @@ def test_thesis_numbers():
     assert np.ptp(pts[:, 0]) == pytest.approx(0.24) and np.ptp(pts[:, 1]) == pytest.approx(0.14)
     atlas = load_description("atlas_scale")
     assert (atlas.mass_kg, atlas.z0_m, atlas.z_max_m) == (155.9, 1.10, 1.17)
-
-
-def test_available_robots():
-    assert set(ROBOTS) <= set(available_robots())
 
 
 def test_load_by_folder_and_yaml_path():

@@ -84,7 +84,16 @@ def test_planned_com_follows_the_icp():
 
 def test_timing_phases():
     tm = WalkingTiming(WalkingSpec(steps=3))
+    # hand-computed: hold 0.5 s, transfer 1.0 s, then per step single 0.6 s + double 0.25 s
+    # (Table 6-1), and a final transfer of 1.0 s after the last single support
+    for k in range(3):
+        assert tm.single_start_s(k) == pytest.approx(1.5 + 0.85 * k, abs=1e-12)
+        assert tm.single_end_s(k) == pytest.approx(2.1 + 0.85 * k, abs=1e-12)
+    assert tm.walk_end_s == pytest.approx(4.8, abs=1e-12)
     assert tm.phase_at(0.1) == (WalkPhase.HOLD, -1)
+    assert tm.phase_at(0.49) == (WalkPhase.HOLD, -1) and tm.phase_at(0.51) == (WalkPhase.TRANSFER, -1)
+    assert tm.phase_at(1.49) == (WalkPhase.TRANSFER, -1) and tm.phase_at(1.51) == (WalkPhase.SINGLE, 0)
+    assert tm.phase_at(2.09) == (WalkPhase.SINGLE, 0) and tm.phase_at(2.11) == (WalkPhase.DOUBLE, 0)
     assert tm.phase_at(1.0) == (WalkPhase.TRANSFER, -1)
     assert tm.phase_at(tm.single_start_s(1) + 0.1) == (WalkPhase.SINGLE, 1)
     assert tm.phase_at(tm.single_end_s(1) + 0.1) == (WalkPhase.DOUBLE, 1)
