@@ -1,6 +1,7 @@
 """Fast counterparts, in the default run, of the slow checks that guard a user-visible
 number (issue 19): the ball's measured impulse (slow: tests/test_ball_push.py, the
-thesis's 6.12 m rope) and the push during walking (slow: tests/test_walking_trials.py).
+thesis's 6.12 m rope), the push during walking (slow: tests/test_walking_trials.py) and
+the hardware layer's "no section, no change" and determinism (slow: tests/test_hardware.py).
 """
 
 from __future__ import annotations
@@ -43,10 +44,22 @@ def test_short_rope_ball_delivers_its_momentum():
     j = f.sum(axis=0) * trial.scenario.control_dt_s
     assert j[0] == pytest.approx(res["impulse_ns"], rel=0.12)
     assert abs(j[1]) < 0.05 * j[0]
-    # the robot is pushed forward: MuJoCo's CoM velocity of the robot's root subtree
-    m, d = trial.sim.model, trial.sim.data
-    mujoco.mj_subtreeVel(m, d)
+    # the robot is pushed forward: MuJoCo's CoM velocity of the robot's root subtree, just
+    # before the contact and 10 ms after it, gains about J/m (less what the feet resist)
     assert res["reason"] != "controller_failure"
+    m = trial.robot.mj_model  # the robot alone: the recorded state is the robot's
+    d = mujoco.MjData(m)
+    on = np.flatnonzero(np.linalg.norm(f, axis=1) > 0)
+    v = []
+    for k in (on[0] - 1, on[-1] + 5):
+        d.qpos[:], d.qvel[:] = run.recorder.qpos[k], run.recorder.qvel[k]
+        mujoco.mj_forward(m, d)
+        mujoco.mj_subtreeVel(m, d)
+        v.append(d.subtree_linvel[1].copy())
+    dv = v[1] - v[0]
+    per_mass = res["impulse_ns"] / float(np.sum(trial.robot.mj_model.body_mass[1:]))
+    assert 0.7 * per_mass < dv[0] < 1.05 * per_mass
+    assert abs(dv[1]) < 0.1 * dv[0]
 
 
 def _walk(push: dict | None, duration_s: float):
@@ -85,3 +98,45 @@ def test_push_during_single_support_of_a_walk():
     dv = rec.trimmed("com_vel")[-1] - free.recorder.trimmed("com_vel")[-1]
     assert 0.5 * i_n < dv[1] < 1.2 * i_n
     assert abs(dv[0]) < 0.3 * dv[1]
+
+
+# the hardware layer (slow: tests/test_hardware.py, two 2 s trials): a short trial that
+# contains the whole push (0.5-0.65 s), so every committed result rests on the same check
+
+HW_BASE = {"robot": "valkyrie_scale", "controller": {"type": "default"}, "duration_s": 0.8,
+           "sim": {"early_stop": False},
+           "push": {"direction_deg": 0, "normalized_impulse": 0.1, "duration_s": 0.15,
+                    "start_s": 0.5}}
+
+
+def _hw_run(**extra):
+    return simulate(assemble(parse_scenario({**HW_BASE, **extra}, source="<test>")))
+
+
+def _without_wall(run) -> dict:
+    r = dict(run.result)
+    r.pop("wall_s")
+    return r
+
+
+def test_no_or_empty_hardware_section_is_bit_identical_short():
+    plain = _hw_run()
+    for hw in ({}, {"seed": 7}):
+        other = _hw_run(hardware=hw)
+        assert _without_wall(other) == _without_wall(plain)
+        assert np.array_equal(other.recorder.trimmed("qpos"), plain.recorder.trimmed("qpos"))
+        assert np.array_equal(other.recorder.trimmed("tau_applied"),
+                              plain.recorder.trimmed("tau_applied"))
+
+
+def test_hardware_is_deterministic_per_seed_and_acts_short():
+    sea = {"preset": "valkyrie_sea", "seed": 3}
+    a, b = _hw_run(hardware=sea), _hw_run(hardware=sea)
+    assert _without_wall(a) == _without_wall(b)
+    assert np.array_equal(a.recorder.trimmed("qpos"), b.recorder.trimmed("qpos"))
+    applied = a.recorder.signal("hardware/tau_applied_nm")
+    cmd = a.recorder.trimmed("tau_applied")
+    assert applied.shape == cmd.shape and np.isfinite(applied[1:]).all()
+    assert not np.allclose(applied[1:], cmd[1:])  # lag, delay and noise: not the command
+    other = _hw_run(hardware={**sea, "seed": 4})
+    assert not np.array_equal(other.recorder.trimmed("qpos"), a.recorder.trimmed("qpos"))

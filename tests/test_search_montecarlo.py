@@ -5,6 +5,7 @@ after a resume, regress with the band tolerance, and one-line input errors."""
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -90,20 +91,30 @@ def test_regress_compares_medians_with_the_band_tolerance(tmp_path, capsys):
                           "--save-baseline", str(base)))
     data = json.loads(base.read_text())
     assert data["montecarlo"] == {"samples": 4, "seed": 1}
+    seeds = [sample_seed(1, k) for k in range(4)]
+    for r in data["results"]:  # the baseline stores each pair's median of the draws
+        thr = [fakes.threshold(r["direction_deg"], r["controller"]) * mcf.factor(s) for s in seeds]
+        assert r["max_normalized_impulse"] == pytest.approx(float(np.median(thr)), abs=0.005)
     r0 = data["results"][0]
-    assert r0["max_normalized_impulse"] == pytest.approx(
-        (r0["p10_normalized_impulse"] + r0["p90_normalized_impulse"]) / 2, abs=0.2)
+    # the documented tolerance: two standard errors of a median of N = 4 draws, σ from
+    # the 10-90 % band of a normal distribution (2 · 1.2816 σ), at least one step
+    sigma = (r0["p90_normalized_impulse"] - r0["p10_normalized_impulse"]) / (2 * 1.28155)
     tol = band_tolerance(r0, 0.005)
-    assert tol >= 0.005
+    assert tol == pytest.approx(max(0.005, 2.0 * math.sqrt(math.pi / 2) * sigma / 2.0), rel=1e-3)
+    assert tol > 0.005  # the draws' spread, not the resolution, sets it here
     rargs = ["regress", str(base), "--trial-fn", TRIAL, "--scenario-loader", FAKE_LOADER,
              "--quiet", "--workers", "1"]
     assert main(rargs) == 0
     out = capsys.readouterr().out
     assert "8 same" in out and "standard errors" in out
-    # a baseline median raised beyond its tolerance is now a regression
-    r0["max_normalized_impulse"] += 2 * tol
-    base.write_text(json.dumps(data))
-    assert main(rargs) == 1
+    # either side of the tolerance: a baseline median raised by 0.6 of it still passes,
+    # by 1.4 of it is a regression
+    median = r0["max_normalized_impulse"]
+    for raise_by, code in ((0.6, 0), (1.4, 1)):
+        r0["max_normalized_impulse"] = median + raise_by * tol
+        base.write_text(json.dumps(data))
+        assert main(rargs) == code, raise_by
+        capsys.readouterr()
 
 
 def test_monte_carlo_needs_a_hardware_section_and_valid_counts(tmp_path, capsys):

@@ -49,6 +49,23 @@ def test_log_is_named_after_the_trial_and_holds_every_tick(logged_trial):
             assert log.channels[topic][f].shape[0] == 500, (topic, f)
 
 
+def test_logged_com_is_mujocos(logged_trial):
+    """The logged CoM (the harness's Pinocchio pass, whose heights make the result's
+    max_com_height_m) is MuJoCo's subtree CoM of the logged MuJoCo state, every 25 ticks."""
+    import mujoco
+
+    _, log = logged_trial
+    m = mujoco.MjModel.from_xml_string(log.metadata["robot_mjcf"])
+    d = mujoco.MjData(m)
+    qpos, com = log.channels["/state"]["qpos"], log.channels["/com"]["position"]
+    for k in range(0, log.n_ticks, 25):
+        d.qpos[:] = qpos[k]
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        np.testing.assert_allclose(com[k], d.subtree_com[1], atol=1e-9)
+    assert np.ptp(com[:, 0]) > 0.01  # the push moved it: not a check at rest only
+
+
 def test_log_agrees_with_the_result(logged_trial):
     result, log = logged_trial
     com = log.channels["/com"]["position"]
