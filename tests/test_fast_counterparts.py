@@ -100,6 +100,19 @@ def test_push_during_single_support_of_a_walk():
     assert abs(dv[0]) < 0.3 * dv[1]
 
 
+
+def test_large_push_in_single_support_falls_and_ends_the_walk():
+    """The walking verdict (slow: test_large_push_falls, 10 steps): 0.6 m/s from the right
+    at the start of single support 0 (t = 1.5 s) tips the robot over; the trial ends at
+    the fall, long before the plan's end, with the impulse i · m it reports."""
+    run = _walk({"direction_deg": 90.0, "normalized_impulse": 0.6, "step": 0}, 5.5)
+    res = run.result
+    assert not res["recovered"]
+    assert res["reason"] in {"pelvis_low", "body_contact", "foot_tipped", "foot_slipped"}
+    assert 1.5 < res["sim_s"] < 3.0
+    assert res["impulse_ns"] == pytest.approx(0.6 * run.trial.robot.total_mass_kg, rel=1e-6)
+    assert res["steps_completed"] == 0
+
 # the hardware layer (slow: tests/test_hardware.py, two 2 s trials): a short trial that
 # contains the whole push (0.5-0.65 s), so every committed result rests on the same check
 

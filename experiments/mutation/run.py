@@ -51,6 +51,11 @@ COPY_FILES = ("pyproject.toml", "experiments/search/valkyrie_polar_5deg/results.
 #: the fast subset, cheapest first (with -x the first failure ends the run); the CI
 #: regression on recoverable impulse last
 FAST_SUBSET = (
+    "tests/test_pendulum_capture.py",
+    "tests/test_pendulum_dimensionless.py",
+    "tests/test_reliability_concurrency.py",
+    "tests/test_search_montecarlo.py",
+    "tests/test_walking.py",
     "tests/test_regression_tolerance.py",
     "tests/test_verdict_limits.py",
     "tests/test_search_bisection.py",
