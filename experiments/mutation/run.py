@@ -53,9 +53,6 @@ COPY_FILES = ("pyproject.toml", "experiments/search/valkyrie_polar_5deg/results.
 FAST_SUBSET = (
     "tests/test_pendulum_capture.py",
     "tests/test_pendulum_dimensionless.py",
-    "tests/test_reliability_concurrency.py",
-    "tests/test_search_montecarlo.py",
-    "tests/test_walking.py",
     "tests/test_regression_tolerance.py",
     "tests/test_verdict_limits.py",
     "tests/test_search_bisection.py",
@@ -65,9 +62,12 @@ FAST_SUBSET = (
     "tests/test_push_physics.py",
     "tests/test_trial_log.py",
     "tests/test_search_cli.py",
+    "tests/test_reliability_concurrency.py",
     "tests/test_wbc_mujoco_oracles.py",
     "tests/test_standing.py",
     "tests/test_fast_counterparts.py",
+    "tests/test_walking.py",
+    "tests/test_search_montecarlo.py",
     "tests/test_push_boundary.py",
     "tests/test_regression_baseline.py",
 )
