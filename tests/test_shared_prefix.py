@@ -119,7 +119,9 @@ def test_what_cannot_share_runs_plainly():
 
 def test_pushed_walking_trial_from_a_shared_prefix():
     """Walking: the push's step and the steps still needed are read again after the pause
-    (the parked trial had another push); the forked trial equals the plain one."""
+    (the parked trial had another push); the forked trial equals the plain one. Also the
+    default suite's pushed-walk recovery verdict: a push in single support 0 of a 5-step
+    walk is recovered after the four further steps the thesis asks (6-3-1)."""
     from vhip_wbc.search.spec import trial_mapping
     from vhip_wbc.trial import load_scenario_mapping
 
@@ -133,5 +135,8 @@ def test_pushed_walking_trial_from_a_shared_prefix():
     shared_prefix.release_all()
     plain = run_scenario_mapping(m)
     assert stats["shared"] >= 2
-    assert plain["steps_completed"] is not None and plain["direction_deg"] == 0.0
+    # the pushed walk's verdict: recovered = the four steps after the pushed one completed
+    # (0.1 m/s from behind; 0.6 m/s falls, tests/test_fast_counterparts.py's walking fall)
+    assert plain["recovered"] and plain["reason"] == "recovered" and plain["steps_completed"] == 5
+    assert plain["direction_deg"] == 0.0
     assert same(strip(plain), strip(forked))
