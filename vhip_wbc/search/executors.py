@@ -160,7 +160,15 @@ class LocalPoolExecutor(Executor):
         self._futures[self._pool.submit(run_task, absolute_task(task))] = tag
 
     def wait(self) -> list[tuple[Hashable, dict]]:
-        done, _ = cf.wait(list(self._futures), return_when=cf.FIRST_COMPLETED)
+        try:
+            done, _ = cf.wait(list(self._futures), return_when=cf.FIRST_COMPLETED)
+        except RuntimeError as exc:
+            # Ctrl-C inside cf.wait while it acquires the futures' conditions makes its
+            # clean-up release one it did not hold ("release unlocked lock"): the user
+            # interrupted, so report the interruption, not that
+            if isinstance(exc.__context__, KeyboardInterrupt):
+                raise exc.__context__ from None
+            raise
         out = []
         for future in done:
             tag = self._futures.pop(future)
