@@ -175,6 +175,7 @@ def _parked_main(conn: Connection, mapping: dict, source: str) -> None:
     scenario = parse_scenario(mapping, source=source)
     trial = assemble(scenario)
     tick = pause_tick(scenario)
+    key = prefix_key(mapping)
     job: dict[str, Any] = {}  # the child's finish_run arguments
     child = False
 
@@ -182,7 +183,7 @@ def _parked_main(conn: Connection, mapping: dict, source: str) -> None:
         """Put the child's own trial in: its scenario and its (not yet acting) push."""
         m, src, out, log, log_name = msg
         sc = parse_scenario(m, source=src)
-        if prefix_key(m) != prefix_key(mapping) or pause_tick(sc) != tick:
+        if prefix_key(m) != key or pause_tick(sc) != tick:
             raise RuntimeError("not this prefix's trial")
         factory, params = perturbation_factory_and_params(sc)
         push = factory(trial.robot, params, sc.push)
