@@ -391,7 +391,11 @@ def _parse_walking(r: FieldReader | None) -> WalkingSpec:
         phi_max_rad=r.number("phi_max_rad", 0.85, lo=0.0, hi=math.pi / 2, lo_open=True),
         delta_min_m=r.number("delta_min_m", 0.04, lo=0.0),
         height_profile=r.choice("height_profile", ("reach", "constant"), default="reach"),
+        cmp_heel_m=r.number("cmp_heel_m", -0.02, lo=-0.5, hi=0.5),
+        cmp_toe_m=r.number("cmp_toe_m", 0.09, lo=-0.5, hi=0.5),
     )
+    if spec.cmp_toe_m < spec.cmp_heel_m:
+        raise r.error("cmp_toe_m", f"expected >= cmp_heel_m ({spec.cmp_heel_m}), got {spec.cmp_toe_m}")
     r.finish()
     return spec
 

@@ -104,6 +104,8 @@ class WalkingSpec:
     ``phi_max_rad``/``delta_min_m``: the section 6-2-3 thresholds (φ in (−φ_max, φ_max)).
     ``height_profile``: ``reach`` (the CoM height follows the legs' reach through the
     step, vhip_wbc.walking.height_profile) or ``constant``.
+    ``cmp_heel_m``/``cmp_toe_m``: the single-support reference CMP knots, sagittal, from
+    the stance sole's centre (m): the CMP moves heel → toe through single support.
     """
 
     steps: int = 10
@@ -117,6 +119,8 @@ class WalkingSpec:
     phi_max_rad: float = 0.85
     delta_min_m: float = 0.04
     height_profile: str = "reach"
+    cmp_heel_m: float = -0.02
+    cmp_toe_m: float = 0.09
 
     #: fixed parts of the walking timeline (s), see vhip_wbc.walking.state_machine
     HOLD_S = 0.5

@@ -11,6 +11,9 @@ walking:
   step_width_m: 0.275
   single_support_s: 0.6
   double_support_s: 0.25
+  # the CMP toe knot these Atlas results were made with (valkyrie_scale's default moved
+  # to 0.09 m, calibrated on Valkyrie's Δ = 0 default pair, issue 17 fourth session)
+  cmp_toe_m: 0.04
 push:                    # the shown push (unpushed 10-step walk: this section removed)
   direction_deg: 0
   normalized_impulse: 0.2

@@ -22,8 +22,8 @@ CoM) decay in ``walking_rho_decay_s`` = 25 ms instead of Table A-1's 2.5 s
 (:func:`rho_rate_weight_for_decay`): the squeeze left from each double support was
 ~70 N and made both feet creep (issue 17).
 
-**CMP knots.** In single support the reference CMP moves from ``CMP_HEEL_M`` behind to
-``CMP_TOE_M`` ahead of the stance sole's centre (two knots per foothold, the first step
+**CMP knots.** In single support the reference CMP moves from ``walking.cmp_heel_m``
+(−0.02 m) to ``walking.cmp_toe_m`` (+0.09 m) from the stance sole's centre (two knots per foothold, the first step
 towards IHMC's heel-to-toe CMP [24]); in double support it moves straight from the toe
 knot to the next foothold's heel knot. Measured here (10 × 0.5 m): with a single knot
 at the sole centre the last step came down 4 cm short and footstep errors reached 2 cm;
@@ -94,8 +94,6 @@ from vhip_wbc.walking.reach import (
 from vhip_wbc.walking.state_machine import WalkingTiming, WalkPhase
 from vhip_wbc.walking.swing import SwingTrajectory, _quintic
 
-CMP_HEEL_M = -0.02  # single-support CMP knots, from the sole centre (sagittal, m)
-CMP_TOE_M = 0.04
 TOUCHDOWN_HEIGHT_M = 0.003
 TOUCHDOWN_RADIUS_M = 0.02
 LATE_DESCENT_MPS = 0.2
@@ -167,7 +165,7 @@ class WalkingController:
         )
         self.height_params = walking_height_params(robot, params, walking, self.z_walk, source)
         self.height_law = WalkingHeightLaw(self.height_params, dt_s, vertical_motion=vertical_motion)
-        self.cmp_heel_toe_xy = (np.array([CMP_HEEL_M, 0.0]), np.array([CMP_TOE_M, 0.0]))
+        self.cmp_heel_toe_xy = (np.array([walking.cmp_heel_m, 0.0]), np.array([walking.cmp_toe_m, 0.0]))
         self.plan: FootstepPlan | None = None
         self.icp_plan: IcpPlan | None = None
         self._knees = self._knee_joints() if (vertical_motion and params.knee_budget_rise) else None
