@@ -540,7 +540,11 @@ class WalkingController:
         return {"z0_m": self.z0, "z_max_m": self.height_params.z_max_m, "walking_height_m": self.z_walk,
                 "steps_completed": self.steps_completed,
                 "max_footstep_error_m": max(errors) if errors else None,
-                "bang_up_s": up[0] if up else None, "bang_down_s": None}
+                "bang_up_s": up[0] if up else None, "bang_down_s": None,
+                # the section 6-2-4 actions fired, in order (Fig. 6-6 colours its radial
+                # lines by them): [[t_s, "positive_alignment" | "prepare"], ...]
+                "actions_fired": [[round(t, 6), WalkingAction(a).name.lower()]
+                                  for t, a in self.height_law.actions_fired]}
 
 
 __all__ = ["WalkingAction", "WalkingController"]
