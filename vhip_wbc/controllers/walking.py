@@ -169,6 +169,7 @@ class WalkingController:
         self.plan: FootstepPlan | None = None
         self.icp_plan: IcpPlan | None = None
         self._knees = self._knee_joints() if (vertical_motion and params.knee_budget_rise) else None
+        self._planned_cop: list[np.ndarray | None] = [None, None]  # per foot, last tick's QP
 
     def _knee_joints(self) -> tuple[tuple[int, int, float], ...] | None:
         """Per foot (left, right): the knee's Pinocchio joint id, the axis column of its
@@ -187,13 +188,27 @@ class WalkingController:
             out.append((jid, axis, float(self.robot.torque_limit_nm[hits[0]])))
         return tuple(out)
 
-    def _knee_zdd_max(self, stance: int, kin: Kinematics, cmp: np.ndarray, cop: np.ndarray) -> float:
+    def _planned_cops(self, kin: Kinematics, forces_n: np.ndarray) -> list[np.ndarray | None]:
+        """Per foot, the CoP (world xy) of the QP's planned point forces; None if unloaded."""
+        out: list[np.ndarray | None] = []
+        for side in (LEFT, RIGHT):
+            rows = self._point_foot == side
+            fz = forces_n[rows, 2]
+            total = float(fz.sum())
+            out.append(None if total < 1.0 else (kin.contact_points_m[rows, :2] * fz[:, None]).sum(0) / total)
+        return out
+
+    def _knee_zdd_max(self, stance: int, kin: Kinematics, cmp: np.ndarray, cop: np.ndarray,
+                      planned_cop: np.ndarray | None = None) -> float:
         """Largest z̈ (m/s²) with the stance knee within ``KNEE_BUDGET_SHARE`` of its limit.
 
         In single support the stance foot carries the whole planned force, linear in z̈
         by Eq. (6-4): F = [(c − r_cmp)/z0 m g + (c − r_cop)/z m z̈, m (g + z̈)], applied at
-        r_cop on the sole; the knee must hold its moment τ = ((p_knee − r_cop) × F)·a_knee
-        = τ0 + τ1 z̈ (the inverse dynamics' knee torque to 1-2 %, issue 17).
+        the CoP of the QP's last planned stance-foot forces (``planned_cop``; r_cop,d when
+        there is none); the knee must hold its moment τ = ((p_knee − p_cop) × F)·a_knee
+        = τ0 + τ1 z̈ (issue 17). The QP's CoP is not r_cop,d: its angular-momentum row is
+        weak, and after a frontal push it kept the CoP on the heel, 7-9 cm behind r_cop,d,
+        where the force's moment about the knee is ~100 N m larger (fourth session).
         """
         assert self._knees is not None
         jid, axis, limit = self._knees[stance]
@@ -201,7 +216,8 @@ class WalkingController:
         a = place.rotation[:, axis]
         c = kin.com_m
         sole_z = float(kin.contact_points_m[self._point_foot == stance, 2].mean())
-        r = place.translation - np.array([cop[0], cop[1], sole_z])
+        at = cop if planned_cop is None else planned_cop
+        r = place.translation - np.array([at[0], at[1], sole_z])
         m, g = self.mass, GRAVITY_MPS2
         f0 = np.array([*((c[:2] - cmp) / self.z_walk * m * g), m * g])
         f1 = np.array([*((c[:2] - cop) / float(c[2]) * m), m])
@@ -215,6 +231,7 @@ class WalkingController:
     # ------------------------------------------------------------------ setup
     def reset(self, t_s: float, state: RobotState) -> None:
         q = state.nominal_q
+        self._planned_cop = [None, None]
         self.wbc.set_references_from_state(q)
         kin = self.wbc.update_kinematics(q, np.zeros(self.robot.nv))
         w = self.walk
@@ -469,7 +486,8 @@ class WalkingController:
                 swing_events_hip_to_ankle_xy_m=(self._swing_events[k] if self.profile is None
                                                 else self._swing_events_measured(t_s, k, c[:2])),
                 zdd_up_max_mps2=(math.inf if self._knees is None else
-                                 self._knee_zdd_max(self.plan.stance_side(k), kin, cmp, cop)),
+                                 self._knee_zdd_max(self.plan.stance_side(k), kin, cmp, cop,
+                                                    self._planned_cop[self.plan.stance_side(k)])),
                 touchdown_reach_height_m=z_td if self.profile is not None else math.inf,
             )
         z_ref, zd_ref, zdd_ref = self._z_ref(t_s)
@@ -496,6 +514,8 @@ class WalkingController:
         ldot[:2] = (c[:2] - cmp) / self.z_walk * self.mass * GRAVITY_MPS2 + (c[:2] - cop) / float(c[2]) * ldot[2]
         sol = self.wbc.solve(ldot)
         check_solution(sol, t_s)
+        if self._knees is not None:
+            self._planned_cop = self._planned_cops(kin, sol.contact_forces_n)
         signals = qp_signals(sol, ldot)
         signals.update({
             "icp/reference": ref.icp_xy_m,
@@ -537,14 +557,16 @@ class WalkingController:
     def summary(self) -> dict[str, Any]:
         errors = self.footstep_errors
         up = [t for t, _ in self.height_law.actions_fired]
-        return {"z0_m": self.z0, "z_max_m": self.height_params.z_max_m, "walking_height_m": self.z_walk,
-                "steps_completed": self.steps_completed,
-                "max_footstep_error_m": max(errors) if errors else None,
-                "bang_up_s": up[0] if up else None, "bang_down_s": None,
-                # the section 6-2-4 actions fired, in order (Fig. 6-6 colours its radial
-                # lines by them): [[t_s, "positive_alignment" | "prepare"], ...]
-                "actions_fired": [[round(t, 6), WalkingAction(a).name.lower()]
-                                  for t, a in self.height_law.actions_fired]}
+        out: dict[str, Any] = {
+            "z0_m": self.z0, "z_max_m": self.height_params.z_max_m, "walking_height_m": self.z_walk,
+            "steps_completed": self.steps_completed,
+            "max_footstep_error_m": max(errors) if errors else None,
+            "bang_up_s": up[0] if up else None, "bang_down_s": None}
+        if self.vertical_motion:  # the section 6-2-4 actions fired, in order (Fig. 6-6
+            # colours its radial lines by them): [[t_s, "positive_alignment" | "prepare"], ...]
+            out["actions_fired"] = [[round(t, 6), WalkingAction(a).name.lower()]
+                                    for t, a in self.height_law.actions_fired]
+        return out
 
 
 __all__ = ["WalkingAction", "WalkingController"]

@@ -2,7 +2,9 @@
 
 0° (push from behind) at the top, angles clockwise seen from above so that 90° (push from
 the right) is on the right; radius = normalized impulse i (m/s). Default controller in
-black, vertical motion in blue.
+black, vertical motion in blue. Where a controller's summary lists the walking actions it
+fired (``actions_fired``, section 6-2-4), each direction gets a radial line to that
+controller's answer coloured by the first action of its largest recovered trial (Fig. 6-6).
 """
 
 from __future__ import annotations
@@ -17,6 +19,30 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 STYLE = {"default": {"color": "black", "label": "default"},
          "vertical_motion": {"color": "tab:blue", "label": "vertical motion"}}
+ACTION_COLORS = {"none": "0.8", "positive_alignment": "tab:green", "prepare": "tab:orange"}
+
+
+def first_action(record: dict) -> str | None:
+    """The first walking action fired in a pair's largest recovered trial: a key of
+    ACTION_COLORS, or None when the controller reports no actions."""
+    summ = record.get("boundary_controller_summary") or {}
+    if "actions_fired" not in summ:
+        return None
+    fired = summ["actions_fired"]
+    return str(fired[0][1]) if fired else "none"
+
+
+def _draw_actions(ax, records: list[dict]) -> None:
+    seen: set[str] = set()
+    for r in records:
+        act = first_action(r)
+        if act is None or r["controller"] == "default" or r["max_normalized_impulse"] is None:
+            continue
+        th = math.radians(r["direction_deg"])
+        label = None if act in seen else act.replace("_", " ")
+        seen.add(act)
+        ax.plot([th, th], [0.0, r["max_normalized_impulse"]], color=ACTION_COLORS.get(act, "tab:red"),
+                linewidth=2.0, alpha=0.7, label=label, zorder=1)
 
 
 def plot_polar(records: list[dict], path: Path, *, title: str = "") -> Path:
@@ -26,6 +52,7 @@ def plot_polar(records: list[dict], path: Path, *, title: str = "") -> Path:
     ax.set_theta_zero_location("N")
     ax.set_theta_direction(-1)
     controllers = list(dict.fromkeys(r["controller"] for r in records))
+    _draw_actions(ax, records)
     for c in controllers:
         pts = sorted((r["direction_deg"], r["max_normalized_impulse"]) for r in records
                      if r["controller"] == c and r["max_normalized_impulse"] is not None)

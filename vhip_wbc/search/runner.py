@@ -74,6 +74,9 @@ class PairResult:
     boundary_failed_cause: str | None = None
     boundary_failed_reason: str | None = None
     boundary_failed_events: dict | None = None
+    #: the largest recovered trial's controller summary (TrialResult.controller_summary:
+    #: e.g. the walking controller's actions fired, drawn on the polar as in Fig. 6-6)
+    boundary_controller_summary: dict | None = None
 
     def to_dict(self, resolution: float) -> dict:
         o = self.outcome
@@ -98,6 +101,7 @@ class PairResult:
             "boundary_failed_cause": self.boundary_failed_cause,
             "boundary_failed_reason": self.boundary_failed_reason,
             "boundary_failed_events": self.boundary_failed_events,
+            "boundary_controller_summary": self.boundary_controller_summary,
         }
 
 
@@ -423,6 +427,8 @@ def _pair_result(state: _PairState, boundary: dict) -> PairResult:
         boundary_failed_cause=fres.get("cause"),
         boundary_failed_reason=fres.get("reason"),
         boundary_failed_events=fres.get("events"),
+        boundary_controller_summary=(None if best is None or state.records.get(best) is None
+                                     else state.records[best].result.get("controller_summary")),
     )
 
 
