@@ -58,3 +58,16 @@ def test_scenario_digest_follows_a_profile_csv_content(tmp_path, monkeypatch):
     expected = hashlib.sha256(json.dumps({"scenario": {"robot": "valkyrie_scale", "push": {"direction_deg": 90}},
                                           "overrides": []}, sort_keys=True).encode()).hexdigest()
     assert scenario_digest(plain, ()) == expected
+
+
+def test_polar_colours_each_direction_by_the_first_walking_action():
+    """Fig. 6-6: a radial line per direction of a controller that reports walking actions,
+    coloured by the first action of its largest recovered trial; none for default."""
+    from vhip_wbc.recording.polar import first_action
+
+    vm = {"controller": "vertical_motion", "max_normalized_impulse": 0.2,
+          "boundary_controller_summary": {"actions_fired": [[3.3, "prepare"], [3.5, "positive_alignment"]]}}
+    assert first_action(vm) == "prepare"
+    assert first_action({**vm, "boundary_controller_summary": {"actions_fired": []}}) == "none"
+    assert first_action({**vm, "boundary_controller_summary": {"walking_height_m": 0.94}}) is None
+    assert first_action({**vm, "boundary_controller_summary": None}) is None

@@ -94,3 +94,36 @@ def test_stance_knee_torque_is_the_ground_force_moment_about_the_knee():
         static = -float(moment @ place.rotation[:, 1])
         assert abs(sol.tau_desired_nm[k] - static) < 0.05 * abs(static) + 25.0
         assert math.isfinite(static)
+
+
+def test_knee_budget_model_predicts_the_stance_knee_torque_after_a_frontal_push():
+    """Walking, vertical motion, a frontal push (180°, i = 0.3125 m/s, Δ = 0) at the start
+    of the right single support: the QP keeps its CoP on the heel, 7-9 cm behind r_cop,d.
+    Oracle: the inverse dynamics' right-knee torque (Eq. 2-19, Pinocchio). The budget's
+    model (the Eq. 6-4 force at the QP's planned CoP, its moment about the knee) must
+    predict it through the pushed single support, and while the positive-alignment action
+    runs the knee stays within its torque limit's budget. With r_cop,d as the lever point
+    (the first version) the model was ~100 N m short and the clamped knee tipped the foot."""
+    from vhip_wbc.scenario import load_scenario
+    from vhip_wbc.trial import assemble, simulate
+
+    sc = load_scenario("scenarios/walking_push_search.yaml", [
+        "controller.type=vertical_motion", "push.direction_deg=180", "push.normalized_impulse=0.3125"])
+    run = simulate(assemble(sc))
+    assert run.result["reason"] == "recovered"
+    fired = run.result["controller_summary"]["actions_fired"]  # drawn on the polar (Fig. 6-6)
+    assert [name for _, name in fired] == ["positive_alignment"] and 3.2 < fired[0][0] < 3.8
+    rec = run.recorder
+    step = rec.signal("walking/step_index")
+    model = rec.signal("walking/knee_tau_model_nm")
+    action = rec.signal("walking/action")
+    k = run.trial.robot.joint_names.index("right_knee_pitch")
+    desired = rec.signal("torque/desired")[:, k]
+    pushed = (step == 2) & np.isfinite(model)
+    assert pushed.sum() > 200
+    err = np.abs(model[pushed] - desired[pushed])
+    assert np.median(err) < 20.0 and np.percentile(err, 90) < 40.0
+    firing = pushed & (action == int(WalkingAction.POSITIVE_ALIGNMENT))
+    assert firing.sum() > 50
+    limit = float(run.trial.robot.torque_limit_nm[k])
+    assert np.percentile(np.abs(desired[firing]), 90) < limit
