@@ -364,3 +364,23 @@ def test_knee_budget_height_is_the_static_two_link_knee_torque():
     off = assemble(_walk(controller={"type": "vertical_motion", "knee_budget": False}))
     off.controller.reset(0.0, off.state)
     assert off.controller.height_params.prepare_enabled
+
+
+def test_unreachable_touchdown_asks_the_lowest_height_not_minus_infinity():
+    """A CoM far from the next foothold (a fall): the swing leg cannot reach it at any
+    height (oracle: hip-to-foothold distance > leg length). The reach-limited height
+    reference must stay finite, at the law's z_min — −inf reached the QP as an infinite
+    momentum rate (NaN task rows, the fall reported as controller_failure)."""
+    from vhip_wbc.scenario import load_scenario
+    from vhip_wbc.trial import assemble
+
+    trial = assemble(load_scenario("scenarios/walking_push_search.yaml"))
+    ctrl = trial.controller
+    ctrl.reset(0.0, trial.state)
+    k = 2
+    foothold = ctrl.plan.steps[k].position_in_world_m[:2]
+    far = foothold - np.array([2.0 * ctrl._geo.leg_length_m, 0.0])
+    t = ctrl.timing.single_start_s(k)
+    assert ctrl._touchdown_reach_height(t, k, far) == pytest.approx(ctrl.height_params.z_min_m)
+    near = ctrl.icp_plan.com_at(t)  # on its plan: reachable, above z_min
+    assert ctrl.height_params.z_min_m < ctrl._touchdown_reach_height(t, k, near) < 1.2

@@ -312,14 +312,18 @@ class WalkingController:
     def _touchdown_reach_height(self, t_s: float, k: int, com_xy: np.ndarray) -> float:
         """Highest CoM height with the swing leg at ``REACH_SWING`` at this touchdown, the
         hip predicted from the measured CoM plus the plan's remaining motion: a CoM
-        pushed behind its plan needs more reach for the same foothold."""
+        pushed behind its plan needs more reach for the same foothold. An unreachable
+        foothold (a robot far off its plan, falling) gives the law's z_min, not −inf: −inf
+        reached the QP as an infinite momentum rate and ended falls as controller_failure
+        (a NaN in the QP's task rows; fourth session)."""
         plan, tm, icp_plan = self.plan, self.timing, self.icp_plan
         assert plan is not None and icp_plan is not None
         t_td = tm.single_end_s(k)
         hip = com_xy + icp_plan.com_at(t_td) - icp_plan.com_at(t_s)
         lat = self._hip_lateral if plan.swing_side(k) == LEFT else -self._hip_lateral
         d = plan.steps[k].position_in_world_m[:2] - hip - np.array([0.0, lat])
-        return self._geo.height_for_extension(REACH_SWING, float(d[0]), float(d[1]))
+        return max(self._geo.height_for_extension(REACH_SWING, float(d[0]), float(d[1])),
+                   self.height_params.z_min_m)
 
     def _hip_to_ankle(self, t: float, side: int, foot: np.ndarray) -> np.ndarray:
         """Horizontal ankle − hip offset of leg ``side`` at ``t``, hip from the planned CoM."""
