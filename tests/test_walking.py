@@ -173,6 +173,8 @@ def test_walking_scenario_defaults_and_push_time():
         ({"walking": {"single_support_s": 0.0}}, "walking.single_support_s"),
         ({"walking": {"double_support_s": -0.1}}, "walking.double_support_s"),
         ({"walking": {"steps": 0}}, "walking.steps"),
+        ({"walking": {"cmp_toe_m": 0.6}}, "walking.cmp_toe_m"),
+        ({"walking": {"cmp_heel_m": 0.05, "cmp_toe_m": 0.0}}, "walking.cmp_toe_m"),
         ({"push": {"direction_deg": 0, "normalized_impulse": 0.1, "step": 6}}, "push.step"),
         ({"push": {"direction_deg": 0, "normalized_impulse": 0.1, "step": 1.5}}, "push.step"),
         ({"push": {"direction_deg": 0, "normalized_impulse": 0.1, "support_fraction": -0.1}},

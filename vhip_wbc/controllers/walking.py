@@ -36,8 +36,8 @@ half a step length before and behind the hip, is at most 92 % of its straight le
 ``reset`` the height is lowered further until the swing leg at every planned liftoff
 (trailing foot) and touchdown (new foothold), the hip taken from the ICP plan's CoM, is
 at most ``REACH_SWING`` (96 %) of its length (two passes: the plan's ω depends on the
-height); 0.955 m for Table 6-1 on valkyrie_scale: the ICP plan's height. The CoM height
-reference then follows the legs' reach through the step
+height); 0.942 m for Table 6-1 on valkyrie_scale (toe knot 0.09 m): the ICP plan's
+height. The CoM height reference then follows the legs' reach through the step
 (:mod:`vhip_wbc.walking.height_profile`, ``walking.height_profile: reach``, the
 default): low at liftoff, up to z0 in mid stance, with ż and z̈ fed forward, and in
 single support at most the height at which the swing leg reaches this touchdown's
