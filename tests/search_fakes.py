@@ -97,6 +97,7 @@ def trial(mapping: dict, *, source: str = "<mapping>", out_dir: Path | None = No
         "sim_s": 3.0,
         "wall_s": 0.0,
         "mcap": None if mcap is None else str(mcap),
+        "controller_summary": {"impulse_seen": i},  # the search keeps the boundary trial's
     }
 
 

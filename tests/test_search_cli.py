@@ -43,6 +43,8 @@ def test_search_outputs_and_json(tmp_path, capsys):
         assert thr - 0.005 <= r["max_normalized_impulse"] <= thr
         assert r["max_impulse_ns"] == pytest.approx(127.3 * r["max_normalized_impulse"])
         assert r["status"] == "converged" and not r["non_monotone"]
+        # the largest recovered trial's controller summary rides along (polar actions)
+        assert r["boundary_controller_summary"] == {"impulse_seen": r["max_normalized_impulse"]}
     for name in ("trials.jsonl", "search.json", "results.json", "results.csv", "gains.csv",
                  "gains.md", "polar.png"):
         assert (out / name).is_file(), name
