@@ -45,15 +45,13 @@ def _draw_actions(ax, records: list[dict]) -> None:
                 linewidth=2.0, alpha=0.7, label=label, zorder=1)
 
 
-def plot_polar(records: list[dict], path: Path, *, title: str = "") -> Path:
-    """Write ``path`` (PNG) from result records; returns the path."""
-    fig = plt.figure(figsize=(5.5, 5.5))
-    ax = fig.add_subplot(projection="polar")
+def draw_polar(ax, records: list[dict], *, title: str = "", legend: bool = True) -> None:
+    """Draw result records on a polar axes (0° at the top, clockwise): per controller its
+    answers per direction, and the walking actions' radial lines where reported."""
     ax.set_theta_zero_location("N")
     ax.set_theta_direction(-1)
-    controllers = list(dict.fromkeys(r["controller"] for r in records))
     _draw_actions(ax, records)
-    for c in controllers:
+    for c in dict.fromkeys(r["controller"] for r in records):
         pts = sorted((r["direction_deg"], r["max_normalized_impulse"]) for r in records
                      if r["controller"] == c and r["max_normalized_impulse"] is not None)
         if not pts:
@@ -69,17 +67,29 @@ def plot_polar(records: list[dict], path: Path, *, title: str = "") -> Path:
     ax.set_rlabel_position(135)
     ax.set_title(title or "max recoverable normalized impulse i (m/s); 0° = push from behind",
                  fontsize=9)
-    ax.legend(loc="lower right", bbox_to_anchor=(1.12, -0.08), fontsize=8)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if legend:
+        ax.legend(loc="lower right", bbox_to_anchor=(1.12, -0.08), fontsize=8)
+
+
+def save_figure(fig: plt.Figure, path: Path) -> Path:
+    """Write ``fig`` as PNG to ``path`` through a temporary name (never half-written)."""
     from vhip_wbc.outputs import temp_path
 
+    path.parent.mkdir(parents=True, exist_ok=True)
     try:
         with temp_path(path) as tmp:  # a unique name in the same folder
             fig.savefig(tmp, dpi=120, format="png")
     finally:
         plt.close(fig)
     return path
+
+
+def plot_polar(records: list[dict], path: Path, *, title: str = "") -> Path:
+    """Write ``path`` (PNG) from result records; returns the path."""
+    fig = plt.figure(figsize=(5.5, 5.5))
+    draw_polar(fig.add_subplot(projection="polar"), records, title=title)
+    fig.tight_layout()
+    return save_figure(fig, path)
 
 
 def plot_polar_bands(records: list[dict], path: Path, *, title: str = "") -> Path:
@@ -112,7 +122,7 @@ def plot_polar_bands(records: list[dict], path: Path, *, title: str = "") -> Pat
                  fontsize=8)
     ax.legend(loc="lower right", bbox_to_anchor=(1.15, -0.1), fontsize=7)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_fragility(curves: list[dict], path: Path) -> Path:
@@ -139,16 +149,4 @@ def plot_fragility(curves: list[dict], path: Path) -> Path:
         row[0].set_ylabel("P(recovered)", fontsize=8)
     flat[len(dirs) - 1].legend(fontsize=7)
     fig.tight_layout()
-    return _save(fig, path)
-
-
-def _save(fig, path: Path) -> Path:  # type: ignore[no-untyped-def]
-    path.parent.mkdir(parents=True, exist_ok=True)
-    from vhip_wbc.outputs import temp_path
-
-    try:
-        with temp_path(path) as tmp:
-            fig.savefig(tmp, dpi=120, format="png")
-    finally:
-        plt.close(fig)
-    return path
+    return save_figure(fig, path)
