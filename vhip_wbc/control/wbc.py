@@ -327,7 +327,18 @@ class WholeBodyController:
         if rot_desired is not None:
             self.foot_rot_ref[foot] = np.asarray(rot_desired, float).copy()
 
-    # ------------------------------------------------------- optional task (not thesis)
+    # ------------------------------------------------------- optional tasks (not thesis)
+    def set_held_stance(self, foot: int, pos_m: np.ndarray) -> None:
+        """Optional (not thesis): foot ``foot`` stays a contact (ρ free) but its rows track
+        ``pos_m`` and its reference orientation with the swing gains of Table A-1 (PD), as a
+        swing foot would; for a stance foot the ground no longer holds (unloaded).
+        ``set_stance`` returns it to the stance rows."""
+        self.contact_active[foot] = True
+        self.swing_active[foot] = True
+        self.swing_pos[foot] = pos_m
+        self.swing_vel[foot] = 0.0
+        self.swing_acc[foot] = 0.0
+
     def set_angular_momentum_task(self, kdot_desired_nm: np.ndarray, weight: np.ndarray,
                                   scale_chest: float = 1.0, scale_spine: float = 1.0,
                                   scale_posture: float = 1.0, scale_pelvis: float = 1.0) -> None:

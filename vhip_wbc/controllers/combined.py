@@ -73,6 +73,13 @@ class CombinedParams(ThesisParams):
     with stance-foot accelerations (0.6 m/s² planned at a side push), which the unloaded
     inner foot then performs in the air (5 cm: foot_slipped), issue 15.
     stance_foot_kd: velocity damping of the stance feet's linear task [1/s] (0 = Table A-1).
+    yaw_torsion_weight: weight [1/(N m)²] of the k̇_z row while the CoP is saturated, asking
+    for no free ground moment: k̇_z,d = (d × f_d)_z, the yaw part of k̇ = (r_cop − c) × f
+    (a foot rolling on its edge has almost no torsional friction; issue 15's side slip).
+    hold_unloaded_foot: a stance foot that carried < 10 % of the weight in the previous
+    tick's plan is held where it lost its load by the swing-foot PD of Table A-1 (ρ stays
+    free): Table A-1's stance rows (zero acceleration, no feedback) leave an unloaded foot
+    drifting in the air (issue 15's side boundary).
     """
 
     trigger: str = field(default="predictive", metadata={"choices": ("threshold", "predictive")})
@@ -92,6 +99,8 @@ class CombinedParams(ThesisParams):
     trigger_cmp_reach_m: float | None = field(default=0.0, metadata=_NONNEG)
     stance_foot_weight_scale: float = field(default=100.0, metadata={"lo": 0.0, "lo_open": True})
     stance_foot_kd: float = field(default=0.0, metadata=_NONNEG)
+    yaw_torsion_weight: float = field(default=0.0, metadata=_NONNEG)
+    hold_unloaded_foot: bool = False
 
 
 class CombinedController(StandingController):
@@ -113,6 +122,7 @@ class CombinedController(StandingController):
         self.cparams = params
         self._cmp_ticks = 0
         self._episode_ticks = 0
+        self._held: list[np.ndarray | None] = [None, None]
 
     def step(self, t_s: float, state: RobotState) -> ControllerOutput:
         p = self.cparams
@@ -157,9 +167,12 @@ class CombinedController(StandingController):
         kdot = np.zeros(3)
         if p.angular_momentum:
             d = cop_d - cmp_d
+            # yaw: no free moment about the vertical, k̇_z = (d × f)_z with f = (l̇_xy, f_z)
+            wz = p.yaw_torsion_weight if (cmd.cop_saturated or self._one_foot()) else 0.0
+            kdot[2] = d[0] * ldot[1] - d[1] * ldot[0]
             if outside:
                 kdot[0], kdot[1] = fz * d[1], -fz * d[0]
-                w = np.array([p.angular_momentum_weight, p.angular_momentum_weight, 0.0])
+                w = np.array([p.angular_momentum_weight, p.angular_momentum_weight, wz])
                 r = p.relax_scale
                 self.wbc.set_angular_momentum_task(
                     kdot, w, scale_chest=r, scale_spine=r, scale_posture=r,
@@ -170,7 +183,9 @@ class CombinedController(StandingController):
                 k = self.wbc.data.Ag[3:] @ state.v  # centroidal angular momentum (N m s)
                 kdot[:2] = -p.angular_momentum_kd * k[:2]
                 wi = p.angular_momentum_weight_idle
-                self.wbc.set_angular_momentum_task(kdot, np.array([wi, wi, 0.0]))
+                self.wbc.set_angular_momentum_task(kdot, np.array([wi, wi, wz]))
+        if p.hold_unloaded_foot:
+            self._hold_unloaded_feet(kin.foot_pos_m)
         sol = self.wbc.solve(ldot)
         self.solution = sol
         check_solution(sol, t_s)
@@ -200,6 +215,33 @@ class CombinedController(StandingController):
             signals["disturbance/force_xy"] = self.f_ext_xy_n
         return ControllerOutput(sol.tau_nm, signals)
 
+    def _foot_loads_n(self) -> np.ndarray | None:
+        """Each foot's normal force in the previous tick's plan (N), or None at the first."""
+        sol = self.solution
+        if sol is None:
+            return None
+        fz = sol.contact_forces_n[:, 2]
+        foot = self.robot.contact_point_foot
+        return np.array([fz[foot == 0].sum(), fz[foot == 1].sum()])
+
+    def _hold_unloaded_feet(self, foot_pos_m: np.ndarray) -> None:
+        loads = self._foot_loads_n()
+        for i in range(2):
+            unloaded = loads is not None and loads[i] < 0.1 * self.mass * GRAVITY_MPS2
+            if unloaded:
+                if self._held[i] is None:
+                    self._held[i] = foot_pos_m[i].copy()  # where it lost its load
+                self.wbc.set_held_stance(i, self._held[i])
+            elif self._held[i] is not None:
+                self._held[i] = None
+                self.wbc.set_stance(i)
+
+    def _one_foot(self) -> bool:
+        """A foot carried less than 10 % of the weight in the previous tick's plan (then the
+        other one alone holds any yaw moment, by torsional friction)."""
+        loads = self._foot_loads_n()
+        return loads is not None and bool(loads.min() < 0.1 * self.mass * GRAVITY_MPS2)
+
     def summary(self) -> dict[str, Any]:
         out = super().summary()
         out["cmp_outside_s"] = self._cmp_ticks * self.dt_s
@@ -209,6 +251,10 @@ class CombinedController(StandingController):
         super().reset(t_s, state)
         self._cmp_ticks = 0
         self._episode_ticks = 0
+        for i in range(2):
+            if self._held[i] is not None:
+                self.wbc.set_stance(i)
+        self._held = [None, None]
 
 
 def combined(robot: RobotModel, params: CombinedParams, dt_s: float) -> CombinedController:
