@@ -256,3 +256,82 @@ def test_trigger_tests_the_state_at_the_end_of_the_push_and_uses_the_heel_margin
     back = -fwd
     assert not t.decide(-c, -cd, -U, SQUARE, push_accel_mps2=a, push_left_s=left, forward_xy=fwd).fire
     assert t.decide(-c, -cd, -U, SQUARE, push_accel_mps2=a, push_left_s=left, forward_xy=back).fire
+
+
+def test_the_yaw_row_asks_for_no_free_ground_moment(robot):
+    """Issue 15's side slip: a side push 18 cm behind the CoM yaws the robot and the QP
+    held it through the one loaded foot (60-70 N m planned about the vertical, the foot
+    yawed 4°). ``yaw_torsion_weight`` asks k̇_z = (d × f)_z while the CoP is saturated."""
+    def free(**params):
+        ctrl, q, v, out = _side_step_yawing(robot, **params)
+        pts = ctrl.wbc.kin.contact_points_m
+        f = ctrl.solution.contact_forces_n
+        cop = (pts[:, :2] * f[:, 2:3]).sum(0) / f[:, 2].sum()
+        r = pts[:, :2] - cop
+        return out, float((r[:, 0] * f[:, 1] - r[:, 1] * f[:, 0]).sum())
+
+    out, loose = free()
+    assert out.signals["cop/saturated"]
+    _, held = free(yaw_torsion_weight=5.0)
+    assert abs(loose) > 10.0 and abs(held) < 0.2 * abs(loose)
+
+
+def _side_step_yawing(robot, **params):
+    from vhip_wbc.contract import RobotState
+    from vhip_wbc.controllers.combined import CombinedController, CombinedParams
+
+    qpos, _ = robot.standing_state()
+    q = robot.q_pin(qpos)
+    ctrl = CombinedController(robot, CombinedParams(**params), 0.002)
+    ctrl.reset(0.0, RobotState(q, np.zeros(robot.nv), q))
+    v = np.zeros(robot.nv)
+    v[1] = 1.0  # sideways, the ICP outside the polygon
+    v[5] = 0.8  # and yawing (base frame z), which the orientation tasks brake
+    out = ctrl.step(0.0, RobotState(q, v, q))
+    return ctrl, q, v, out
+
+
+def test_an_unloaded_stance_foot_is_held_where_it_lost_its_load(robot):
+    """Table A-1's stance rows (zero acceleration, no feedback) let an unloaded foot drift
+    in the air; ``hold_unloaded_foot`` tracks where it lost its load with the swing PD
+    (kp 150): planned acceleration toward the anchor (oracle: J q̈ + J̇ q̇ on a fresh data)."""
+    from vhip_wbc.contract import RobotState
+    from vhip_wbc.controllers.combined import CombinedController, CombinedParams
+
+    qpos, _ = robot.standing_state()
+    q = robot.q_pin(qpos)
+    v = np.zeros(robot.nv)
+    acc = {}
+    for hold in (False, True):
+        ctrl = CombinedController(robot, CombinedParams(hold_unloaded_foot=hold), 0.002)
+        ctrl.reset(0.0, RobotState(q, v, q))
+        ctrl.step(0.0, RobotState(q, v, q))
+        right = robot.contact_point_foot == 1
+        ctrl.solution.contact_forces_n[right] = 0.0  # the previous plan: the right foot unloaded
+        if hold:  # where it lost its load: 1 cm below where it is now
+            ctrl._held[1] = ctrl.wbc.kin.foot_pos_m[1] - np.array([0.0, 0.0, 0.01])
+        ctrl.step(0.002, RobotState(q, v, q))
+        model, data = robot.pin_model, robot.pin_model.createData()
+        pin.forwardKinematics(model, data, q, v, ctrl.solution.qdd)
+        pin.updateFramePlacements(model, data)
+        acc[hold] = pin.getFrameClassicalAcceleration(model, data, robot.right_foot_frame,
+                                                      pin.LOCAL_WORLD_ALIGNED).linear
+        assert ctrl.wbc.contact_active[1]  # its ρ stays free: it may touch down and load
+    assert abs(acc[False][2]) < 0.05
+    assert acc[True][2] < -0.5 * 150.0 * 0.01
+
+
+def test_the_new_pieces_leave_an_unpushed_stand_unchanged(robot):
+    from vhip_wbc.contract import RobotState
+    from vhip_wbc.controllers.combined import CombinedController, CombinedParams
+
+    qpos, _ = robot.standing_state()
+    q = robot.q_pin(qpos)
+    v = np.zeros(robot.nv)
+    v[6:] = 1e-3 * np.sin(np.arange(robot.nv - 6))
+    taus = []
+    for params in ({}, {"yaw_torsion_weight": 5.0, "hold_unloaded_foot": True}):
+        ctrl = CombinedController(robot, CombinedParams(**params), 0.002)
+        ctrl.reset(0.0, RobotState(q, np.zeros(robot.nv), q))
+        taus.append(np.array([ctrl.step(0.002 * k, RobotState(q, v, q)).tau_nm for k in range(3)]))
+    np.testing.assert_array_equal(taus[0], taus[1])

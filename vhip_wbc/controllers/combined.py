@@ -88,7 +88,7 @@ class CombinedParams(ThesisParams):
     angular_momentum_weight: float = field(default=0.05, metadata=_NONNEG)
     angular_momentum_weight_idle: float = field(default=0.0, metadata=_NONNEG)
     angular_momentum_kd: float = field(default=2.0, metadata=_NONNEG)
-    relax_scale: float = field(default=0.02, metadata={"lo": 0.0, "hi": 1.0})
+    relax_scale: float = field(default=0.001, metadata={"lo": 0.0, "hi": 1.0})
     relax_pelvis: bool = False
     vertical_motion: bool = True
     joint_limits: bool = True
@@ -99,8 +99,8 @@ class CombinedParams(ThesisParams):
     trigger_cmp_reach_m: float | None = field(default=0.0, metadata=_NONNEG)
     stance_foot_weight_scale: float = field(default=100.0, metadata={"lo": 0.0, "lo_open": True})
     stance_foot_kd: float = field(default=0.0, metadata=_NONNEG)
-    yaw_torsion_weight: float = field(default=0.0, metadata=_NONNEG)
-    hold_unloaded_foot: bool = False
+    yaw_torsion_weight: float = field(default=0.5, metadata=_NONNEG)
+    hold_unloaded_foot: bool = True
 
 
 class CombinedController(StandingController):

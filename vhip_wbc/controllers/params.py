@@ -65,6 +65,13 @@ class ThesisParams:
     onset (thesis 5-2-1: pushes of 0.15 s), and the capture test is made on the LIP state at
     its end with the CoP on the reach (the thesis, 7-1-2: MPC capture tests assume the push
     has stopped, "the increase in error is not an instant event").
+    trigger_window_s: predictive only (0.15 s, the thesis's push duration); None = fire at
+    any time (the previous rule); else fire only within this
+    long [s] after the onset of the last push the force estimate detected: after the push,
+    the CoM state the capture test sees is that of a robot already on one foot (slipping
+    or rolling), and a late bang only adds horizontal force demand to a foot at its
+    friction limit (issue 15: at 60°/80° the bang fired 0.14 s after the push's end and
+    turned recoveries of `default` into foot_slipped).
     profile: emit per-phase wall times as ``profile/*`` signals
     (the benchmark's breakdown). ``walking`` is filled by the harness for
     ``motion: walking``.
@@ -91,6 +98,7 @@ class ThesisParams:
     push_duration_s: float = field(default=0.15, metadata={"lo": 0.0, "hi": 2.0})
     push_onset_n: float = field(default=30.0, metadata={"lo": 0.0, "lo_open": True})
     trigger_strength: str = field(default="full", metadata={"choices": ("weakest", "full")})
+    trigger_window_s: float | None = field(default=0.15, metadata={"lo": 0.0, "lo_open": True})
     profile: bool = False
     walking: WalkingSpec | None = field(default=None, metadata={"injected": True})
 

@@ -84,6 +84,7 @@ class StandingController:
         self.f_ext_xy_n = np.zeros(2)
         self._vcom_prev: np.ndarray | None = None
         self._push_onset_s: float | None = None  # when |f̂| last rose above push_onset_n
+        self._last_onset_s: float | None = None  # the same, kept after the push (trigger_window_s)
         self._t_s = 0.0
         self.height_law = self._height_law(self.z0_m)
         self.ref_xy = np.zeros(2)
@@ -108,6 +109,9 @@ class StandingController:
         law = self.height_law
         if n <= 0.0 or not isinstance(law, BangBangHeightLaw) or law.phase != HeightPhase.IDLE:
             return NO_FIRE
+        window = self.params.trigger_window_s
+        if window is not None and (self._last_onset_s is None or self._t_s - self._last_onset_s > window):
+            return NO_FIRE
         gain = accel = left = 0.0
         if self.params.anticipate_s > 0.0:
             gain = float(self.f_ext_xy_n @ (err / n)) / self.mass * self.params.anticipate_s
@@ -123,7 +127,8 @@ class StandingController:
     def observes_disturbance(self) -> bool:
         """The force estimate runs only for the predictive trigger that uses it."""
         return self.trigger is not None and (
-            self.params.anticipate_s > 0.0 or self.params.push_duration_s > 0.0)
+            self.params.anticipate_s > 0.0 or self.params.push_duration_s > 0.0
+            or self.params.trigger_window_s is not None)
 
     def _observe_disturbance(self, kin: Kinematics) -> None:
         """Momentum-based estimate of the horizontal external force (N): m Δċ/Δt minus the
@@ -138,6 +143,7 @@ class StandingController:
         big = float(np.hypot(self.f_ext_xy_n[0], self.f_ext_xy_n[1])) > self.params.push_onset_n
         if big and self._push_onset_s is None:
             self._push_onset_s = self._t_s
+            self._last_onset_s = self._t_s
         elif not big:
             self._push_onset_s = None
 
@@ -155,6 +161,7 @@ class StandingController:
         self.f_ext_xy_n = np.zeros(2)
         self._vcom_prev = None
         self._push_onset_s = None
+        self._last_onset_s: float | None = None
 
     def step(self, t_s: float, state: RobotState) -> ControllerOutput:
         profile = self.params.profile
