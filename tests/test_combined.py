@@ -18,6 +18,7 @@ import pytest
 
 from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.control.capture_trigger import PredictiveTrigger
+from vhip_wbc.control.height import HeightPhase
 from vhip_wbc.control.wbc import WbcParams, WholeBodyController
 from vhip_wbc.pendulum import capture_position_search
 
@@ -270,7 +271,7 @@ def test_the_yaw_row_asks_for_no_free_ground_moment(robot):
         r = pts[:, :2] - cop
         return out, float((r[:, 0] * f[:, 1] - r[:, 1] * f[:, 0]).sum())
 
-    out, loose = free()
+    out, loose = free(yaw_torsion_weight=0.0)
     assert out.signals["cop/saturated"]
     _, held = free(yaw_torsion_weight=5.0)
     assert abs(loose) > 10.0 and abs(held) < 0.2 * abs(loose)
@@ -330,8 +331,33 @@ def test_the_new_pieces_leave_an_unpushed_stand_unchanged(robot):
     v = np.zeros(robot.nv)
     v[6:] = 1e-3 * np.sin(np.arange(robot.nv - 6))
     taus = []
-    for params in ({}, {"yaw_torsion_weight": 5.0, "hold_unloaded_foot": True}):
+    for params in ({"yaw_torsion_weight": 0.0, "hold_unloaded_foot": False},
+                   {"yaw_torsion_weight": 5.0, "hold_unloaded_foot": True}):
         ctrl = CombinedController(robot, CombinedParams(**params), 0.002)
         ctrl.reset(0.0, RobotState(q, np.zeros(robot.nv), q))
         taus.append(np.array([ctrl.step(0.002 * k, RobotState(q, v, q)).tau_nm for k in range(3)]))
     np.testing.assert_array_equal(taus[0], taus[1])
+
+
+def test_the_trigger_window_stops_late_bangs(robot):
+    """Issue 15 (72-direction polar): at 60°/80° the predictive trigger fired 0.14 s after
+    the push, on a robot already on one slipping foot, and turned recoveries of `default`
+    into foot_slipped. ``trigger_window_s`` fires only within that long of the detected
+    onset; a state the capture test rejects fires without the window, not after it."""
+    from vhip_wbc.contract import RobotState
+    from vhip_wbc.controllers.params import ThesisParams
+    from vhip_wbc.controllers.standing import StandingController
+
+    qpos, _ = robot.standing_state()
+    q = robot.q_pin(qpos)
+    v = np.zeros(robot.nv)
+    v[0] = 1.2  # forwards: the ICP far beyond the toes (the LIP alone cannot capture)
+    fired = {}
+    for window, onset in ((None, None), (0.15, None), (0.15, 0.8), (0.15, 0.9)):
+        ctrl = StandingController(robot, ThesisParams(trigger="predictive", trigger_window_s=window),
+                                  0.002, vertical_motion=True)
+        ctrl.reset(0.0, RobotState(q, np.zeros(robot.nv), q))
+        ctrl._last_onset_s = onset
+        ctrl.step(1.0, RobotState(q, v, q))
+        fired[(window, onset)] = ctrl.height_law.phase != HeightPhase.IDLE
+    assert fired == {(None, None): True, (0.15, None): False, (0.15, 0.8): False, (0.15, 0.9): True}

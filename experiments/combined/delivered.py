@@ -95,6 +95,10 @@ def main() -> None:
         summary["cmp_outside_ticks"] = int(on.sum())
         summary["kdot_planned_over_asked_median"] = float(np.median((kp[m, :2] * kd[m, :2]).sum(1) / den))
         summary["kdot_mujoco_over_asked_median"] = float(np.median((kdot_mj[m, :2] * kd[m, :2]).sum(1) / den))
+        first = np.flatnonzero(m)[:50]  # the first 0.1 s asked outside
+        den1 = np.maximum((kd[first, :2] ** 2).sum(1), 1e-9)
+        summary["kdot_planned_over_asked_first_0.1s_median"] = float(np.median(
+            (kp[first, :2] * kd[first, :2]).sum(1) / den1))
         summary["kdot_mujoco_over_planned_median"] = float(np.median(
             (kdot_mj[m, :2] * kp[m, :2]).sum(1) / np.maximum((kp[m, :2] ** 2).sum(1), 1e-9)))
         summary["kdot_contact_minus_mujoco_rms"] = float(np.sqrt(np.mean(
@@ -110,6 +114,13 @@ def main() -> None:
         summary["kdot_sources_mean_while_outside_Nm"] = {
             g: [round(float(np.mean(contrib[m][:, ax, idx].sum(-1))), 2) for ax in (0, 1)]
             for g, idx in groups.items()}
+    sat = s("cop/saturated")
+    if sat is not None and sat.astype(bool).any():
+        ms = sat.astype(bool)
+        ld = s("momentum/ldot_desired")[ms, :2]
+        la = s("momentum/ldot_achieved")[ms, :2]
+        summary["ldot_xy_planned_over_asked_median_cop_saturated"] = float(np.median(
+            (la * ld).sum(1) / np.maximum((ld**2).sum(1), 1e-9)))
     summary["fz_planned_minus_mujoco_rms_N"] = [float(np.sqrt(np.mean((fz_qp[:, j] - fz_mj[:, j]) ** 2)))
                                                 for j in range(nf)]
     per_joint = {names[j]: {"ticks": int(near[:, j].sum()), "first_s": float(t[np.argmax(near[:, j])])}

@@ -16,6 +16,13 @@ weights of the chest/pelvis orientation, spine and arm posture tasks scaled down
 k̇_d = −k_k k (damping the angular momentum back, weight ``angular_momentum_weight_idle``).
 The stance-foot task weights are Table A-1's × ``stance_foot_weight_scale`` (100), so that the
 relaxed QP cannot buy that momentum with foot accelerations (issue 15's side loss).
+While the CoP is saturated or a foot carries < 10 % of the weight, a k̇_z row
+(``yaw_torsion_weight``) asks for no free ground moment about the vertical,
+k̇_z,d = (d × f_d)_z: a foot on its edge has almost no torsional friction, and the side
+push's own yaw moment (the chest point is 18 cm behind the CoM) made the QP hold the robot's
+yaw through that foot (60-70 N m; the foot yawed 4°, foot_slipped). A stance foot the
+previous plan left unloaded is held where it lost its load by Table A-1's swing PD
+(``hold_unloaded_foot``; Table A-1's stance rows have no feedback, so it drifted in the air).
 Joint position limits enter as acceleration bounds (``joint_limits``), torques are clamped
 as for every controller.
 
@@ -55,7 +62,10 @@ class CombinedParams(ThesisParams):
     angular_momentum_weight: weight of the k̇_d rows while the CMP is outside [1/(N m)²].
     angular_momentum_weight_idle: their weight otherwise (k̇_d = −k_k k).
     angular_momentum_kd: k_k, damping of the centroidal angular momentum [1/s].
-    relax_scale: factor on the chest/pelvis/spine/arm task weights while the CMP is outside.
+    relax_scale: factor on the chest/pelvis/spine/arm task weights while the CMP is outside
+    (0.001): at 0.02 the relaxed tasks' PD still outweighed the k̇ rows once the push had
+    turned the trunk, and the QP planned k̇ of the opposite sign (Talos rear, 1.2 s: +30 N m
+    asked, −21 planned) and only 24-37 % of the asked l̇_xy (issue 15, qp_probe.py).
     relax_pelvis: also relax the pelvis orientation task (hip strategy).
     vertical_motion: the bang-bang height law on (else the constant-height PD).
     trigger: ``predictive`` (default here) or ``threshold`` (the thesis's activation).
