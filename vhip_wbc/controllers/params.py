@@ -66,8 +66,8 @@ class ThesisParams:
     its end with the CoP on the reach (the thesis, 7-1-2: MPC capture tests assume the push
     has stopped, "the increase in error is not an instant event").
     trigger_window_s: predictive only (0.15 s, the thesis's push duration); None = fire at
-    any time (the previous rule); else fire only within this
-    long [s] after the onset of the last push the force estimate detected: after the push,
+    any time (the previous rule); else fire only within this long [s] after the onset of
+    the last push the force estimate detected: after the push,
     the CoM state the capture test sees is that of a robot already on one foot (slipping
     or rolling), and a late bang only adds horizontal force demand to a foot at its
     friction limit (issue 15: at 60°/80° the bang fired 0.14 s after the push's end and

@@ -161,7 +161,7 @@ class StandingController:
         self.f_ext_xy_n = np.zeros(2)
         self._vcom_prev = None
         self._push_onset_s = None
-        self._last_onset_s: float | None = None
+        self._last_onset_s = None
 
     def step(self, t_s: float, state: RobotState) -> ControllerOutput:
         profile = self.params.profile
