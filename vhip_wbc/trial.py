@@ -36,8 +36,6 @@ import numpy as np
 from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.contract import RobotState
 from vhip_wbc.control import kernels
-from vhip_wbc.control.icp import icp
-from vhip_wbc.control.support_polygon import SupportPolygon
 from vhip_wbc.exceptions import ControllerFailure, InputError, ParameterError, RobotError, ScenarioError
 from vhip_wbc.recording.recorder import Recorder
 from vhip_wbc.registry import build_params, resolve_controller, resolve_perturbation
@@ -45,7 +43,7 @@ from vhip_wbc.robot.model import RobotModel, load_robot
 from vhip_wbc.scenario import Scenario, apply_overrides, parse_scenario, read_scenario_mapping
 from vhip_wbc.sim.hardware import build_hardware
 from vhip_wbc.sim.observer import Observer
-from vhip_wbc.sim.outcome import FallCriteria, check_fall, fall_cause, fall_events, foot_tilt_rad
+from vhip_wbc.sim.outcome import FallCriteria, fall_cause, fall_events, fall_reason
 from vhip_wbc.sim.simulator import Simulator
 
 #: Early stop of a standing trial (``sim.early_stop``, default on): once every perturbation
@@ -255,15 +253,15 @@ def _failure(exc: BaseException, t_s: float) -> dict[str, Any]:
 
 
 def _diverged(d: mujoco.MjData, t_before: float) -> str | None:
-    counts = d.warning.number[_DIVERGENCE_WARNINGS]
-    if counts.any():
-        w = int(_DIVERGENCE_WARNINGS[np.flatnonzero(counts)[0]])
+    code = kernels.divergence_code(d.warning.number, _DIVERGENCE_WARNINGS, d.time, t_before, d.qpos, d.qvel)
+    if code == 0:
+        return None
+    if code > 0:
+        w = int(_DIVERGENCE_WARNINGS[code - 1])
         return f"MuJoCo warning {mujoco.mjtWarning(w).name} at t = {d.time:.4f} s"
-    if d.time < t_before:
+    if code == -1:
         return f"MuJoCo reset the simulation (time went back from {t_before:.4f} s)"
-    if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
-        return f"non-finite state at t = {d.time:.4f} s"
-    return None
+    return f"non-finite state at t = {d.time:.4f} s"
 
 
 @dataclass
@@ -309,21 +307,20 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
     loaded_n = FOOT_LOADED_SHARE * mass * GRAVITY_MPS2
     slices = obs.slices
     n_joints = robot.n_joints
-    nq_r, nv_r = robot.nq, robot.nv
     reason: str | None = None
     failure: dict[str, Any] | None = None
     steps_done = 0
-    anchor: list[np.ndarray | None] = [None] * n_feet
+    anchor: list[tuple[float, float] | None] = [None] * n_feet
     max_slip = max_rot = 0.0
     settled_since: float | None = None
     decided = False  # ended before its duration because the outcome was certain
-    polygon: SupportPolygon | None = None
     prof = {k: np.zeros(n_ticks) for k in ("state", "controller", "harness", "mj_step")} if profile else None
     pt_starts = np.array([sl.start for sl in slices], dtype=np.int64)
     pt_stops = np.array([sl.stop for sl in slices], dtype=np.int64)
-    loaded_arr = np.zeros(n_feet, dtype=np.bool_)
-    point_mask = np.zeros(n_pts, dtype=np.bool_)  # rows of the loaded feet (none: all rows)
-    cop = np.empty(2)
+    forces = np.zeros((n_pts, 3))  # MuJoCo's floor forces on the contact spheres (world, N)
+    points = np.full((n_pts, 3), np.nan)  # and where they act
+    qpos_index = np.asarray(robot.mj_qpos_index, dtype=np.int64)
+    dof_index = np.asarray(robot.mj_dof_index, dtype=np.int64)
     ctrl.reset(float(d.time), state)
     for tick in range(n_ticks):
         if tick == pause_tick and on_pause is not None:
@@ -335,8 +332,8 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
             steps_needed = walking.steps_needed(pushed_step) if walking is not None else 0
         t = float(d.time)
         t0 = clock() if prof else 0.0
-        q[:] = robot.q_pin(d.qpos)
-        v[:] = robot.v_pin(d.qpos, d.qvel)
+        qpos_mj = d.qpos
+        kernels.mj_state_to_pin(qpos_mj, d.qvel, qpos_index, dof_index, q, v)  # = robot.q_pin / v_pin
         if sensor is not None:
             sensor.measure(t, q, v, state.q, state.v)
         t1 = clock() if prof else 0.0
@@ -345,7 +342,7 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
             tau = np.asarray(out.tau_nm, dtype=float)
             if tau.shape != (n_joints,):
                 raise ControllerFailure(f"expected {n_joints} torques (robot.joint_names), got shape {tau.shape}")
-            if not np.isfinite(tau).all():
+            if not kernels.all_finite(tau):
                 raise ControllerFailure(f"non-finite torques at t = {t:.3f} s", details={"t_s": t})
         except InputError:
             raise
@@ -355,35 +352,16 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
         i = rec.n
         t2 = clock() if prof else 0.0
         obs.update(q, v)
-        forces, points, body_contact, friction_ratio = sim.contacts()
+        body_contact, friction_ratio = sim.contacts_into(forces, points)
         com, vcom = obs.com_m, obs.com_vel_mps
-        xi = icp(com[:2], vcom[:2], float(com[2]))
-        # loaded feet, their contact points, the measured CoP (compiled, numpy's sums)
-        kernels.contact_summary(forces, points, pt_starts, pt_stops, loaded_n, loaded_arr, point_mask, cop)
-        loaded = tuple(loaded_arr.tolist())
-        pts = obs.contact_points_m
-        polygon = SupportPolygon.from_points(pts, point_mask)
-        margin = polygon.signed_distance(xi)
-        rec.t[i] = t
-        rec.qpos[i] = d.qpos[:nq_r]
-        rec.qvel[i] = d.qvel[:nv_r]
-        rec.tau_applied[i] = tau
-        rec.com[i] = com
-        rec.com_vel[i] = vcom
-        rec.icp[i] = xi
-        verts = polygon.vertices_xy
-        k = len(verts)
-        rec.polygon[i, :k] = verts
-        rec.polygon[i, k:] = verts[0]
-        rec.polygon_count[i] = k
-        rec.polygon_margin[i] = margin
-        rec.cop_measured[i] = cop
-        rec.cop_margin[i] = polygon.signed_distance(cop) if cop[0] == cop[0] else -math.inf
-        rec.body_contact[i] = body_contact
-        rec.mj_forces[i] = forces
-        rec.contact_points[i] = pts
-        rec.friction_ratio[i] = friction_ratio
-        rec.feet_loaded[i] = loaded
+        # the harness's row (compiled, numpy's arithmetic): state, torques, CoM, ICP (Eq. 2-9),
+        # loaded feet, measured CoP, support polygon of the loaded feet's points, margins, tilt
+        margin, tilt = kernels.harness_row(
+            i, t, qpos_mj, d.qvel, tau, com, vcom, GRAVITY_MPS2, obs.foot_rot, obs.contact_points_m, forces,
+            points, pt_starts, pt_stops, loaded_n, int(body_contact), friction_ratio,
+            rec.t, rec.qpos, rec.qvel, rec.tau_applied, rec.com, rec.com_vel, rec.icp, rec.polygon,
+            rec.polygon_count, rec.polygon_margin, rec.cop_measured, rec.cop_margin, rec.body_contact,
+            rec.mj_forces, rec.contact_points, rec.friction_ratio, rec.feet_loaded, rec.foot_tilt)
         for p in perturbations:
             rec.push_force[i] += p.force_world_n(t)
             rec.push_point[i] = p.point_world_m(d)
@@ -393,22 +371,24 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
         rec.n = i + 1
         # --- fall criteria
         slip = 0.0
+        foot_xy = obs.foot_pos_m[:, :2].tolist()
+        loaded = rec.feet_loaded[i].tolist() if walking is not None else None
         for f in range(n_feet):
-            if walking is not None:  # walking: from where the foot was last loaded
+            x, y = foot_xy[f]
+            if loaded is not None:  # walking: from where the foot was last loaded
                 if not loaded[f]:
                     anchor[f] = None
                     continue
                 if anchor[f] is None:
-                    anchor[f] = obs.foot_pos_m[f, :2].copy()
+                    anchor[f] = (x, y)
             elif anchor[f] is None:  # standing: from where it started
-                anchor[f] = obs.foot_pos_m[f, :2].copy()
+                anchor[f] = (x, y)
             a = anchor[f]
-            slip = max(slip, math.hypot(obs.foot_pos_m[f, 0] - a[0], obs.foot_pos_m[f, 1] - a[1]))
-        tilt = max(foot_tilt_rad(r) for r in obs.foot_rot)
-        rec.foot_slip[i], rec.foot_tilt[i] = slip, tilt
+            slip = max(slip, math.hypot(x - a[0], y - a[1]))
+        rec.foot_slip[i] = slip
         max_slip = max(max_slip, slip)
         max_rot = max(max_rot, tilt)
-        reason = check_fall(crit, float(d.xpos[pelvis_body, 2]), body_contact, obs.foot_rot, slip)
+        reason = fall_reason(crit, float(d.xpos[pelvis_body, 2]), body_contact, tilt, slip)
         if reason is not None:
             break
         # --- end conditions

@@ -5,8 +5,10 @@
 
 Runs, in a child process per checkout, 2 s unpushed stands and pushed trials (both thesis
 controllers; a recovered push and a fall), a pushed walking trial and an Atlas push, and
-compares the applied torques of every tick (max |Δτ|, N m), the tick counts and every
-result field except wall times.
+compares the applied torques of every tick (max |Δτ|, N m), the tick counts, every
+result field except wall times, and every other recorded channel bit for bit (the
+harness's: state, CoM, ICP, polygon, margins, contact forces, ...; the controller's
+signals except the QP's wall-clock solve time): the last column lists those that differ.
 """
 
 from __future__ import annotations
@@ -51,7 +53,14 @@ for name, m in cases.items():
     else:
         mapping = {"robot": sys.argv[3], "motion": "standing", **m}
     run = simulate(assemble(parse_scenario(mapping, source=name)))
-    arrays[name] = run.recorder.trimmed("tau_applied")
+    rec = run.recorder
+    arrays[name] = rec.trimmed("tau_applied")
+    channels = [k for k, a in vars(rec).items() if isinstance(a, np.ndarray) and a.shape[:1] == (rec.capacity,)]
+    for k in channels:
+        arrays[name + "|" + k] = rec.trimmed(k)
+    for k in rec.signals:
+        if k != "qp/solve_time" and not k.startswith("profile/"):
+            arrays[name + "|signal:" + k] = rec.trimmed(k)
     r = dict(run.result); r.pop("wall_s", None)
     results[name] = r
 np.savez(out + ".npz", **arrays)
@@ -79,13 +88,17 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         a, ra = run(here, args.robot, os.path.join(tmp, "this"))
         b, rb = run(args.other, args.robot, os.path.join(tmp, "other"))
-    print(f"{'case':40s} {'ticks':>11s} {'max |dtau| N m':>15s}  result fields that differ")
+    print(f"{'case':40s} {'ticks':>11s} {'max |dtau| N m':>15s}  result fields that differ; channels that differ")
     for name in [*CASES, *FILES]:
         ta, tb = a[name], b[name]
         n = min(len(ta), len(tb))
         diff = float(np.abs(ta[:n] - tb[:n]).max()) if n else 0.0
         fields = [k for k in ra[name] if ra[name][k] != rb[name].get(k)]
-        print(f"{name:40s} {len(ta):5d}/{len(tb):5d} {diff:15.3g}  {fields or '-'}")
+        keys = sorted(k for k in {*a, *b} if k.startswith(name + "|"))
+        channels = [k.split("|", 1)[1] for k in keys
+                    if k not in a or k not in b or not np.array_equal(a[k], b[k], equal_nan=True)]
+        print(f"{name:40s} {len(ta):5d}/{len(tb):5d} {diff:15.3g}  {fields or '-'}; "
+              f"{channels or f'- (all {len(keys)} identical)'}")
 
 
 if __name__ == "__main__":

@@ -429,3 +429,160 @@ def contact_summary(forces: np.ndarray, points: np.ndarray, starts: np.ndarray, 
     total = _numpy_sum(buf, k)
     cop[0] = sx / total
     cop[1] = sy / total
+
+
+# --------------------------------------------------------------------------------------
+# the trial loop's per-tick harness work (state conversion, floor contacts, recorder row)
+
+
+@njit(**_JIT)
+def mj_state_to_pin(qpos: np.ndarray, qvel: np.ndarray, qpos_index: np.ndarray, dof_index: np.ndarray,
+                    q: np.ndarray, v: np.ndarray) -> None:
+    """MuJoCo (qpos, qvel) → Pinocchio (q, v) in place: what ``RobotModel.q_pin`` and
+    ``RobotModel.v_pin`` compute, the base velocity rotated by ``mju_rotVecQuat`` with the
+    conjugate quaternion (``mju_negQuat``): the same products and sums as MuJoCo's C code
+    (no fused multiply-add in it: checked in its disassembly), in the same order."""
+    q[0], q[1], q[2] = qpos[0], qpos[1], qpos[2]
+    q[3], q[4], q[5] = qpos[4], qpos[5], qpos[6]
+    q[6] = qpos[3]
+    for k in range(qpos_index.shape[0]):
+        q[7 + k] = qpos[qpos_index[k]]
+    v0, v1, v2 = qvel[0], qvel[1], qvel[2]
+    w, x, y, z = qpos[3], -qpos[4], -qpos[5], -qpos[6]
+    if v0 == 0.0 and v1 == 0.0 and v2 == 0.0:  # mju_rotVecQuat: zero vector
+        v[0], v[1], v[2] = 0.0, 0.0, 0.0
+    elif w == 1.0 and x == 0.0 and y == 0.0 and z == 0.0:  # identity quaternion
+        v[0], v[1], v[2] = v0, v1, v2
+    else:  # t = w v + q_xyz × v ;  v + 2 q_xyz × t
+        t0 = w * v0 + y * v2 - z * v1
+        t1 = w * v1 + z * v0 - x * v2
+        t2 = w * v2 + x * v1 - y * v0
+        v[0] = v0 + 2.0 * (y * t2 - z * t1)
+        v[1] = v1 + 2.0 * (z * t0 - x * t2)
+        v[2] = v2 + 2.0 * (x * t1 - y * t0)
+    v[3], v[4], v[5] = qvel[3], qvel[4], qvel[5]
+    for k in range(dof_index.shape[0]):
+        v[6 + k] = qvel[dof_index[k]]
+
+
+@njit(**_JIT)
+def all_finite(x: np.ndarray) -> bool:
+    """``np.isfinite(x).all()`` of a 1-D array."""
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return False
+    return True
+
+
+@njit(**_JIT)
+def decode_contacts_into(geom: np.ndarray, efc_address: np.ndarray, dist: np.ndarray, dim: np.ndarray,
+                         friction: np.ndarray, frame: np.ndarray, pos: np.ndarray, efc_force: np.ndarray,
+                         is_ground: np.ndarray, slot_of_geom: np.ndarray, forces: np.ndarray,
+                         points: np.ndarray) -> tuple[int, float]:
+    """:func:`decode_contacts` into ``forces`` (zeroed here) and ``points`` (NaN here)."""
+    for s in range(forces.shape[0]):
+        for j in range(3):
+            forces[s, j] = 0.0
+            points[s, j] = math.nan
+    return decode_contacts(geom, efc_address, dist, dim, friction, frame, pos, efc_force, is_ground,
+                           slot_of_geom, forces, points)
+
+
+@njit(**_JIT)
+def _tilt_rad(rot: np.ndarray) -> float:
+    """``vhip_wbc.sim.outcome.foot_tilt_rad``: acos of R[2, 2] clipped to [−1, 1] as
+    Python's ``max(-1.0, min(1.0, c))`` does it (NaN → 1.0)."""
+    c = rot[2, 2]
+    c = c if c < 1.0 else 1.0
+    c = c if c > -1.0 else -1.0
+    return math.acos(c)
+
+
+@njit(**_JIT)
+def harness_row(i: int, t: float, qpos: np.ndarray, qvel: np.ndarray, tau: np.ndarray, com: np.ndarray,
+                vcom: np.ndarray, gravity: float, foot_rot: np.ndarray, pts: np.ndarray, forces: np.ndarray,
+                cpoints: np.ndarray, starts: np.ndarray, stops: np.ndarray, loaded_n: float,
+                body_contact: int, friction_ratio: float,
+                r_t: np.ndarray, r_qpos: np.ndarray, r_qvel: np.ndarray, r_tau: np.ndarray, r_com: np.ndarray,
+                r_vcom: np.ndarray, r_icp: np.ndarray, r_polygon: np.ndarray, r_count: np.ndarray,
+                r_margin: np.ndarray, r_cop: np.ndarray, r_cop_margin: np.ndarray, r_body: np.ndarray,
+                r_forces: np.ndarray, r_points: np.ndarray, r_friction: np.ndarray, r_loaded: np.ndarray,
+                r_tilt: np.ndarray) -> tuple[float, float]:
+    """The harness's row ``i`` of the recorder, the way the trial loop computed it with numpy:
+    the ICP ξ = c_xy + √(z/g) ċ_xy (Eq. 2-9), the loaded feet and measured CoP
+    (:func:`contact_summary`), the support polygon of the loaded feet's contact points
+    (:func:`convex_hull_xy`, all points if none is loaded), the ICP's and the CoP's signed
+    distances to it (−inf for the CoP when airborne), the worst foot tilt; and the copies of
+    the state, torques, CoM, forces and points. Returns (ICP margin, worst tilt)."""
+    r_t[i] = t
+    for k in range(r_qpos.shape[1]):
+        r_qpos[i, k] = qpos[k]
+    for k in range(r_qvel.shape[1]):
+        r_qvel[i, k] = qvel[k]
+    for k in range(tau.shape[0]):
+        r_tau[i, k] = tau[k]
+    for k in range(3):
+        r_com[i, k] = com[k]
+        r_vcom[i, k] = vcom[k]
+    s = math.sqrt(com[2] / gravity)
+    xi0 = com[0] + s * vcom[0]
+    xi1 = com[1] + s * vcom[1]
+    r_icp[i, 0] = xi0
+    r_icp[i, 1] = xi1
+    n_feet = starts.shape[0]
+    n_pts = pts.shape[0]
+    loaded = np.zeros(n_feet, dtype=np.bool_)
+    mask = np.zeros(n_pts, dtype=np.bool_)
+    cop = np.empty(2)
+    contact_summary(forces, cpoints, starts, stops, loaded_n, loaded, mask, cop)
+    hull = convex_hull_xy(pts, mask)
+    k = hull.shape[0]
+    edge, normal, edge_sq = np.empty((k, 2)), np.empty((k, 2)), np.empty(k)
+    polygon_edges(hull, edge, normal, edge_sq)
+    margin = polygon_signed_distance(hull, edge, normal, edge_sq, xi0, xi1)
+    for j in range(r_polygon.shape[1]):
+        src = j if j < k else 0
+        r_polygon[i, j, 0] = hull[src, 0]
+        r_polygon[i, j, 1] = hull[src, 1]
+    r_count[i] = k
+    r_margin[i] = margin
+    r_cop[i, 0] = cop[0]
+    r_cop[i, 1] = cop[1]
+    if cop[0] == cop[0]:
+        r_cop_margin[i] = polygon_signed_distance(hull, edge, normal, edge_sq, cop[0], cop[1])
+    else:
+        r_cop_margin[i] = -math.inf
+    r_body[i] = body_contact
+    for p in range(n_pts):
+        for j in range(3):
+            r_forces[i, p, j] = forces[p, j]
+            r_points[i, p, j] = pts[p, j]
+    r_friction[i] = friction_ratio
+    for f in range(n_feet):
+        r_loaded[i, f] = 1 if loaded[f] else 0
+    tilt = _tilt_rad(foot_rot[0])
+    for f in range(1, foot_rot.shape[0]):
+        x = _tilt_rad(foot_rot[f])
+        if x > tilt:
+            tilt = x
+    r_tilt[i] = tilt
+    return margin, tilt
+
+
+@njit(**_JIT)
+def divergence_code(warning_number: np.ndarray, watched: np.ndarray, time_s: float, t_before_s: float,
+                    qpos: np.ndarray, qvel: np.ndarray) -> int:
+    """0 if the step is sound; else 1 + the index in ``watched`` of the first MuJoCo warning
+    counted, −1 if the time went back (a reset), −2 if the state is not finite."""
+    for k in range(watched.shape[0]):
+        if warning_number[watched[k]] != 0:
+            return 1 + k
+    if time_s < t_before_s:
+        return -1
+    for k in range(qpos.shape[0]):
+        if not math.isfinite(qpos[k]):
+            return -2
+    for k in range(qvel.shape[0]):
+        if not math.isfinite(qvel[k]):
+            return -2
+    return 0

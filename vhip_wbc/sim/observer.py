@@ -39,6 +39,7 @@ class Observer:
         self.com_vel_mps[:] = data.vcom[0]
         for i, fid in enumerate(self.feet):
             m = pin.updateFramePlacement(model, data, fid)
-            self.foot_pos_m[i] = m.translation
-            self.foot_rot[i] = m.rotation
-            self.contact_points_m[self.slices[i]] = m.translation + self.offsets[i] @ m.rotation.T
+            p, r = m.translation, m.rotation
+            self.foot_pos_m[i] = p
+            self.foot_rot[i] = r
+            self.contact_points_m[self.slices[i]] = p + self.offsets[i] @ r.T

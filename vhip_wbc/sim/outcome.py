@@ -45,11 +45,18 @@ def check_fall(
     foot_slip_m: float,
 ) -> str | None:
     """The reason of a fall at this tick, or None."""
+    return fall_reason(criteria, pelvis_z_m, body_contact,
+                       max(foot_tilt_rad(foot_rot[0]), foot_tilt_rad(foot_rot[1])), foot_slip_m)
+
+
+def fall_reason(criteria: FallCriteria, pelvis_z_m: float, body_contact: bool, foot_tilt_rad_: float,
+                foot_slip_m: float) -> str | None:
+    """:func:`check_fall` from the worst foot's tilt (rad, :func:`foot_tilt_rad`) and slip (m)."""
     if pelvis_z_m < criteria.pelvis_min_height_m:
         return "pelvis_low"
     if body_contact:
         return "body_contact"
-    if max(foot_tilt_rad(foot_rot[0]), foot_tilt_rad(foot_rot[1])) > criteria.foot_tilt_max_rad:
+    if foot_tilt_rad_ > criteria.foot_tilt_max_rad:
         return "foot_tipped"
     if foot_slip_m > criteria.foot_slip_max_m:
         return "foot_slipped"

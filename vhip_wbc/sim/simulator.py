@@ -62,6 +62,7 @@ class Simulator:
         self._slot_of_geom[foot_geoms] = np.arange(len(foot_geoms))
         self._is_ground = np.zeros(self.model.ngeom, dtype=bool)
         self._is_ground[ground] = True
+        self._opt = self.model.opt  # read its cone every tick (the accessor costs ~1 µs)
         self._ft = np.zeros(6)
         self._pyramid_rows = np.arange(4)
         self._torque = np.zeros(3)
@@ -123,6 +124,25 @@ class Simulator:
             forces[:] = 0.0
             points[:] = np.nan
         return self._contacts_numpy(forces, points)
+
+    def contacts_into(self, forces: np.ndarray, points: np.ndarray) -> tuple[bool, float]:
+        """:meth:`contacts` written into ``forces`` and ``points`` ((P, 3) float arrays,
+        overwritten): returns (whether another geom touches the ground, the worst
+        friction-cone ratio). The trial loop's per-tick call (no allocation)."""
+        d = self.data
+        if d.ncon != 0 and self._opt.cone == 0:  # mjCONE_PYRAMIDAL: compiled decoding
+            con = d.contact
+            body, worst = kernels.decode_contacts_into(
+                con.geom, con.efc_address, con.dist, con.dim, con.friction, con.frame, con.pos, d.efc_force,
+                self._is_ground, self._slot_of_geom, forces, points)
+            if body >= 0:
+                return bool(body), float(worst)
+        forces[:] = 0.0
+        points[:] = np.nan
+        if d.ncon == 0:
+            return False, 0.0
+        _, _, body_contact, worst = self._contacts_numpy(forces, points)
+        return body_contact, worst
 
     def _contacts_numpy(self, forces: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool, float]:
         m, d = self.model, self.data
