@@ -586,3 +586,31 @@ def divergence_code(warning_number: np.ndarray, watched: np.ndarray, time_s: flo
         if not math.isfinite(qvel[k]):
             return -2
     return 0
+
+
+# --------------------------------------------------------------------------------------
+# the standing controller's ICP law (Eq. 2-9, 2-12) on its own support polygon
+
+
+@njit(**_JIT)
+def icp_command(points: np.ndarray, com: np.ndarray, vcom: np.ndarray, ref_xy: np.ndarray, k_xi: float,
+                gravity: float, xi: np.ndarray, raw: np.ndarray, cop: np.ndarray) -> tuple[bool, float]:
+    """The support polygon of every row of ``points`` (:func:`convex_hull_xy`), the ICP
+    ξ = c_xy + √(z/g) ċ_xy (Eq. 2-9) into ``xi``, r_cop = r_ref + k_ξ (ξ − ξ_ref) (Eq. 2-12,
+    reference CoP = reference ICP = ``ref_xy``) into ``raw`` and clamped into the polygon
+    into ``cop``: the numbers of ``SupportPolygon.from_points``, ``icp``, ``icp_control``.
+    Returns (saturated, |ξ − ξ_ref|) (libm's hypot, as numpy's)."""
+    mask = np.zeros(points.shape[0], dtype=np.bool_)
+    hull = convex_hull_xy(points, mask)
+    k = hull.shape[0]
+    edge, normal, edge_sq = np.empty((k, 2)), np.empty((k, 2)), np.empty(k)
+    polygon_edges(hull, edge, normal, edge_sq)
+    s = math.sqrt(com[2] / gravity)
+    xi[0] = com[0] + s * vcom[0]
+    xi[1] = com[1] + s * vcom[1]
+    e0 = xi[0] - ref_xy[0]
+    e1 = xi[1] - ref_xy[1]
+    raw[0] = ref_xy[0] + k_xi * e0
+    raw[1] = ref_xy[1] + k_xi * e1
+    saturated = polygon_clamp(hull, edge, normal, edge_sq, raw[0], raw[1], cop)
+    return saturated, math.hypot(e0, e1)

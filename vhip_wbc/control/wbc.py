@@ -483,7 +483,7 @@ class WholeBodyController:
         g = self._g
         kernels.finish_cost(H, self.reg, g, jtb, nv, self.jerk_w, self.qdd_prev, self.rho_rate_w, self.rho_prev)
         # contact switching: a foot out of contact gets ρ = 0
-        bounds = tuple(bool(c) for c in self.contact_active)
+        bounds = tuple(self.contact_active.tolist())
         if bounds != self._rho_bounds:
             for i, sl in enumerate(self.rho_slices):
                 self.u_box[sl] = 1e10 if bounds[i] else 0.0
@@ -522,7 +522,7 @@ class WholeBodyController:
         achieved = data.Ag @ qdd
         achieved += dAgv
         t3 = time.perf_counter()
-        if solved and np.isfinite(x).all():
+        if solved and kernels.all_finite(x):
             self.qdd_prev, self.rho_prev = qdd, rho
         timings = {}
         if measure:

@@ -24,6 +24,7 @@ import numpy as np
 
 from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.contract import ControllerOutput, RobotState
+from vhip_wbc.control import kernels
 from vhip_wbc.control.capture_trigger import NO_FIRE, PredictiveTrigger, TriggerDecision
 from vhip_wbc.control.height import (
     BangBangHeightLaw,
@@ -31,7 +32,6 @@ from vhip_wbc.control.height import (
     HeightPhase,
     horizontal_momentum_rate,
 )
-from vhip_wbc.control.icp import icp, icp_control
 from vhip_wbc.control.support_polygon import SupportPolygon
 from vhip_wbc.control.wbc import Kinematics, WbcParams, WbcSolution, WholeBodyController
 from vhip_wbc.controllers.params import ThesisParams, vertical_motion_params
@@ -161,25 +161,30 @@ class StandingController:
         t0 = time.perf_counter() if profile else 0.0
         kin = self.wbc.update_kinematics(state.q, state.v)
         t1 = time.perf_counter() if profile else 0.0
-        polygon = SupportPolygon.from_points(kin.contact_points_m[:, :2])
         c, cd = kin.com_m, kin.com_vel_mps
-        xi = icp(c[:2], cd[:2], c[2])
-        cmd = icp_control(xi, self.ref_xy, self.ref_xy, polygon, self.params.k_xi)
+        # ξ (Eq. 2-9), r_cop,d = r_cop,r + k_ξ (ξ − ξ_r) clamped into the support polygon of
+        # the feet's contact points (Eq. 2-12): one compiled call, the numbers of
+        # SupportPolygon.from_points + icp + icp_control
+        xi, cop_raw, cop_d = np.empty(2), np.empty(2), np.empty(2)
+        saturated, icp_error = kernels.icp_command(kin.contact_points_m, c, cd, self.ref_xy, self.params.k_xi,
+                                                   GRAVITY_MPS2, xi, cop_raw, cop_d)
         err = xi - self.ref_xy
-        n = float(np.hypot(err[0], err[1]))
+        n = icp_error
         # δ = (r_cop,d − c)·ξ_e/|ξ_e| < 0: the CoM is beyond the base (lower first)
-        beyond = n > 0.0 and float((cmd.cop_desired_xy_m - c[:2]) @ err) < 0.0
+        beyond = n > 0.0 and float((cop_d - c[:2]) @ err) < 0.0
         self._t_s = t_s
         if self.observes_disturbance:
             self._observe_disturbance(kin)
-        decision = self._trigger_decision(kin, polygon, err, n)
-        height = self.height_law.update(
-            t_s, float(c[2]), float(cd[2]), cmd.icp_error_m, cmd.cop_saturated, beyond,
-            trigger=decision)
+        decision = None
+        if self.trigger is not None:
+            polygon = SupportPolygon.from_points(kin.contact_points_m[:, :2])
+            decision = self._trigger_decision(kin, polygon, err, n)
+        c_z = float(c[2])
+        height = self.height_law.update(t_s, c_z, float(cd[2]), icp_error, saturated, beyond, trigger=decision)
+        zdd = height.zdd_d
         ldot = np.empty(3)
-        ldot[2] = self.mass * height.zdd_d
-        ldot[:2] = horizontal_momentum_rate(
-            c[:2], cmd.cop_desired_xy_m, float(c[2]), self.mass, ldot[2], GRAVITY_MPS2)
+        ldot[2] = self.mass * zdd
+        ldot[:2] = horizontal_momentum_rate(c[:2], cop_d, c_z, self.mass, ldot[2], GRAVITY_MPS2)
         t2 = time.perf_counter() if profile else 0.0
         sol = self.wbc.solve(ldot, measure=profile)
         self.solution = sol  # the last QP solution, for tests and diagnostics
@@ -187,10 +192,10 @@ class StandingController:
         signals = qp_signals(sol, ldot)
         signals.update({
             "icp/reference": self.ref_xy,
-            "icp/error": cmd.icp_error_m,
-            "cop/desired": cmd.cop_desired_xy_m,
-            "cop/unclamped": cmd.cop_unclamped_xy_m,
-            "cop/saturated": cmd.cop_saturated,
+            "icp/error": icp_error,
+            "cop/desired": cop_d,
+            "cop/unclamped": cop_raw,
+            "cop/saturated": saturated,
             "height/phase": int(height.phase),
             "height/zdd_desired": height.zdd_d,
             "height/z_ref": height.z_ref_m,
