@@ -139,7 +139,7 @@ def run(args: argparse.Namespace) -> int:
         parse_tolerance,
         relative_to_baseline,
     )
-    from vhip_wbc.search.executors import connect, resolve_callable
+    from vhip_wbc.search.executors import connect, prestart, resolve_callable
     from vhip_wbc.search.runner import write_atomic
     from vhip_wbc.search.session import SearchRequest, execute, prepare
     from vhip_wbc.search.spec import robot_name, scenario_digest
@@ -202,6 +202,7 @@ def run(args: argparse.Namespace) -> int:
         warm_start=getattr(args, "warm_start", False),
         share_prefix=getattr(args, "share_prefix", True),
     )
+    prestart(req.executor, req.workers)  # the pool's fork server preloads while we check
     mc = preps = None
     if base.montecarlo is not None:
         from vhip_wbc.search.montecarlo import MonteCarloRequest, prepare_montecarlo

@@ -210,7 +210,7 @@ def save_baseline(path: Path, prep: PreparedSearch, records: list[dict]) -> None
 def run(args: argparse.Namespace) -> int:
     from vhip_wbc.interrupt import report_interrupt, sigterm_as_interrupt
     from vhip_wbc.outputs import check_output_file
-    from vhip_wbc.search.executors import connect
+    from vhip_wbc.search.executors import connect, prestart
     from vhip_wbc.search.results import causes_markdown, gains_markdown, results_table
     from vhip_wbc.search.session import execute, prepare
 
@@ -220,6 +220,7 @@ def run(args: argparse.Namespace) -> int:
             raise SearchInputError("its folder does not exist", source=str(args.save_baseline))
         check_output_file(args.save_baseline, option="--save-baseline")
     check_ray_address(req.executor, req.ray_address)
+    prestart(req.executor, req.workers)  # the pool's fork server preloads while we check
     if args.samples is not None:
         return run_montecarlo(args, req)
     prep = prepare(req)

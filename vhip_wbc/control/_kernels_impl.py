@@ -15,9 +15,33 @@ runs load it instead of compiling (experiments/speed/README.md reports the one-t
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
-from numba import njit
+
+
+def _import_numba_registries_without_scipy_linalg() -> None:
+    """numba's first compilation or cache load imports its numpy registries, and one of them
+    (``numba.np.arraymath``) imports ``scipy.linalg`` — ≈ 0.2 s of CPU and 0.35 s of wall
+    time per process on this machine, mostly array-API shims — only to learn whether
+    ``np.correlate``/``np.convolve`` may call scipy's BLAS (``_HAVE_BLAS``). The kernels
+    here call no BLAS (matrix products stay with numpy, for numpy's bits), so that module is
+    imported with ``scipy.linalg.cython_blas`` hidden; the entry is removed right after, so
+    scipy (and numba's ``np.dot``, which checks again when it is typed) work as before."""
+    name = "scipy.linalg.cython_blas"
+    if "numba.np.arraymath" in sys.modules or name in sys.modules:
+        return
+    sys.modules[name] = None  # type: ignore[assignment]  # `import` raises ImportError
+    try:
+        import numba.np.arraymath  # noqa: F401
+    finally:
+        if name in sys.modules and sys.modules[name] is None:
+            del sys.modules[name]
+
+
+_import_numba_registries_without_scipy_linalg()
+
+from numba import njit  # noqa: E402
 
 _JIT = {"cache": True, "nogil": True}
 

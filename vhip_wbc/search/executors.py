@@ -12,8 +12,10 @@ Trials that differ only in their push share their unpushed prefix (:mod:`vhip_wb
 workers; Ray tasks always run from t = 0.
 
 - ``serial``: one trial at a time in this process (``--workers 1``);
-- ``local``: :class:`concurrent.futures.ProcessPoolExecutor` with spawned workers
-  (default; workers = cores); 70-140 µs per task plus a one-off import per worker;
+- ``local``: :class:`concurrent.futures.ProcessPoolExecutor` (default; workers = cores),
+  its workers forked from a fork server that has imported the trial modules and loaded the
+  compiled kernels once (:mod:`vhip_wbc.search.preload`; ``spawn`` where there is no
+  forkserver); 70-140 µs per task;
 - ``ray``: ``ray.remote`` tasks, one CPU each. ``--ray-address`` joins a cluster; without
   it a private local Ray is started with the dashboard off, usage stats off, token
   authentication disabled and its own temporary folder (removed on close);
@@ -147,13 +149,71 @@ class SerialExecutor(Executor):
             sys.modules["vhip_wbc.shared_prefix"].release_all()
 
 
+#: what the local pool's fork server imports before it forks the workers
+POOL_PRELOAD = ("vhip_wbc.search.preload",)
+
+
+def pool_context() -> multiprocessing.context.BaseContext:
+    """The local pool's start method: ``forkserver`` with :data:`POOL_PRELOAD` (the trial
+    modules and numba's kernels loaded once, in the fork server, and every worker a fork of
+    it), where the platform has it; else ``spawn`` (each worker imports everything itself).
+
+    Not plain ``fork`` of this process: it may hold threads (the pool's own manager thread,
+    Ray's, a user's) and the search's open files. The fork server is a fresh, single-threaded
+    interpreter with this process's ``sys.path``, started at the first pool of the process
+    and kept (for later pools) until the process exits; it ignores Ctrl-C, and the workers it
+    forks have the default signal handlers, as spawned ones do."""
+    if "forkserver" not in multiprocessing.get_all_start_methods() or sys.flags.ignore_environment:
+        return multiprocessing.get_context("spawn")
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(list(POOL_PRELOAD))
+    return ctx
+
+
+def _start_fork_server() -> None:
+    """Start the fork server now, when the pool is made (:func:`connect`): its preload runs
+    while the caller writes the search's files and starts the scheduler.
+
+    Python 3.11's fork server imports its preload with its own default ``sys.path``, not
+    this process's (the workers get this process's ``sys.path`` only when they start):
+    the folder this process imported ``vhip_wbc`` from is put first on the fork server's
+    ``PYTHONPATH``, so that it preloads this very package (e.g. a worktree, not the
+    installed copy)."""
+    from multiprocessing import forkserver
+
+    import vhip_wbc
+
+    root = str(Path(vhip_wbc.__file__).resolve().parents[1])
+    old = os.environ.get("PYTHONPATH")
+    os.environ["PYTHONPATH"] = os.pathsep.join([root, old] if old else [root])
+    try:
+        forkserver.ensure_running()
+    finally:
+        if old is None:
+            del os.environ["PYTHONPATH"]
+        else:
+            os.environ["PYTHONPATH"] = old
+
+
+def prestart(kind: str, workers: int) -> None:
+    """Start the local pool's fork server in the background now, before the inputs are
+    checked, so that its preload (≈ 1-2 s of imports and kernel loading) overlaps with the
+    checks (the pool, made later by :func:`connect`, uses it). Nothing else starts; if the
+    checks fail, the fork server exits with this process."""
+    if kind == "local" and workers > 1 and pool_context().get_start_method() == "forkserver":
+        _start_fork_server()
+
+
 class LocalPoolExecutor(Executor):
-    """A process pool of ``workers`` spawned processes."""
+    """A process pool of ``workers`` processes (forked from a preloaded fork server,
+    :func:`pool_context`)."""
 
     def __init__(self, workers: int):
         self.slots = workers
-        self._pool = cf.ProcessPoolExecutor(
-            max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+        ctx = pool_context()
+        if ctx.get_start_method() == "forkserver":
+            _start_fork_server()
+        self._pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
         self._futures: dict[cf.Future, Hashable] = {}
 
     def submit(self, tag: Hashable, task: TrialTask) -> None:
