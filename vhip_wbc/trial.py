@@ -252,8 +252,12 @@ def _failure(exc: BaseException, t_s: float) -> dict[str, Any]:
     return out
 
 
-def _diverged(d: mujoco.MjData, t_before: float) -> str | None:
-    code = kernels.divergence_code(d.warning.number, _DIVERGENCE_WARNINGS, d.time, t_before, d.qpos, d.qvel)
+def _diverged(d: mujoco.MjData, t_before: float, warnings: np.ndarray | None = None) -> str | None:
+    """Why the simulation is meaningless after this step, or None (``warnings``: the view
+    ``d.warning.number``, read once per trial)."""
+    if warnings is None:
+        warnings = d.warning.number
+    code = kernels.divergence_code(warnings, _DIVERGENCE_WARNINGS, d.time, t_before, d.qpos, d.qvel)
     if code == 0:
         return None
     if code > 0:
@@ -321,6 +325,8 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
     points = np.full((n_pts, 3), np.nan)  # and where they act
     qpos_index = np.asarray(robot.mj_qpos_index, dtype=np.int64)
     dof_index = np.asarray(robot.mj_dof_index, dtype=np.int64)
+    # views of MjData's fixed buffers (allocated with it, never moved): read once
+    qpos_mj, qvel_mj, xpos_mj, warnings = d.qpos, d.qvel, d.xpos, d.warning.number
     ctrl.reset(float(d.time), state)
     for tick in range(n_ticks):
         if tick == pause_tick and on_pause is not None:
@@ -332,8 +338,7 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
             steps_needed = walking.steps_needed(pushed_step) if walking is not None else 0
         t = float(d.time)
         t0 = clock() if prof else 0.0
-        qpos_mj = d.qpos
-        kernels.mj_state_to_pin(qpos_mj, d.qvel, qpos_index, dof_index, q, v)  # = robot.q_pin / v_pin
+        kernels.mj_state_to_pin(qpos_mj, qvel_mj, qpos_index, dof_index, q, v)  # = robot.q_pin / v_pin
         if sensor is not None:
             sensor.measure(t, q, v, state.q, state.v)
         t1 = clock() if prof else 0.0
@@ -357,7 +362,7 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
         # the harness's row (compiled, numpy's arithmetic): state, torques, CoM, ICP (Eq. 2-9),
         # loaded feet, measured CoP, support polygon of the loaded feet's points, margins, tilt
         margin, tilt = kernels.harness_row(
-            i, t, qpos_mj, d.qvel, tau, com, vcom, GRAVITY_MPS2, obs.foot_rot, obs.contact_points_m, forces,
+            i, t, qpos_mj, qvel_mj, tau, com, vcom, GRAVITY_MPS2, obs.foot_rot, obs.contact_points_m, forces,
             points, pt_starts, pt_stops, loaded_n, int(body_contact), friction_ratio,
             rec.t, rec.qpos, rec.qvel, rec.tau_applied, rec.com, rec.com_vel, rec.icp, rec.polygon,
             rec.polygon_count, rec.polygon_margin, rec.cop_measured, rec.cop_margin, rec.body_contact,
@@ -388,7 +393,7 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
         rec.foot_slip[i] = slip
         max_slip = max(max_slip, slip)
         max_rot = max(max_rot, tilt)
-        reason = fall_reason(crit, float(d.xpos[pelvis_body, 2]), body_contact, tilt, slip)
+        reason = fall_reason(crit, float(xpos_mj[pelvis_body, 2]), body_contact, tilt, slip)
         if reason is not None:
             break
         # --- end conditions
@@ -420,7 +425,7 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
             t4 = clock()
             prof["state"][i], prof["controller"][i] = t1 - t0, t2 - t1
             prof["harness"][i], prof["mj_step"][i] = t3 - t2, t4 - t3
-        why = _diverged(d, t)
+        why = _diverged(d, t, warnings)
         if why is not None:
             reason, failure = "simulation_diverged", {"error": why, "t_s": t}
             break

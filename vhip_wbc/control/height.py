@@ -94,6 +94,7 @@ __all__ = [
     "HeightPhase",
     "VerticalMotionParams",
     "horizontal_momentum_rate",
+    "horizontal_momentum_rate_into",
 ]
 
 
@@ -407,3 +408,15 @@ def horizontal_momentum_rate(
         raise ControllerFailure(f"CoM height must be > 0 m for Eq. (5-6), got {com_z_m!r}")
     scale = (mass_kg * g + ldot_z_n) / com_z_m
     return (np.asarray(com_xy_m, dtype=float)[:2] - np.asarray(cop_d_xy_m, dtype=float)[:2]) * scale
+
+
+def horizontal_momentum_rate_into(out: np.ndarray, com_x_m: float, com_y_m: float, cop_d_x_m: float,
+                                  cop_d_y_m: float, com_z_m: float, mass_kg: float, ldot_z_n: float,
+                                  g: float = GRAVITY_MPS2) -> None:
+    """:func:`horizontal_momentum_rate` (Eq. (5-6)) written into ``out[:2]`` from plain floats:
+    the same operations in the same order, without the temporary arrays (500 Hz)."""
+    if not com_z_m > 0.0:
+        raise ControllerFailure(f"CoM height must be > 0 m for Eq. (5-6), got {com_z_m!r}")
+    scale = (mass_kg * g + ldot_z_n) / com_z_m
+    out[0] = (com_x_m - cop_d_x_m) * scale
+    out[1] = (com_y_m - cop_d_y_m) * scale

@@ -30,7 +30,7 @@ from vhip_wbc.control.height import (
     BangBangHeightLaw,
     DefaultHeightLaw,
     HeightPhase,
-    horizontal_momentum_rate,
+    horizontal_momentum_rate_into,
 )
 from vhip_wbc.control.support_polygon import SupportPolygon
 from vhip_wbc.control.wbc import Kinematics, WbcParams, WbcSolution, WholeBodyController
@@ -183,8 +183,10 @@ class StandingController:
         height = self.height_law.update(t_s, c_z, float(cd[2]), icp_error, saturated, beyond, trigger=decision)
         zdd = height.zdd_d
         ldot = np.empty(3)
-        ldot[2] = self.mass * zdd
-        ldot[:2] = horizontal_momentum_rate(c[:2], cop_d, c_z, self.mass, ldot[2], GRAVITY_MPS2)
+        ldot[2] = ldot_z = self.mass * zdd
+        cx, cy = c[:2].tolist()
+        dx, dy = cop_d.tolist()
+        horizontal_momentum_rate_into(ldot, cx, cy, dx, dy, c_z, self.mass, ldot_z, GRAVITY_MPS2)
         t2 = time.perf_counter() if profile else 0.0
         sol = self.wbc.solve(ldot, measure=profile)
         self.solution = sol  # the last QP solution, for tests and diagnostics
