@@ -4,7 +4,8 @@
     python experiments/speed/compare_torques.py --other /tmp/base
 
 Runs, in a child process per checkout, 2 s unpushed stands and pushed trials (both thesis
-controllers; a recovered push and a fall), a pushed walking trial and an Atlas push, and
+controllers; a recovered push and a fall; the hardware layer's sensor noise, latency and
+actuator lag; the predictive trigger), a pushed walking trial and an Atlas push, and
 compares the applied torques of every tick (max |Δτ|, N m), the tick counts, every
 result field except wall times, and every other recorded channel bit for bit (the
 harness's: state, CoM, ICP, polygon, margins, contact forces, ...; the controller's
@@ -35,6 +36,16 @@ CASES = {
     "push_200deg_0.7_vertical_motion_fall": {
         "controller": {"type": "vertical_motion"}, "duration_s": 4.0,
         "push": {"kind": "force", "direction_deg": 200.0, "normalized_impulse": 0.7}},
+    # the hardware layer (sensor noise and latency: the controller's own state arrays,
+    # actuator lag) and the predictive trigger (the controller's polygon object)
+    "push_90deg_0.3_noisy_hardware": {
+        "controller": {"type": "default"}, "duration_s": 3.0,
+        "push": {"kind": "force", "direction_deg": 90.0, "normalized_impulse": 0.3},
+        "hardware": {"seed": 3, "sensing": {"joint_velocity_noise_radps": 0.02, "latency_ticks": 1},
+                     "actuation": {"bandwidth_hz": 40.0}}},
+    "push_0deg_0.4_predictive_trigger": {
+        "controller": {"type": "vertical_motion", "trigger": "predictive"}, "duration_s": 3.0,
+        "push": {"kind": "force", "direction_deg": 0.0, "normalized_impulse": 0.4}},
 }
 
 #: scenario files run as they are (walking: swing-foot rows, contact switching)
