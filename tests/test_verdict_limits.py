@@ -97,7 +97,7 @@ STAND = {"robot": "valkyrie_scale", "motion": "standing", "controller": {"type":
 
 def _stand(monkeypatch, *, com_vel_bias=None, icp_bias=None, foot_bias=None, crit=None):
     """A 0.3 s stand (no push: no early stop) whose harness sees shifted values."""
-    if com_vel_bias is not None or foot_bias is not None:
+    if com_vel_bias is not None or foot_bias is not None or icp_bias is not None:
         class Shifted(Observer):
             def update(self, q, v):
                 super().update(q, v)
@@ -105,14 +105,13 @@ def _stand(monkeypatch, *, com_vel_bias=None, icp_bias=None, foot_bias=None, cri
                     self.com_vel_mps[:2] += com_vel_bias
                 if foot_bias is not None:
                     self.foot_pos_m[0, :2] += foot_bias * min(1.0, self._n / 50.0)
+                if icp_bias is not None:  # ξ = c_xy + √(z/g) ċ_xy moves with c_xy
+                    self.com_m[:2] += icp_bias
                 self._n += 1
 
             _n = 0
 
         monkeypatch.setattr(trial_mod, "Observer", Shifted)
-    if icp_bias is not None:
-        real = trial_mod.icp
-        monkeypatch.setattr(trial_mod, "icp", lambda c, v, z: real(c, v, z) + icp_bias)
     if crit is not None:
         monkeypatch.setattr(trial_mod, "FallCriteria", crit)
     return simulate(assemble(parse_scenario(STAND, source="<test>")))
