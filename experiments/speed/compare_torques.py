@@ -4,9 +4,12 @@
     python experiments/speed/compare_torques.py --other /tmp/base
 
 Runs, in a child process per checkout, 2 s unpushed stands and pushed trials (both thesis
-controllers; a recovered push and a fall), a pushed walking trial and an Atlas push, and
-compares the applied torques of every tick (max |Δτ|, N m), the tick counts and every
-result field except wall times.
+controllers; a recovered push and a fall; the hardware layer's sensor noise, latency and
+actuator lag; the predictive trigger), a pushed walking trial and an Atlas push, and
+compares the applied torques of every tick (max |Δτ|, N m), the tick counts, every
+result field except wall times, and every other recorded channel bit for bit (the
+harness's: state, CoM, ICP, polygon, margins, contact forces, ...; the controller's
+signals except the QP's wall-clock solve time): the last column lists those that differ.
 """
 
 from __future__ import annotations
@@ -33,6 +36,16 @@ CASES = {
     "push_200deg_0.7_vertical_motion_fall": {
         "controller": {"type": "vertical_motion"}, "duration_s": 4.0,
         "push": {"kind": "force", "direction_deg": 200.0, "normalized_impulse": 0.7}},
+    # the hardware layer (sensor noise and latency: the controller's own state arrays,
+    # actuator lag) and the predictive trigger (the controller's polygon object)
+    "push_90deg_0.3_noisy_hardware": {
+        "controller": {"type": "default"}, "duration_s": 3.0,
+        "push": {"kind": "force", "direction_deg": 90.0, "normalized_impulse": 0.3},
+        "hardware": {"seed": 3, "sensing": {"joint_velocity_noise_radps": 0.02, "latency_ticks": 1},
+                     "actuation": {"bandwidth_hz": 40.0}}},
+    "push_0deg_0.4_predictive_trigger": {
+        "controller": {"type": "vertical_motion", "trigger": "predictive"}, "duration_s": 3.0,
+        "push": {"kind": "force", "direction_deg": 0.0, "normalized_impulse": 0.4}},
 }
 
 #: scenario files run as they are (walking: swing-foot rows, contact switching)
@@ -51,7 +64,14 @@ for name, m in cases.items():
     else:
         mapping = {"robot": sys.argv[3], "motion": "standing", **m}
     run = simulate(assemble(parse_scenario(mapping, source=name)))
-    arrays[name] = run.recorder.trimmed("tau_applied")
+    rec = run.recorder
+    arrays[name] = rec.trimmed("tau_applied")
+    channels = [k for k, a in vars(rec).items() if isinstance(a, np.ndarray) and a.shape[:1] == (rec.capacity,)]
+    for k in channels:
+        arrays[name + "|" + k] = rec.trimmed(k)
+    for k in rec.signals:
+        if k != "qp/solve_time" and not k.startswith("profile/"):
+            arrays[name + "|signal:" + k] = rec.trimmed(k)
     r = dict(run.result); r.pop("wall_s", None)
     results[name] = r
 np.savez(out + ".npz", **arrays)
@@ -79,13 +99,17 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         a, ra = run(here, args.robot, os.path.join(tmp, "this"))
         b, rb = run(args.other, args.robot, os.path.join(tmp, "other"))
-    print(f"{'case':40s} {'ticks':>11s} {'max |dtau| N m':>15s}  result fields that differ")
+    print(f"{'case':40s} {'ticks':>11s} {'max |dtau| N m':>15s}  result fields that differ; channels that differ")
     for name in [*CASES, *FILES]:
         ta, tb = a[name], b[name]
         n = min(len(ta), len(tb))
         diff = float(np.abs(ta[:n] - tb[:n]).max()) if n else 0.0
         fields = [k for k in ra[name] if ra[name][k] != rb[name].get(k)]
-        print(f"{name:40s} {len(ta):5d}/{len(tb):5d} {diff:15.3g}  {fields or '-'}")
+        keys = sorted(k for k in {*a, *b} if k.startswith(name + "|"))
+        channels = [k.split("|", 1)[1] for k in keys
+                    if k not in a or k not in b or not np.array_equal(a[k], b[k], equal_nan=True)]
+        print(f"{name:40s} {len(ta):5d}/{len(tb):5d} {diff:15.3g}  {fields or '-'}; "
+              f"{channels or f'- (all {len(keys)} identical)'}")
 
 
 if __name__ == "__main__":
