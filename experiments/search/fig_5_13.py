@@ -48,8 +48,13 @@ def main() -> int:
     best: dict[tuple[float, str], float] = {}
     controllers: list[str] = []
     for k, path in enumerate([args.results, *args.more]):
-        for r in json.loads(path.read_text())["results"]:
+        doc = json.loads(path.read_text())
+        tag = ", ".join(o.removeprefix("controller.") for o in doc["search"].get("overrides", [])
+                        if o.startswith("controller."))
+        for r in doc["results"]:
             c = r["controller"]
+            if c != "default" and k > 0 and tag:
+                c = f"{c} ({tag})"  # e.g. vertical_motion (trigger=predictive)
             if c != "default" and k > 0 and c in controllers and (r["direction_deg"], c) in best:
                 c = f"{c} ({path.parent.name})"
             if c == "default" and k > 0:
