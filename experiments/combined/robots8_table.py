@@ -1,0 +1,28 @@
+"""Table of the 8-direction polars of every controller on atlas_scale, Talos and G1
+(experiments/combined/results/s4_robots8; issue 15 item 4):
+    python experiments/combined/robots8_table.py
+"""
+import json
+import statistics as st
+from pathlib import Path
+
+O = Path(__file__).resolve().parent / "results" / "s4_robots8"
+rows = []
+print("| robot | controller | 0° | 45° | 90° | 135° | 180° | 225° | 270° | 315° | mean | vs default |")
+print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+for robot in ("atlas_scale", "talos", "g1"):
+    best = {}
+    for kind in ("all", "pred"):
+        f = O / f"{robot}_{kind}" / "results.json"
+        if not f.exists():
+            continue
+        for r in json.loads(f.read_text())["results"]:
+            c = r["controller"] + (" (predictive)" if kind == "pred" else "")
+            best.setdefault(c, {})[r["direction_deg"]] = r["max_normalized_impulse"]
+    base = st.mean(best["default"].values()) if "default" in best else None
+    for c, by in best.items():
+        vals = [by.get(float(d)) for d in range(0, 360, 45)]
+        m = st.mean(v for v in vals if v is not None)
+        rel = "" if base is None or c == "default" else f"{100 * (m / base - 1):+.1f} %"
+        cells = " | ".join("—" if v is None else f"{v:.4f}" for v in vals)
+        print(f"| {robot} | {c} | {cells} | {m:.4f} | {rel} |")
