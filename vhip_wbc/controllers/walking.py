@@ -170,7 +170,7 @@ class WalkingController:
         self.icp_plan: IcpPlan | None = None
         self._knees = self._knee_joints() if (vertical_motion and params.knee_budget_rise) else None
         self._planned_cop: list[np.ndarray | None] = [None, None]  # per foot, last tick's QP
-        self._knee_tau_model = (0, 0.0, 0.0)  # stance foot, τ0, τ1 of the last budget
+        self._knee_tau_model = (0.0, 0.0)  # τ0, τ1 of the last knee budget (N m, N m s²/m)
 
     def _knee_joints(self) -> tuple[tuple[int, int, float], ...] | None:
         """Per foot (left, right): the knee's Pinocchio joint id, the axis column of its
@@ -224,7 +224,7 @@ class WalkingController:
         f1 = np.array([*((c[:2] - cop) / float(c[2]) * m), m])
         tau0 = float(np.cross(r, f0) @ a)
         tau1 = float(np.cross(r, f1) @ a)
-        self._knee_tau_model = (stance, tau0, tau1)
+        self._knee_tau_model = (tau0, tau1)
         if abs(tau1) < 1e-9:
             return math.inf
         budget = KNEE_BUDGET_SHARE * limit
@@ -548,7 +548,7 @@ class WalkingController:
             # the knee-budget model's stance-knee torque at this tick's z̈_d (N m; NaN
             # outside single support or without knee_budget_rise): τ0 + τ1 z̈_d
             "walking/knee_tau_model_nm": (math.nan if ss is None or self._knees is None
-                                          else self._knee_tau_model[1] + self._knee_tau_model[2] * height.zdd_d),
+                                          else self._knee_tau_model[0] + self._knee_tau_model[1] * height.zdd_d),
             "walking/steps_completed": self.steps_completed,
         })
         return ControllerOutput(sol.tau_nm, signals)
