@@ -218,24 +218,33 @@ def cmd_push(args) -> dict:
     robot = load_robot(args.robot)
     config = write_config(robot)
     out = {"robot": args.robot, "mass_kg": robot.total_mass_kg,
-           "push": "from behind (+x) at the push site, 0.15 s constant force from t = 1 s, 4 s trial",
-           "impulse": "i = F * 0.15 s / m (m/s)", "results": {},
-           "command": " ".join(["python", "experiments/peers/bench_peer.py", *sys.argv[1:]])}
+           "push": "at the push site, horizontal, 0.15 s constant force from t = 1 s, 4 s trial; "
+                   "direction (deg) 0 from behind (+x), 90 from the right (+y), 180 front, 270 left",
+           "impulse": "i = F * 0.15 s / m (m/s)", "results": {}, "directions_deg": args.direction,
+           "command": " ".join(["python", "experiments/peers/bench_peer.py", *sys.argv[1:]]),
+           "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "uptime_before": _uptime()}
+    # one direction keeps the previous layout (results[gains]); several: results[gains][deg]
+    single = len(args.direction) == 1
     try:
         for gains in args.gains:
-            tmp = RESULTS / f".bisect_{gains}.json"
-            subprocess.run([args.placo_python, str(PEER), "--config", config, "--bisect",
-                            "--gains", gains, "--lo", str(args.lo), "--hi", str(args.hi),
-                            "--tol", str(args.tol), "--out", str(tmp)], check=True,
-                           stdout=subprocess.DEVNULL)
-            out["results"][gains] = json.loads(tmp.read_text())
-            tmp.unlink()
-            r = out["results"][gains]
-            print(gains, r.get("max_recovered_mps"), r.get("first_failed_mps"), r.get("error", ""))
+            for deg in args.direction:
+                tmp = RESULTS / f".bisect_{gains}_{deg:g}.json"
+                subprocess.run([args.placo_python, str(PEER), "--config", config, "--bisect",
+                                "--gains", gains, "--lo", str(args.lo), "--hi", str(args.hi),
+                                "--tol", str(args.tol), "--direction", str(deg), "--out", str(tmp)],
+                               check=True, stdout=subprocess.DEVNULL)
+                r = json.loads(tmp.read_text())
+                tmp.unlink()
+                if single:
+                    out["results"][gains] = r
+                else:
+                    out["results"].setdefault(gains, {})[f"{deg:g}"] = r
+                print(gains, f"{deg:g}", r.get("max_recovered_mps"), r.get("first_failed_mps"),
+                      r.get("error", ""), flush=True)
     finally:
         os.unlink(config)
     out["uptime"] = _uptime()
-    _write(RESULTS / "push.json", out)
+    _write(Path(args.out), out)
     return out
 
 
@@ -466,6 +475,9 @@ def main() -> None:
     p.add_argument("--lo", type=float, default=0.0)
     p.add_argument("--hi", type=float, default=1.0)
     p.add_argument("--tol", type=float, default=0.008)
+    p.add_argument("--direction", type=float, nargs="+", default=[0.0],
+                   help="push directions (deg): 0 from behind, 90 from the right, 180 front, 270 left")
+    p.add_argument("--out", default=str(RESULTS / "push.json"))
     m = sub.add_parser("mechanism")
     m.add_argument("--impulse", type=float, required=True, help="normalized impulse (m/s)")
     m.add_argument("--gain", default="shipped", help="a preset of placo_peer.GAINS")

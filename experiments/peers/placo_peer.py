@@ -228,12 +228,18 @@ class PeerTrial:
         return total, cop, d.geom_xpos[self.foot_geoms].copy()
 
     def run(self, duration_s: float = TRIAL_S, impulse_mps: float = 0.0, *, log: bool = False,
-            check_fall: bool = True) -> dict:
-        """One trial. Returns tick times (s), sim time and loop wall time, the outcome."""
+            check_fall: bool = True, direction_deg: float = 0.0) -> dict:
+        """One trial. Returns tick times (s), sim time and loop wall time, the outcome.
+
+        The push is horizontal in the world frame, which is the robot's heading frame at the
+        start (the project's convention, ``PushSpec.force_in_heading_frame``): 0° from
+        behind (+x), 90° from the right (+y), 180° from the front, 270° from the left."""
         self.reset()
         m, d, ctrl = self.model, self.data, self.ctrl
         n = int(round(duration_s / CONTROL_DT_S))
-        force = np.array([impulse_mps * self.mass / PUSH_DURATION_S, 0.0, 0.0])  # from behind: +x
+        a = math.radians(direction_deg)
+        f_n = impulse_mps * self.mass / PUSH_DURATION_S
+        force = np.array([f_n * math.cos(a), f_n * math.sin(a), 0.0])
         ticks = np.zeros(n)
         solves = np.zeros(n)
         foot0 = d.xpos[self.feet, :2].copy()
@@ -301,26 +307,29 @@ class PeerTrial:
         return None
 
 
-def bisect(cfg: dict, gains: str, lo: float, hi: float, tol: float) -> dict:
-    """Largest recovered normalized impulse (m/s): bisection, lo must recover, hi must fall."""
+def bisect(cfg: dict, gains: str, lo: float, hi: float, tol: float, direction_deg: float = 0.0) -> dict:
+    """Largest recovered normalized impulse (m/s) pushed from ``direction_deg``: bisection,
+    lo must recover, hi must fall."""
     trial = PeerTrial(cfg, gains)
     history = []
     for i in (lo, hi):
-        r = trial.run(impulse_mps=i)
+        r = trial.run(impulse_mps=i, direction_deg=direction_deg)
         history.append({"i": i, "recovered": r["recovered"], "fall": r["fall"],
-                        "com_speed_end_mps": r["com_speed_end_mps"]})
+                        "com_speed_end_mps": r["com_speed_end_mps"], "t_end_s": r["sim_s"]})
     if not history[0]["recovered"] or history[1]["recovered"]:
-        return {"gains": gains, "error": "bracket does not hold", "history": history}
+        return {"gains": gains, "direction_deg": direction_deg, "error": "bracket does not hold",
+                "history": history}
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
-        r = trial.run(impulse_mps=mid)
+        r = trial.run(impulse_mps=mid, direction_deg=direction_deg)
         history.append({"i": mid, "recovered": r["recovered"], "fall": r["fall"],
-                        "com_speed_end_mps": r["com_speed_end_mps"]})
+                        "com_speed_end_mps": r["com_speed_end_mps"], "t_end_s": r["sim_s"]})
         if r["recovered"]:
             lo = mid
         else:
             hi = mid
-    return {"gains": gains, "max_recovered_mps": lo, "first_failed_mps": hi, "tol_mps": tol,
+    return {"gains": gains, "direction_deg": direction_deg, "max_recovered_mps": lo,
+            "first_failed_mps": hi, "tol_mps": tol,
             "gains_values": GAINS[gains], "history": history}
 
 
@@ -356,6 +365,8 @@ def main() -> None:
     ap.add_argument("--lo", type=float, default=0.0)
     ap.add_argument("--hi", type=float, default=1.0)
     ap.add_argument("--tol", type=float, default=0.008)
+    ap.add_argument("--direction", type=float, default=0.0,
+                    help="push direction (deg): 0 from behind, 90 from the right, 180 front, 270 left")
     ap.add_argument("--log-trial", type=float, metavar="I", help="log one trial at impulse I (m/s)")
     ap.add_argument("--out", help="output file (JSON for --bisect, NPZ for --log-trial)")
     args = ap.parse_args()
@@ -364,14 +375,15 @@ def main() -> None:
     if args.serve:
         serve(cfg)
     elif args.bisect:
-        res = bisect(cfg, args.gains, args.lo, args.hi, args.tol)
+        res = bisect(cfg, args.gains, args.lo, args.hi, args.tol, args.direction)
         text = json.dumps(res, indent=1)
         if args.out:
             with open(args.out, "w") as f:
                 f.write(text + "\n")
         print(text)
     elif args.log_trial is not None:
-        r = PeerTrial(cfg, args.gains).run(impulse_mps=args.log_trial, log=True)
+        r = PeerTrial(cfg, args.gains).run(impulse_mps=args.log_trial, log=True,
+                                            direction_deg=args.direction)
         np.savez_compressed(args.out, impulse_mps=args.log_trial, fall=str(r["fall"]),
                             recovered=r["recovered"], com_speed_end_mps=r["com_speed_end_mps"],
                             ticks_s=r["ticks_s"], **r["rec"])
