@@ -90,6 +90,14 @@ class CombinedParams(ThesisParams):
     tick's plan is held where it lost its load by the swing-foot PD of Table A-1 (ρ stays
     free): Table A-1's stance rows (zero acceleration, no feedback) leave an unloaded foot
     drifting in the air (issue 15's side boundary).
+    pelvis_takeover_rad: None (off), or: while the CMP is outside, relax the pelvis
+    orientation task too (as ``relax_pelvis``) once a spine joint is within this angle [rad]
+    of its range limit, latched until the CMP is inside again: the hips take over the
+    flywheel from the trunk when the trunk's range is spent (issue 15, Talos: torso_2 at its
+    +45° limit 0.43 s after a rear push while the hips stay unused).
+    relax_return_s: 0 (the relaxed task weights come back at once when the CMP is inside
+    again), or the time [s] over which they come back geometrically from ``relax_scale`` to
+    Table A-1's.
     """
 
     trigger: str = field(default="predictive", metadata={"choices": ("threshold", "predictive")})
@@ -111,6 +119,8 @@ class CombinedParams(ThesisParams):
     stance_foot_kd: float = field(default=0.0, metadata=_NONNEG)
     yaw_torsion_weight: float = field(default=0.5, metadata=_NONNEG)
     hold_unloaded_foot: bool = True
+    pelvis_takeover_rad: float | None = field(default=None, metadata=_NONNEG)
+    relax_return_s: float = field(default=0.0, metadata=_NONNEG)
 
 
 class CombinedController(StandingController):
@@ -133,6 +143,19 @@ class CombinedController(StandingController):
         self._cmp_ticks = 0
         self._episode_ticks = 0
         self._held: list[np.ndarray | None] = [None, None]
+        model = robot.pin_model
+        sq = np.asarray(robot.spine_v_index, dtype=np.int64) + 1  # revolute: q index = v index + 1
+        self._spine_q = sq
+        self._spine_lo = np.asarray(model.lowerPositionLimit)[sq]
+        self._spine_hi = np.asarray(model.upperPositionLimit)[sq]
+        self._takeover = False
+        self._takeover_ticks = 0
+        self._level = np.ones(2)  # current scale of the trunk/arm and of the pelvis weights
+
+    def _spine_at_limit(self, q: np.ndarray, margin_rad: float) -> bool:
+        """A spine joint within ``margin_rad`` of its range limit."""
+        qs = q[self._spine_q]
+        return bool(np.any((qs > self._spine_hi - margin_rad) | (qs < self._spine_lo + margin_rad)))
 
     def step(self, t_s: float, state: RobotState) -> ControllerOutput:
         p = self.cparams
@@ -184,16 +207,31 @@ class CombinedController(StandingController):
                 kdot[0], kdot[1] = fz * d[1], -fz * d[0]
                 w = np.array([p.angular_momentum_weight, p.angular_momentum_weight, wz])
                 r = p.relax_scale
+                if p.pelvis_takeover_rad is not None and not self._takeover:
+                    self._takeover = self._spine_at_limit(state.q, p.pelvis_takeover_rad)
+                if self._takeover:
+                    self._takeover_ticks += 1
+                self._level[0] = r
+                self._level[1] = r if (p.relax_pelvis or self._takeover) else 1.0
                 self.wbc.set_angular_momentum_task(
                     kdot, w, scale_chest=r, scale_spine=r, scale_posture=r,
-                    scale_pelvis=r if p.relax_pelvis else 1.0)
+                    scale_pelvis=float(self._level[1]))
                 self._cmp_ticks += 1
                 self._episode_ticks += 1
             else:
+                self._takeover = False
                 k = self.wbc.data.Ag[3:] @ state.v  # centroidal angular momentum (N m s)
                 kdot[:2] = -p.angular_momentum_kd * k[:2]
                 wi = p.angular_momentum_weight_idle
-                self.wbc.set_angular_momentum_task(kdot, np.array([wi, wi, wz]))
+                if p.relax_return_s > 0.0 and p.relax_scale > 0.0:
+                    rate = (1.0 / p.relax_scale) ** (self.dt_s / p.relax_return_s)
+                    self._level = np.minimum(self._level * rate, 1.0)
+                else:
+                    self._level[:] = 1.0
+                lv = float(self._level[0])
+                self.wbc.set_angular_momentum_task(kdot, np.array([wi, wi, wz]), scale_chest=lv,
+                                                   scale_spine=lv, scale_posture=lv,
+                                                   scale_pelvis=float(self._level[1]))
         if p.hold_unloaded_foot:
             self._hold_unloaded_feet(kin.foot_pos_m)
         sol = self.wbc.solve(ldot)
@@ -255,12 +293,17 @@ class CombinedController(StandingController):
     def summary(self) -> dict[str, Any]:
         out = super().summary()
         out["cmp_outside_s"] = self._cmp_ticks * self.dt_s
+        if self.cparams.pelvis_takeover_rad is not None:
+            out["pelvis_takeover_s"] = self._takeover_ticks * self.dt_s
         return out
 
     def reset(self, t_s: float, state: RobotState) -> None:
         super().reset(t_s, state)
         self._cmp_ticks = 0
         self._episode_ticks = 0
+        self._takeover = False
+        self._takeover_ticks = 0
+        self._level = np.ones(2)
         for i in range(2):
             if self._held[i] is not None:
                 self.wbc.set_stance(i)
