@@ -98,6 +98,12 @@ class CombinedParams(ThesisParams):
     relax_return_s: 0 (the relaxed task weights come back at once when the CMP is inside
     again), or the time [s] over which they come back geometrically from ``relax_scale`` to
     Table A-1's.
+    height_relax_scale: factor on the height law's PD acceleration (its hold and return
+    phases, Eq. 5-5/5-1; the bangs are kept) while the CMP is outside, following the
+    relaxed weights' level (1 = off). With the knees straight, the CoM can only rise by
+    un-bowing the trunk and pelvis, so a PD towards z_max plans k̇ against the asked one
+    (issue 15, Talos 0.44 m/s at 1.40 s: l̇_z +307 N asked, −24 planned; k̇_y −48 planned,
+    +48 asked).
     """
 
     trigger: str = field(default="predictive", metadata={"choices": ("threshold", "predictive")})
@@ -121,6 +127,7 @@ class CombinedParams(ThesisParams):
     hold_unloaded_foot: bool = True
     pelvis_takeover_rad: float | None = field(default=None, metadata=_NONNEG)
     relax_return_s: float = field(default=0.0, metadata=_NONNEG)
+    height_relax_scale: float = field(default=1.0, metadata={"lo": 0.0, "hi": 1.0})
 
 
 class CombinedController(StandingController):
@@ -192,7 +199,12 @@ class CombinedController(StandingController):
             t_s, float(c[2]), float(cd[2]), cmd.icp_error_m, cmd.cop_saturated, beyond,
             trigger=decision)
         ldot = np.empty(3)
-        ldot[2] = self.mass * height.zdd_d
+        zdd = height.zdd_d
+        if p.height_relax_scale < 1.0 and height.phase not in (HeightPhase.BANG_UP, HeightPhase.BANG_DOWN):
+            # the relaxed level of the previous tick (1 when nothing is relaxed)
+            lv = float(self._level[0])
+            zdd *= p.height_relax_scale + (1.0 - p.height_relax_scale) * (lv - p.relax_scale) / (1.0 - p.relax_scale)
+        ldot[2] = self.mass * zdd
         fz = self.mass * GRAVITY_MPS2 + ldot[2]
         if not c[2] > 0.0:
             raise ControllerFailure(f"CoM height must be > 0 m, got {c[2]!r}")
