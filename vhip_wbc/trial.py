@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -148,8 +148,14 @@ def load_scenario_robot(scenario: Scenario) -> RobotModel:
         raise ScenarioError(str(exc), source=scenario.source, field="robot") from None
 
 
-def controller_factory_and_params(scenario: Scenario) -> tuple[Any, Any]:
-    """Resolve ``controller.type`` and validate its parameters (InputError on bad input)."""
+def controller_factory_and_params(scenario: Scenario,
+                                  robot_defaults: Mapping[str, Mapping[str, Any]] | None = None,
+                                  ) -> tuple[Any, Any]:
+    """Resolve ``controller.type`` and validate its parameters (InputError on bad input).
+
+    ``robot_defaults``: the robot description's ``controller_defaults`` (per controller
+    type); its keys for this type apply unless the scenario gives them (scenario > robot >
+    the controller's own default, as in :mod:`vhip_wbc.controllers.params`)."""
     spec = scenario.controller
     factory = resolve_controller(spec.type, scenario.source)
     extra: dict[str, Any] = {}
@@ -160,7 +166,11 @@ def controller_factory_and_params(scenario: Scenario) -> tuple[Any, Any]:
             raise ScenarioError(f"controller {spec.type!r} does not support walking (its parameters "
                                 "have no 'walking' field)", source=scenario.source, field="motion")
         extra["walking"] = scenario.walking
-    params = build_params(factory, spec.params, "controller", scenario.source, extra)
+    mapping = spec.params
+    robot_keys = (robot_defaults or {}).get(spec.type)
+    if robot_keys:
+        mapping = {**dict(robot_keys), **dict(spec.params)}
+    params = build_params(factory, mapping, "controller", scenario.source, extra)
     return factory, params
 
 
@@ -195,7 +205,7 @@ class Trial:
 def assemble(scenario: Scenario) -> Trial:
     """Build everything a trial needs from its scenario (all validation happens here)."""
     robot = load_scenario_robot(scenario)
-    factory, params = controller_factory_and_params(scenario)
+    factory, params = controller_factory_and_params(scenario, robot.description.controller_defaults)
     pert = perturbation_factory_and_params(scenario)
     qpos0, qvel0 = robot.standing_state()
     nominal_q = robot.q_pin(qpos0)
@@ -571,10 +581,10 @@ def validate_scenario(scenario: Scenario) -> None:
     from vhip_wbc.robot.description import load_description
 
     try:  # an unknown robot is bad input too: catch it before anything runs or is written
-        load_description(scenario.robot)
+        desc = load_description(scenario.robot)
     except RobotError as exc:
         raise ScenarioError(str(exc), source=scenario.source, field="robot") from None
-    controller_factory_and_params(scenario)
+    controller_factory_and_params(scenario, desc.controller_defaults)
     perturbation_factory_and_params(scenario)
     hw = scenario.hardware
     if hw is not None and hw.model.links:  # link names need the robot's model

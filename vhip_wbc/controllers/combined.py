@@ -159,6 +159,37 @@ class CombinedController(StandingController):
         self._takeover_ticks = 0
         self._level = np.ones(2)  # current scale of the trunk/arm and of the pelvis weights
 
+    def _update_relax_level(self, outside: bool, q: np.ndarray) -> None:
+        """This tick's scale of the chest/spine/arm weights and of the pelvis weights:
+        ``relax_scale`` while the CMP is outside (the pelvis: with ``relax_pelvis``, or once
+        the spine nears its range with ``pelvis_takeover_rad``), then back to 1 at once or,
+        with ``relax_return_s``, geometrically: × (1/relax_scale)^(dt/relax_return_s) a tick."""
+        p = self.cparams
+        r = p.relax_scale
+        if outside:
+            if p.pelvis_takeover_rad is not None and not self._takeover:
+                self._takeover = self._spine_at_limit(q, p.pelvis_takeover_rad)
+            if self._takeover:
+                self._takeover_ticks += 1
+            self._level[0] = r
+            self._level[1] = r if (p.relax_pelvis or self._takeover) else 1.0
+            return
+        self._takeover = False
+        if p.relax_return_s > 0.0 and r > 0.0:
+            rate = (1.0 / r) ** (self.dt_s / p.relax_return_s)
+            self._level = np.minimum(self._level * rate, 1.0)
+        else:
+            self._level[:] = 1.0
+
+    def _height_factor(self) -> float:
+        """Factor on the height law's PD acceleration: ``height_relax_scale`` at the
+        relaxed level, 1 at Table A-1's, linear in the trunk/arm level between them."""
+        p = self.cparams
+        s, r = p.height_relax_scale, p.relax_scale
+        if r >= 1.0:
+            return 1.0
+        return s + (1.0 - s) * (float(self._level[0]) - r) / (1.0 - r)
+
     def _spine_at_limit(self, q: np.ndarray, margin_rad: float) -> bool:
         """A spine joint within ``margin_rad`` of its range limit."""
         qs = q[self._spine_q]
@@ -187,6 +218,8 @@ class CombinedController(StandingController):
                     gap[1] = min(max(gap[1], -lat), lat)
                 cmp_d = cop_d + gap
                 outside = bool(np.hypot(gap[0], gap[1]) > 0.0)
+        if p.angular_momentum:
+            self._update_relax_level(outside, state.q)
         err = xi - self.ref_xy
         n = float(np.hypot(err[0], err[1]))
         beyond = n > 0.0 and float((cop_d - c[:2]) @ err) < 0.0
@@ -201,9 +234,7 @@ class CombinedController(StandingController):
         ldot = np.empty(3)
         zdd = height.zdd_d
         if p.height_relax_scale < 1.0 and height.phase not in (HeightPhase.BANG_UP, HeightPhase.BANG_DOWN):
-            # the relaxed level of the previous tick (1 when nothing is relaxed)
-            lv = float(self._level[0])
-            zdd *= p.height_relax_scale + (1.0 - p.height_relax_scale) * (lv - p.relax_scale) / (1.0 - p.relax_scale)
+            zdd *= self._height_factor()
         ldot[2] = self.mass * zdd
         fz = self.mass * GRAVITY_MPS2 + ldot[2]
         if not c[2] > 0.0:
@@ -218,32 +249,16 @@ class CombinedController(StandingController):
             if outside:
                 kdot[0], kdot[1] = fz * d[1], -fz * d[0]
                 w = np.array([p.angular_momentum_weight, p.angular_momentum_weight, wz])
-                r = p.relax_scale
-                if p.pelvis_takeover_rad is not None and not self._takeover:
-                    self._takeover = self._spine_at_limit(state.q, p.pelvis_takeover_rad)
-                if self._takeover:
-                    self._takeover_ticks += 1
-                self._level[0] = r
-                self._level[1] = r if (p.relax_pelvis or self._takeover) else 1.0
-                self.wbc.set_angular_momentum_task(
-                    kdot, w, scale_chest=r, scale_spine=r, scale_posture=r,
-                    scale_pelvis=float(self._level[1]))
                 self._cmp_ticks += 1
                 self._episode_ticks += 1
             else:
-                self._takeover = False
                 k = self.wbc.data.Ag[3:] @ state.v  # centroidal angular momentum (N m s)
                 kdot[:2] = -p.angular_momentum_kd * k[:2]
                 wi = p.angular_momentum_weight_idle
-                if p.relax_return_s > 0.0 and p.relax_scale > 0.0:
-                    rate = (1.0 / p.relax_scale) ** (self.dt_s / p.relax_return_s)
-                    self._level = np.minimum(self._level * rate, 1.0)
-                else:
-                    self._level[:] = 1.0
-                lv = float(self._level[0])
-                self.wbc.set_angular_momentum_task(kdot, np.array([wi, wi, wz]), scale_chest=lv,
-                                                   scale_spine=lv, scale_posture=lv,
-                                                   scale_pelvis=float(self._level[1]))
+                w = np.array([wi, wi, wz])
+            lv, lp = float(self._level[0]), float(self._level[1])
+            self.wbc.set_angular_momentum_task(kdot, w, scale_chest=lv, scale_spine=lv,
+                                               scale_posture=lv, scale_pelvis=lp)
         if p.hold_unloaded_foot:
             self._hold_unloaded_feet(kin.foot_pos_m)
         sol = self.wbc.solve(ldot)
@@ -263,6 +278,7 @@ class CombinedController(StandingController):
             "cop/saturated": cmd.cop_saturated,
             "cmp/desired": cmp_d,
             "cmp/outside": outside,
+            "relax/level": self._level.copy(),  # trunk/arm and pelvis weight scales
             "momentum/kdot_desired": kdot,
             "height/phase": int(height.phase),
             "height/zdd_desired": height.zdd_d,

@@ -16,7 +16,7 @@ Everything is validated here; errors name the YAML file, the field and what is a
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -70,6 +70,10 @@ class RobotDescription:
     pelvis_min_height_m: float
     urdf: UrdfSource | None = None  # set when the MJCF was converted from a URDF
     floor_geoms: tuple[str, ...] | None = None  # None: every geom of the world body
+    #: per controller type, ``controller:`` keys this robot sets unless the scenario does
+    #: (precedence scenario > robot > the controller's default; validated with the scenario)
+    controller_defaults: Mapping[str, Mapping[str, Any]] = field(
+        default_factory=lambda: MappingProxyType({}))
 
     @property
     def feet(self) -> tuple[FootDescription, FootDescription]:
@@ -270,6 +274,16 @@ def load_description(robot: str | Path) -> RobotDescription:
             push_site=r.string(push, "site", "push."),
         ))
 
+    controller_defaults: dict[str, Mapping[str, Any]] = {}
+    if "controller_defaults" in raw:
+        table = raw["controller_defaults"]
+        if not isinstance(table, Mapping) or not all(
+                isinstance(k, str) and isinstance(v, Mapping) and all(isinstance(x, str) for x in v)
+                for k, v in table.items()):
+            raise r.error("controller_defaults", "expected a mapping of controller type -> "
+                          "mapping of controller keys, e.g. {combined: {relax_pelvis: true}}")
+        controller_defaults = {k: MappingProxyType(dict(v)) for k, v in table.items()}
+
     return RobotDescription(
         name=name,
         folder=yaml_path.parent,
@@ -292,6 +306,7 @@ def load_description(robot: str | Path) -> RobotDescription:
         pelvis_min_height_m=pelvis_min,
         urdf=urdf,
         floor_geoms=floor_geoms,
+        controller_defaults=MappingProxyType(controller_defaults),
     )
 
 
