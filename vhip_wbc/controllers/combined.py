@@ -67,6 +67,11 @@ class CombinedParams(ThesisParams):
     turned the trunk, and the QP planned k̇ of the opposite sign (Talos rear, 1.2 s: +30 N m
     asked, −21 planned) and only 24-37 % of the asked l̇_xy (issue 15, qp_probe.py).
     relax_pelvis: also relax the pelvis orientation task (hip strategy).
+    relax_pelvis_pitch_only: the pelvis (``relax_pelvis`` or ``pelvis_takeover_rad``) is
+    relaxed only on ticks whose asked k̇_xy is mostly about the robot's pitch axis
+    (|k̇ · ŷ| ≥ |k̇ · x̂| in the pelvis's heading frame): the hip strategy is a sagittal
+    one; at a side push a relaxed pelvis rolls and yaws over the one loaded foot (issue 15,
+    Talos 90°: 0.4719 → 0.4016 m/s with the pelvis relaxed).
     vertical_motion: the bang-bang height law on (else the constant-height PD).
     trigger: ``predictive`` (default here) or ``threshold`` (the thesis's activation).
     joint_limits: joint position limits as acceleration bounds over ``joint_limit_horizon_s``.
@@ -114,6 +119,7 @@ class CombinedParams(ThesisParams):
     angular_momentum_kd: float = field(default=2.0, metadata=_NONNEG)
     relax_scale: float = field(default=0.001, metadata={"lo": 0.0, "hi": 1.0})
     relax_pelvis: bool = False
+    relax_pelvis_pitch_only: bool = False
     vertical_motion: bool = True
     joint_limits: bool = True
     joint_limit_horizon_s: float = field(default=0.15, metadata={"lo": 0.0, "lo_open": True})
@@ -159,7 +165,7 @@ class CombinedController(StandingController):
         self._takeover_ticks = 0
         self._level = np.ones(2)  # current scale of the trunk/arm and of the pelvis weights
 
-    def _update_relax_level(self, outside: bool, q: np.ndarray) -> None:
+    def _update_relax_level(self, outside: bool, q: np.ndarray, pitch: bool = True) -> None:
         """This tick's scale of the chest/spine/arm weights and of the pelvis weights:
         ``relax_scale`` while the CMP is outside (the pelvis: with ``relax_pelvis``, or once
         the spine nears its range with ``pelvis_takeover_rad``), then back to 1 at once or,
@@ -172,14 +178,20 @@ class CombinedController(StandingController):
             if self._takeover:
                 self._takeover_ticks += 1
             self._level[0] = r
-            self._level[1] = r if (p.relax_pelvis or self._takeover) else 1.0
+            if pitch and (p.relax_pelvis or self._takeover):
+                self._level[1] = r
+            else:
+                self._level[1:] = self._returned(self._level[1:])
             return
         self._takeover = False
-        if p.relax_return_s > 0.0 and r > 0.0:
-            rate = (1.0 / r) ** (self.dt_s / p.relax_return_s)
-            self._level = np.minimum(self._level * rate, 1.0)
-        else:
-            self._level[:] = 1.0
+        self._level = self._returned(self._level)
+
+    def _returned(self, level: np.ndarray) -> np.ndarray:
+        """One tick of the way back to 1 (``relax_return_s``; 0 = at once)."""
+        p = self.cparams
+        if p.relax_return_s > 0.0 and p.relax_scale > 0.0:
+            return np.minimum(level * (1.0 / p.relax_scale) ** (self.dt_s / p.relax_return_s), 1.0)
+        return np.ones_like(level)
 
     def _height_factor(self) -> float:
         """Factor on the height law's PD acceleration: ``height_relax_scale`` at the
@@ -219,7 +231,15 @@ class CombinedController(StandingController):
                 cmp_d = cop_d + gap
                 outside = bool(np.hypot(gap[0], gap[1]) > 0.0)
         if p.angular_momentum:
-            self._update_relax_level(outside, state.q)
+            pitch = True
+            if outside and p.relax_pelvis_pitch_only:
+                d_xy = cop_d - cmp_d  # k̇_xy ∝ (d_y, −d_x): pitch-dominant when |d_x| ≥ |d_y|
+                qw = state.q[3:7]  # base quaternion (x, y, z, w), Pinocchio
+                yaw = float(np.arctan2(2.0 * (qw[3] * qw[2] + qw[0] * qw[1]), 1.0 - 2.0 * (qw[1] ** 2 + qw[2] ** 2)))
+                fwd = np.array([np.cos(yaw), np.sin(yaw)])
+                along = float(d_xy @ fwd)
+                pitch = abs(along) >= abs(float(d_xy[1] * fwd[0] - d_xy[0] * fwd[1]))
+            self._update_relax_level(outside, state.q, pitch)
         err = xi - self.ref_xy
         n = float(np.hypot(err[0], err[1]))
         beyond = n > 0.0 and float((cop_d - c[:2]) @ err) < 0.0
