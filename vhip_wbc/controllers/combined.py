@@ -184,7 +184,10 @@ class CombinedController(StandingController):
                 self._level[1:] = self._returned(self._level[1:])
             return
         self._takeover = False
-        self._level = self._returned(self._level)
+        if self._level[1] < 1.0:  # back from a hip-strategy excursion: both come back together
+            self._level = self._returned(self._level)
+        else:
+            self._level[:] = 1.0
 
     def _returned(self, level: np.ndarray) -> np.ndarray:
         """One tick of the way back to 1 (``relax_return_s``; 0 = at once)."""
@@ -194,13 +197,14 @@ class CombinedController(StandingController):
         return np.ones_like(level)
 
     def _height_factor(self) -> float:
-        """Factor on the height law's PD acceleration: ``height_relax_scale`` at the
-        relaxed level, 1 at Table A-1's, linear in the trunk/arm level between them."""
+        """Factor on the height law's PD acceleration: ``height_relax_scale`` with the
+        pelvis relaxed, 1 with the pelvis task at Table A-1's weight, linear in the pelvis
+        level between them (a hip-strategy excursion only)."""
         p = self.cparams
         s, r = p.height_relax_scale, p.relax_scale
         if r >= 1.0:
             return 1.0
-        return s + (1.0 - s) * (float(self._level[0]) - r) / (1.0 - r)
+        return s + (1.0 - s) * (float(self._level[1]) - r) / (1.0 - r)
 
     def _spine_at_limit(self, q: np.ndarray, margin_rad: float) -> bool:
         """A spine joint within ``margin_rad`` of its range limit."""
