@@ -85,12 +85,14 @@ def test_the_relaxed_weights_come_back_geometrically(robot, return_s):
 
 
 def test_height_relax_scales_the_hold_pd_not_the_bangs(robot):
+    """With the pelvis relaxed (a hip-strategy excursion) the hold phase's PD is scaled."""
     s = 0.2
     q, v = _moving(robot, (1.0, 0.0), 1.0)
     asked = {}
     for scale in (1.0, s):
         for phase in (HeightPhase.HOLD_ZMAX, HeightPhase.BANG_UP):
-            ctrl, q0 = _controller(robot, height_relax_scale=scale, trigger="threshold")
+            ctrl, q0 = _controller(robot, height_relax_scale=scale, trigger="threshold",
+                                   relax_pelvis=True)
             ctrl.step(0.0, RobotState(q, v, q0))  # the first tick: the CMP goes outside
             ctrl.height_law.phase = phase
             ctrl.height_law._down_deadline_s = np.inf
@@ -107,6 +109,21 @@ def test_height_relax_scales_the_hold_pd_not_the_bangs(robot):
         want = m * zdds * (s if phase == HeightPhase.HOLD_ZMAX else 1.0)
         assert ldzs == pytest.approx(want, rel=1e-12)
     assert abs(asked[(1.0, HeightPhase.HOLD_ZMAX)][1]) > 0.05  # a non-trivial PD output
+
+
+def test_a_trunk_only_excursion_hands_back_at_once_and_keeps_the_height_pd(robot):
+    """Without the pelvis relaxed, relax_return_s and height_relax_scale do nothing: the
+    weights come back in one tick and l̇_z = m z̈ of the height law (the previous combined)."""
+    q, v = _moving(robot, (1.0, 0.0), 1.0)
+    ctrl, q0 = _controller(robot, relax_return_s=0.2, height_relax_scale=0.2, trigger="threshold")
+    ctrl.step(0.0, RobotState(q, v, q0))
+    ctrl.height_law.phase = HeightPhase.HOLD_ZMAX
+    out = ctrl.step(DT, RobotState(q, v, q0))
+    assert out.signals["cmp/outside"]
+    assert out.signals["momentum/ldot_desired"][2] == pytest.approx(
+        robot.total_mass_kg * out.signals["height/zdd_desired"], rel=1e-12)
+    out = ctrl.step(2 * DT, RobotState(q0, np.zeros(robot.nv), q0))
+    assert not out.signals["cmp/outside"] and _scales(ctrl) == (1.0, 1.0)
 
 
 def test_the_pelvis_takes_over_only_with_the_spine_near_its_range(robot):
