@@ -44,3 +44,12 @@ nominal_posture_rad:
 height_m: {z0: 0.86, z_min: 0.77, z_max: 0.915}
 vertical_motion: {zdd_c: 2.4, jerk_max: 80.0, alpha: 0.4, icp_error_min_m: 0.03}
 fall: {pelvis_min_height_m: 0.5}
+# The built-in `combined` controller's keys for this robot (scenario > robot > built-in).
+# Hip strategy: Talos's trunk above torso_2 (38.6 kg, CoM 9.4 cm above the joint) has 2.20
+# kg m² about the joint's pitch axis, 22 % of the 10.2 kg m² of pelvis + trunk + arms about
+# the hip-pitch axis (valkyrie_scale: 8.09 of 17.5, 46 %), and its forward range is 45°:
+# the trunk-only flywheel is spent 0.45 s after a rear push (torso_2 at its limit) while the
+# hips (−120..40°, 2 × 160 N m) stay unused; sagittal excursions only (a relaxed pelvis
+# rolls over the one loaded foot at a side push). experiments/combined/README.md, fifth session.
+controller_defaults:
+  combined: {relax_pelvis: true, relax_pelvis_pitch_only: true}

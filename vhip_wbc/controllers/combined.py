@@ -100,12 +100,14 @@ class CombinedParams(ThesisParams):
     of its range limit, latched until the CMP is inside again: the hips take over the
     flywheel from the trunk when the trunk's range is spent (issue 15, Talos: torso_2 at its
     +45° limit 0.43 s after a rear push while the hips stay unused).
-    relax_return_s: 0 (the relaxed task weights come back at once when the CMP is inside
-    again), or the time [s] over which they come back geometrically from ``relax_scale`` to
-    Table A-1's.
-    height_relax_scale: factor on the height law's PD acceleration (its hold and return
-    phases, Eq. 5-5/5-1; the bangs are kept) while the CMP is outside, following the
-    relaxed weights' level (1 = off). With the knees straight, the CoM can only rise by
+    relax_return_s: after an excursion with the pelvis relaxed (the hip strategy), the time
+    [s] over which the relaxed weights come back geometrically from ``relax_scale`` to
+    Table A-1's (0.2; 0 = at once; a trunk-only excursion always hands back at once, as
+    before): handed back at once, the pelvis/chest PD of a 45°/90° bow threw Talos over
+    after it had captured (issue 15, 0.425 m/s: ICP 60 mm inside at 2.3 s, pelvis 23° → 100°).
+    height_relax_scale: factor (0.2; 1 = off) on the height law's PD acceleration (its hold
+    and return phases, Eq. 5-5/5-1; the bangs are kept) while the pelvis is relaxed,
+    following the pelvis weight's level. With the knees straight, the CoM can only rise by
     un-bowing the trunk and pelvis, so a PD towards z_max plans k̇ against the asked one
     (issue 15, Talos 0.44 m/s at 1.40 s: l̇_z +307 N asked, −24 planned; k̇_y −48 planned,
     +48 asked).
@@ -132,8 +134,8 @@ class CombinedParams(ThesisParams):
     yaw_torsion_weight: float = field(default=0.5, metadata=_NONNEG)
     hold_unloaded_foot: bool = True
     pelvis_takeover_rad: float | None = field(default=None, metadata=_NONNEG)
-    relax_return_s: float = field(default=0.0, metadata=_NONNEG)
-    height_relax_scale: float = field(default=1.0, metadata={"lo": 0.0, "hi": 1.0})
+    relax_return_s: float = field(default=0.2, metadata=_NONNEG)
+    height_relax_scale: float = field(default=0.2, metadata={"lo": 0.0, "hi": 1.0})
 
 
 class CombinedController(StandingController):
