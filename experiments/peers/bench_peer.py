@@ -10,7 +10,9 @@ Subcommands:
   per-tick control computation (median, p99) and the closed-loop real-time factor
   (sim time / wall time of the loop including mj_step) of both, and the ratios
   project / peer → ``results/bench.json``;
-* ``push``: the peer's push-recovery bisection per gain preset → ``results/push.json``;
+* ``push``: the peer's push-recovery bisection per gain preset and push direction
+  (``--direction 0 90 180 270``: 0 from behind, 90 from the right, the project's
+  heading-frame convention) → ``--out`` (default ``results/push.json``);
 * ``mechanism``: one logged peer trial (``--gain``, ``--impulse``; or ``--project`` for the
   project's controller), analysed here with the project's Pinocchio model (centroidal
   angular momentum and its split by joint group, CMP vs CoP vs ICP, joint motion) →

@@ -43,6 +43,7 @@ PHYSICS_DT_S = 0.001
 PUSH_DURATION_S = 0.15
 PUSH_START_S = 1.0
 TRIAL_S = 4.0
+LIMITS = True  # placo's joint, velocity and torque limits (--no-limits: all off, a diagnostic)
 GAINS = {
     # placo-examples dynamics/sigmaban.py weights, placo's default kp (1000) and torque cost (1e-3)
     "shipped": {"com_kp": None, "com_weight": 1.0, "trunk_weight": 1.0, "posture_weight": 1e-6,
@@ -134,9 +135,9 @@ class PlacoStanding:
         self.set_state(qpos, qvel)
         solver = placo.DynamicsSolver(robot)
         solver.dt = CONTROL_DT_S
-        solver.enable_joint_limits(True)
-        solver.enable_velocity_limits(True)
-        solver.enable_torque_limits(True)
+        solver.enable_joint_limits(LIMITS)
+        solver.enable_velocity_limits(LIMITS)
+        solver.enable_torque_limits(LIMITS)
         if g["torque_cost"] is not None:
             solver.torque_cost = g["torque_cost"]
         self.contacts = []
@@ -367,11 +368,15 @@ def main() -> None:
     ap.add_argument("--tol", type=float, default=0.008)
     ap.add_argument("--direction", type=float, default=0.0,
                     help="push direction (deg): 0 from behind, 90 from the right, 180 front, 270 left")
+    ap.add_argument("--no-limits", action="store_true",
+                    help="diagnostic: placo's joint, velocity and torque limits off")
     ap.add_argument("--log-trial", type=float, metavar="I", help="log one trial at impulse I (m/s)")
     ap.add_argument("--out", help="output file (JSON for --bisect, NPZ for --log-trial)")
     args = ap.parse_args()
     with open(args.config) as f:
         cfg = json.load(f)
+    global LIMITS
+    LIMITS = not args.no_limits
     if args.serve:
         serve(cfg)
     elif args.bisect:
