@@ -67,6 +67,11 @@ class CombinedParams(ThesisParams):
     turned the trunk, and the QP planned k̇ of the opposite sign (Talos rear, 1.2 s: +30 N m
     asked, −21 planned) and only 24-37 % of the asked l̇_xy (issue 15, qp_probe.py).
     relax_pelvis: also relax the pelvis orientation task (hip strategy).
+    relax_pelvis_pitch_only: the pelvis (``relax_pelvis`` or ``pelvis_takeover_rad``) is
+    relaxed only on ticks whose asked k̇_xy is mostly about the robot's pitch axis
+    (|k̇ · ŷ| ≥ |k̇ · x̂| in the pelvis's heading frame): the hip strategy is a sagittal
+    one; at a side push a relaxed pelvis rolls and yaws over the one loaded foot (issue 15,
+    Talos 90°: 0.4719 → 0.4016 m/s with the pelvis relaxed).
     vertical_motion: the bang-bang height law on (else the constant-height PD).
     trigger: ``predictive`` (default here) or ``threshold`` (the thesis's activation).
     joint_limits: joint position limits as acceleration bounds over ``joint_limit_horizon_s``.
@@ -90,6 +95,22 @@ class CombinedParams(ThesisParams):
     tick's plan is held where it lost its load by the swing-foot PD of Table A-1 (ρ stays
     free): Table A-1's stance rows (zero acceleration, no feedback) leave an unloaded foot
     drifting in the air (issue 15's side boundary).
+    pelvis_takeover_rad: None (off), or: while the CMP is outside, relax the pelvis
+    orientation task too (as ``relax_pelvis``) once a spine joint is within this angle [rad]
+    of its range limit, latched until the CMP is inside again: the hips take over the
+    flywheel from the trunk when the trunk's range is spent (issue 15, Talos: torso_2 at its
+    +45° limit 0.43 s after a rear push while the hips stay unused).
+    relax_return_s: after an excursion with the pelvis relaxed (the hip strategy), the time
+    [s] over which the relaxed weights come back geometrically from ``relax_scale`` to
+    Table A-1's (0.2; 0 = at once; a trunk-only excursion always hands back at once, as
+    before): handed back at once, the pelvis/chest PD of a 45°/90° bow threw Talos over
+    after it had captured (issue 15, 0.425 m/s: ICP 60 mm inside at 2.3 s, pelvis 23° → 100°).
+    height_relax_scale: factor (0.2; 1 = off) on the height law's PD acceleration (its hold
+    and return phases, Eq. 5-5/5-1; the bangs are kept) while the pelvis is relaxed,
+    following the pelvis weight's level. With the knees straight, the CoM can only rise by
+    un-bowing the trunk and pelvis, so a PD towards z_max plans k̇ against the asked one
+    (issue 15, Talos 0.44 m/s at 1.40 s: l̇_z +307 N asked, −24 planned; k̇_y −48 planned,
+    +48 asked).
     """
 
     trigger: str = field(default="predictive", metadata={"choices": ("threshold", "predictive")})
@@ -100,6 +121,7 @@ class CombinedParams(ThesisParams):
     angular_momentum_kd: float = field(default=2.0, metadata=_NONNEG)
     relax_scale: float = field(default=0.001, metadata={"lo": 0.0, "hi": 1.0})
     relax_pelvis: bool = False
+    relax_pelvis_pitch_only: bool = False
     vertical_motion: bool = True
     joint_limits: bool = True
     joint_limit_horizon_s: float = field(default=0.15, metadata={"lo": 0.0, "lo_open": True})
@@ -111,6 +133,9 @@ class CombinedParams(ThesisParams):
     stance_foot_kd: float = field(default=0.0, metadata=_NONNEG)
     yaw_torsion_weight: float = field(default=0.5, metadata=_NONNEG)
     hold_unloaded_foot: bool = True
+    pelvis_takeover_rad: float | None = field(default=None, metadata=_NONNEG)
+    relax_return_s: float = field(default=0.2, metadata=_NONNEG)
+    height_relax_scale: float = field(default=0.2, metadata={"lo": 0.0, "hi": 1.0})
 
 
 class CombinedController(StandingController):
@@ -133,6 +158,60 @@ class CombinedController(StandingController):
         self._cmp_ticks = 0
         self._episode_ticks = 0
         self._held: list[np.ndarray | None] = [None, None]
+        model = robot.pin_model
+        sq = np.asarray(robot.spine_v_index, dtype=np.int64) + 1  # revolute: q index = v index + 1
+        self._spine_q = sq
+        self._spine_lo = np.asarray(model.lowerPositionLimit)[sq]
+        self._spine_hi = np.asarray(model.upperPositionLimit)[sq]
+        self._takeover = False
+        self._takeover_ticks = 0
+        self._level = np.ones(2)  # current scale of the trunk/arm and of the pelvis weights
+
+    def _update_relax_level(self, outside: bool, q: np.ndarray, pitch: bool = True) -> None:
+        """This tick's scale of the chest/spine/arm weights and of the pelvis weights:
+        ``relax_scale`` while the CMP is outside (the pelvis: with ``relax_pelvis``, or once
+        the spine nears its range with ``pelvis_takeover_rad``), then back to 1 at once or,
+        with ``relax_return_s``, geometrically: × (1/relax_scale)^(dt/relax_return_s) a tick."""
+        p = self.cparams
+        r = p.relax_scale
+        if outside:
+            if p.pelvis_takeover_rad is not None and not self._takeover:
+                self._takeover = self._spine_at_limit(q, p.pelvis_takeover_rad)
+            if self._takeover:
+                self._takeover_ticks += 1
+            self._level[0] = r
+            if pitch and (p.relax_pelvis or self._takeover):
+                self._level[1] = r
+            else:
+                self._level[1:] = self._returned(self._level[1:])
+            return
+        self._takeover = False
+        if self._level[1] < 1.0:  # back from a hip-strategy excursion: both come back together
+            self._level = self._returned(self._level)
+        else:
+            self._level[:] = 1.0
+
+    def _returned(self, level: np.ndarray) -> np.ndarray:
+        """One tick of the way back to 1 (``relax_return_s``; 0 = at once)."""
+        p = self.cparams
+        if p.relax_return_s > 0.0 and p.relax_scale > 0.0:
+            return np.minimum(level * (1.0 / p.relax_scale) ** (self.dt_s / p.relax_return_s), 1.0)
+        return np.ones_like(level)
+
+    def _height_factor(self) -> float:
+        """Factor on the height law's PD acceleration: ``height_relax_scale`` with the
+        pelvis relaxed, 1 with the pelvis task at Table A-1's weight, linear in the pelvis
+        level between them (a hip-strategy excursion only)."""
+        p = self.cparams
+        s, r = p.height_relax_scale, p.relax_scale
+        if r >= 1.0:
+            return 1.0
+        return s + (1.0 - s) * (float(self._level[1]) - r) / (1.0 - r)
+
+    def _spine_at_limit(self, q: np.ndarray, margin_rad: float) -> bool:
+        """A spine joint within ``margin_rad`` of its range limit."""
+        qs = q[self._spine_q]
+        return bool(np.any((qs > self._spine_hi - margin_rad) | (qs < self._spine_lo + margin_rad)))
 
     def step(self, t_s: float, state: RobotState) -> ControllerOutput:
         p = self.cparams
@@ -157,6 +236,16 @@ class CombinedController(StandingController):
                     gap[1] = min(max(gap[1], -lat), lat)
                 cmp_d = cop_d + gap
                 outside = bool(np.hypot(gap[0], gap[1]) > 0.0)
+        if p.angular_momentum:
+            pitch = True
+            if outside and p.relax_pelvis_pitch_only:
+                d_xy = cop_d - cmp_d  # k̇_xy ∝ (d_y, −d_x): pitch-dominant when |d_x| ≥ |d_y|
+                qw = state.q[3:7]  # base quaternion (x, y, z, w), Pinocchio
+                yaw = float(np.arctan2(2.0 * (qw[3] * qw[2] + qw[0] * qw[1]), 1.0 - 2.0 * (qw[1] ** 2 + qw[2] ** 2)))
+                fwd = np.array([np.cos(yaw), np.sin(yaw)])
+                along = float(d_xy @ fwd)
+                pitch = abs(along) >= abs(float(d_xy[1] * fwd[0] - d_xy[0] * fwd[1]))
+            self._update_relax_level(outside, state.q, pitch)
         err = xi - self.ref_xy
         n = float(np.hypot(err[0], err[1]))
         beyond = n > 0.0 and float((cop_d - c[:2]) @ err) < 0.0
@@ -169,7 +258,10 @@ class CombinedController(StandingController):
             t_s, float(c[2]), float(cd[2]), cmd.icp_error_m, cmd.cop_saturated, beyond,
             trigger=decision)
         ldot = np.empty(3)
-        ldot[2] = self.mass * height.zdd_d
+        zdd = height.zdd_d
+        if p.height_relax_scale < 1.0 and height.phase not in (HeightPhase.BANG_UP, HeightPhase.BANG_DOWN):
+            zdd *= self._height_factor()
+        ldot[2] = self.mass * zdd
         fz = self.mass * GRAVITY_MPS2 + ldot[2]
         if not c[2] > 0.0:
             raise ControllerFailure(f"CoM height must be > 0 m, got {c[2]!r}")
@@ -183,17 +275,16 @@ class CombinedController(StandingController):
             if outside:
                 kdot[0], kdot[1] = fz * d[1], -fz * d[0]
                 w = np.array([p.angular_momentum_weight, p.angular_momentum_weight, wz])
-                r = p.relax_scale
-                self.wbc.set_angular_momentum_task(
-                    kdot, w, scale_chest=r, scale_spine=r, scale_posture=r,
-                    scale_pelvis=r if p.relax_pelvis else 1.0)
                 self._cmp_ticks += 1
                 self._episode_ticks += 1
             else:
                 k = self.wbc.data.Ag[3:] @ state.v  # centroidal angular momentum (N m s)
                 kdot[:2] = -p.angular_momentum_kd * k[:2]
                 wi = p.angular_momentum_weight_idle
-                self.wbc.set_angular_momentum_task(kdot, np.array([wi, wi, wz]))
+                w = np.array([wi, wi, wz])
+            lv, lp = float(self._level[0]), float(self._level[1])
+            self.wbc.set_angular_momentum_task(kdot, w, scale_chest=lv, scale_spine=lv,
+                                               scale_posture=lv, scale_pelvis=lp)
         if p.hold_unloaded_foot:
             self._hold_unloaded_feet(kin.foot_pos_m)
         sol = self.wbc.solve(ldot)
@@ -213,6 +304,7 @@ class CombinedController(StandingController):
             "cop/saturated": cmd.cop_saturated,
             "cmp/desired": cmp_d,
             "cmp/outside": outside,
+            "relax/level": self._level.copy(),  # trunk/arm and pelvis weight scales
             "momentum/kdot_desired": kdot,
             "height/phase": int(height.phase),
             "height/zdd_desired": height.zdd_d,
@@ -255,12 +347,17 @@ class CombinedController(StandingController):
     def summary(self) -> dict[str, Any]:
         out = super().summary()
         out["cmp_outside_s"] = self._cmp_ticks * self.dt_s
+        if self.cparams.pelvis_takeover_rad is not None:
+            out["pelvis_takeover_s"] = self._takeover_ticks * self.dt_s
         return out
 
     def reset(self, t_s: float, state: RobotState) -> None:
         super().reset(t_s, state)
         self._cmp_ticks = 0
         self._episode_ticks = 0
+        self._takeover = False
+        self._takeover_ticks = 0
+        self._level = np.ones(2)
         for i in range(2):
             if self._held[i] is not None:
                 self.wbc.set_stance(i)
