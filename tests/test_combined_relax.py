@@ -197,7 +197,7 @@ def test_robot_controller_defaults_sit_between_scenario_and_built_in(tmp_path):
     def params(controller):
         sc = parse_scenario({"robot": str(path), "controller": controller, "duration_s": 1.0},
                             source="<test>")
-        return controller_factory_and_params(sc, desc.controller_defaults)[1]
+        return controller_factory_and_params(sc, desc)[1]
 
     robot_set = params({"type": "combined"})
     assert robot_set.relax_pelvis is True and robot_set.relax_return_s == 0.3
@@ -222,8 +222,11 @@ def test_robot_controller_defaults_are_validated(tmp_path):
     path = _robot_with_defaults(tmp_path / "b", {"combined": {"no_such_key": 1}})
     sc = parse_scenario({"robot": str(path), "controller": {"type": "combined"}, "duration_s": 1.0},
                         source="<test>")
-    with pytest.raises(InputError, match="no_such_key"):
+    with pytest.raises(InputError, match="no_such_key") as err:
         validate_scenario(sc)
+    # the bad key is the robot file's: the message names that file and the robot's field
+    assert str(path.resolve()) in str(err.value)
+    assert "controller_defaults.combined.no_such_key" in str(err.value)
 
 
 def test_inside_the_polygon_the_height_pd_is_not_scaled(robot):

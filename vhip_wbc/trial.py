@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -39,6 +39,7 @@ from vhip_wbc.control import kernels
 from vhip_wbc.exceptions import ControllerFailure, InputError, ParameterError, RobotError, ScenarioError
 from vhip_wbc.recording.recorder import Recorder
 from vhip_wbc.registry import build_params, resolve_controller, resolve_perturbation
+from vhip_wbc.robot.description import RobotDescription
 from vhip_wbc.robot.model import RobotModel, load_robot
 from vhip_wbc.scenario import Scenario, apply_overrides, parse_scenario, read_scenario_mapping
 from vhip_wbc.sim.hardware import build_hardware
@@ -148,14 +149,14 @@ def load_scenario_robot(scenario: Scenario) -> RobotModel:
         raise ScenarioError(str(exc), source=scenario.source, field="robot") from None
 
 
-def controller_factory_and_params(scenario: Scenario,
-                                  robot_defaults: Mapping[str, Mapping[str, Any]] | None = None,
+def controller_factory_and_params(scenario: Scenario, robot: RobotDescription | None = None,
                                   ) -> tuple[Any, Any]:
     """Resolve ``controller.type`` and validate its parameters (InputError on bad input).
 
-    ``robot_defaults``: the robot description's ``controller_defaults`` (per controller
-    type); its keys for this type apply unless the scenario gives them (scenario > robot >
-    the controller's own default, as in :mod:`vhip_wbc.controllers.params`)."""
+    ``robot``: its ``controller_defaults`` keys for this controller type apply unless the
+    scenario gives them (scenario > robot > the controller's own default, as in
+    :mod:`vhip_wbc.controllers.params`); they are validated on their own first, so a bad
+    key is reported against the robot file (``controller_defaults.TYPE.KEY``)."""
     spec = scenario.controller
     factory = resolve_controller(spec.type, scenario.source)
     extra: dict[str, Any] = {}
@@ -167,8 +168,9 @@ def controller_factory_and_params(scenario: Scenario,
                                 "have no 'walking' field)", source=scenario.source, field="motion")
         extra["walking"] = scenario.walking
     mapping = spec.params
-    robot_keys = (robot_defaults or {}).get(spec.type)
+    robot_keys = robot.controller_defaults.get(spec.type) if robot is not None else None
     if robot_keys:
+        build_params(factory, robot_keys, f"controller_defaults.{spec.type}", str(robot.yaml_path), extra)
         mapping = {**dict(robot_keys), **dict(spec.params)}
     params = build_params(factory, mapping, "controller", scenario.source, extra)
     return factory, params
@@ -205,7 +207,7 @@ class Trial:
 def assemble(scenario: Scenario) -> Trial:
     """Build everything a trial needs from its scenario (all validation happens here)."""
     robot = load_scenario_robot(scenario)
-    factory, params = controller_factory_and_params(scenario, robot.description.controller_defaults)
+    factory, params = controller_factory_and_params(scenario, robot.description)
     pert = perturbation_factory_and_params(scenario)
     qpos0, qvel0 = robot.standing_state()
     nominal_q = robot.q_pin(qpos0)
@@ -584,7 +586,7 @@ def validate_scenario(scenario: Scenario) -> None:
         desc = load_description(scenario.robot)
     except RobotError as exc:
         raise ScenarioError(str(exc), source=scenario.source, field="robot") from None
-    controller_factory_and_params(scenario, desc.controller_defaults)
+    controller_factory_and_params(scenario, desc)
     perturbation_factory_and_params(scenario)
     hw = scenario.hardware
     if hw is not None and hw.model.links:  # link names need the robot's model
