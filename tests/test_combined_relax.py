@@ -236,3 +236,18 @@ def test_inside_the_polygon_the_height_pd_is_not_scaled(robot):
     assert not out.signals["cmp/outside"]
     assert out.signals["momentum/ldot_desired"][2] == pytest.approx(
         robot.total_mass_kg * out.signals["height/zdd_desired"], abs=1e-9)
+
+
+def test_robot_controller_defaults_name_known_controllers(tmp_path):
+    """A misspelt controller type in the robot file is bad input of that file (it would
+    otherwise silently never apply)."""
+    from vhip_wbc.exceptions import InputError
+    from vhip_wbc.scenario import parse_scenario
+    from vhip_wbc.trial import validate_scenario
+
+    path = _robot_with_defaults(tmp_path, {"combind": {"relax_pelvis": True}})
+    sc = parse_scenario({"robot": str(path), "controller": {"type": "default"}, "duration_s": 1.0},
+                        source="<test>")
+    with pytest.raises(InputError, match="combind") as err:
+        validate_scenario(sc)
+    assert str(path.resolve()) in str(err.value) and "controller_defaults" in str(err.value)

@@ -36,9 +36,9 @@ import numpy as np
 from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.contract import RobotState
 from vhip_wbc.control import kernels
-from vhip_wbc.exceptions import ControllerFailure, InputError, ParameterError, RobotError, ScenarioError
+from vhip_wbc.exceptions import ControllerFailure, InputError, ParameterError, PluginError, RobotError, ScenarioError
 from vhip_wbc.recording.recorder import Recorder
-from vhip_wbc.registry import build_params, resolve_controller, resolve_perturbation
+from vhip_wbc.registry import build_params, controller_names, resolve_controller, resolve_perturbation
 from vhip_wbc.robot.description import RobotDescription
 from vhip_wbc.robot.model import RobotModel, load_robot
 from vhip_wbc.scenario import Scenario, apply_overrides, parse_scenario, read_scenario_mapping
@@ -46,6 +46,7 @@ from vhip_wbc.sim.hardware import build_hardware
 from vhip_wbc.sim.observer import Observer
 from vhip_wbc.sim.outcome import FallCriteria, fall_cause, fall_events, fall_reason
 from vhip_wbc.sim.simulator import Simulator
+from vhip_wbc.validation import suggest
 
 #: Early stop of a standing trial (``sim.early_stop``, default on): once every perturbation
 #: is over by EARLY_STOP_AFTER_PUSH_S, the controller is not busy (the ``busy`` signal: the
@@ -168,6 +169,13 @@ def controller_factory_and_params(scenario: Scenario, robot: RobotDescription | 
                                 "have no 'walking' field)", source=scenario.source, field="motion")
         extra["walking"] = scenario.walking
     mapping = spec.params
+    if robot is not None:  # a misspelt type in the robot file would otherwise never apply
+        known = controller_names()
+        for name in robot.controller_defaults:
+            if name not in known and ":" not in name:
+                raise PluginError(f"unknown controller type {name!r}{suggest(name, known)}; expected one of "
+                                  f"{', '.join(known)} or 'package.module:factory'",
+                                  source=str(robot.yaml_path), field="controller_defaults")
     robot_keys = robot.controller_defaults.get(spec.type) if robot is not None else None
     if robot_keys:
         build_params(factory, robot_keys, f"controller_defaults.{spec.type}", str(robot.yaml_path), extra)
