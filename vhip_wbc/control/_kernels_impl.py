@@ -41,9 +41,31 @@ def _import_numba_registries_without_scipy_linalg() -> None:
 
 _import_numba_registries_without_scipy_linalg()
 
+from llvmlite import ir  # noqa: E402
 from numba import njit  # noqa: E402
+from numba.core import types  # noqa: E402
+from numba.extending import intrinsic  # noqa: E402
 
 _JIT = {"cache": True, "nogil": True}
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):  # type: ignore[no-untyped-def]
+    """a b + c with one rounding (LLVM's ``llvm.fma.f64``: the CPU's FMA instruction, or
+    libm's ``fma`` where there is none). OpenBLAS's small matrix products (the frame points
+    ``p + O Rᵀ``, the QP's ``Jᵀ W J``) accumulate each element as a chain of such fused
+    multiply-adds over k, from 0, in order: the kernels below that replace them do the same,
+    which gives numpy's numbers bit for bit on this machine (checked by
+    experiments/speed/compare_torques.py; the matrix-vector products are not such chains
+    and stay numpy calls)."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        d = ir.DoubleType()
+        fn = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
+        return builder.call(fn, args)
+
+    return sig, codegen
 
 
 # --------------------------------------------------------------------------------------
@@ -251,8 +273,179 @@ def foot_points(translation: np.ndarray, rotation: np.ndarray, offsets: np.ndarr
                 offsets[k, 0] * rotation[i, 0] + offsets[k, 1] * rotation[i, 1] + offsets[k, 2] * rotation[i, 2])
 
 
+@njit(**_JIT)
+def feet_from_placements(h0: np.ndarray, h1: np.ndarray, offsets: np.ndarray, starts: np.ndarray,
+                         stops: np.ndarray, foot_pos: np.ndarray, foot_rot: np.ndarray, points: np.ndarray) -> None:
+    """Two feet's placements (4×4 homogeneous, world) into ``foot_pos`` (2, 3), ``foot_rot``
+    (2, 3, 3) and their contact points ``points[starts[f]:stops[f]] = p + O Rᵀ`` (``offsets``
+    the points in the foot frame, stacked foot by foot): numpy's ``p + offsets @ R.T``, the
+    product as OpenBLAS's fused multiply-add chain (:func:`_fma`)."""
+    for f in range(2):
+        h = h0 if f == 0 else h1
+        for i in range(3):
+            foot_pos[f, i] = h[i, 3]
+            for j in range(3):
+                foot_rot[f, i, j] = h[i, j]
+        for k in range(starts[f], stops[f]):
+            for i in range(3):
+                acc = 0.0
+                for j in range(3):
+                    acc = _fma(offsets[k, j], h[i, j], acc)
+                points[k, i] = h[i, 3] + acc
+
+
 # --------------------------------------------------------------------------------------
 # the whole-body QP (Eq. 2-17) and the inverse dynamics glue (Eq. 2-19)
+
+
+@njit(**_JIT)
+def qp_cost(J: np.ndarray, b: np.ndarray, w: np.ndarray, Jw: np.ndarray, H: np.ndarray, reg: np.ndarray,
+            rho_rows: np.ndarray, joint_v: np.ndarray, joint_gains: np.ndarray, gains: np.ndarray,
+            points: np.ndarray, com: np.ndarray, basis: np.ndarray, Ag: np.ndarray, Q: np.ndarray,
+            A_eq: np.ndarray, dAgv: np.ndarray, b_eq: np.ndarray, mg: float, ldot: np.ndarray, r_ang0: int,
+            Jp: np.ndarray, Jc: np.ndarray, Jl: np.ndarray, Jr: np.ndarray, om_p: np.ndarray, om_c: np.ndarray,
+            drift_p: np.ndarray, drift_c: np.ndarray, tw_l: np.ndarray, tw_r: np.ndarray, acc_l: np.ndarray,
+            acc_r: np.ndarray, err_p: np.ndarray, err_c: np.ndarray, err_l: np.ndarray, err_r: np.ndarray,
+            foot_pos: np.ndarray, swing: np.ndarray, swing_pos: np.ndarray, swing_vel: np.ndarray,
+            swing_acc: np.ndarray, q_nominal: np.ndarray, q: np.ndarray, v: np.ndarray) -> None:
+    """Everything of the QP (Eq. 2-17) that follows the tick's Pinocchio read-outs, with the
+    arithmetic of the numpy code it replaces: the equality rows (:func:`fill_momentum_constraint`,
+    b_eq = −Ȧq̇ − m g e_z), the momentum rows' targets, the task rows J, b (pelvis and chest
+    orientation rows 3-8, stance or swing foot rows 9-20, joint rows; :func:`orientation_rows`,
+    :func:`foot_rows`, :func:`joint_rows`), the optional angular rows' ρ block (Q's angular
+    rows, from row ``r_ang0`` ≥ 0), JW = diag(w) J and H = (JW)ᵀ J + diag(reg).
+
+    H is written by structure, each element the fused multiply-add chain over the rows in
+    order that OpenBLAS's product computes (:func:`_fma`), skipping only terms that are exact
+    zeros: the q̈ block from the frame rows 3-20 and the joint rows' diagonal, the ρ block
+    from ``rho_rows`` (the momentum rows and the optional angular rows), the q̈-ρ blocks 0.
+    ``gains``: pelvis kp, kd, chest kp, kd, then per foot (stance: 0, lin kd, ang kp, ang kd;
+    swing: lin kp, lin kd, ang kp, ang kd) for stance and swing: 12 values."""
+    nv = Jp.shape[1]
+    n = H.shape[0]
+    fill_momentum_constraint(points, com, basis, Ag, Q, A_eq, nv)
+    for i in range(6):
+        b_eq[i] = -dAgv[i]
+    b_eq[2] = b_eq[2] - mg
+    b[0], b[1], b[2] = ldot[0], ldot[1], ldot[2]
+    b[2] = b[2] + mg
+    # pelvis, chest: angular rows of the frame Jacobians
+    for i in range(3):
+        for c in range(nv):
+            J[3 + i, c] = Jp[3 + i, c]
+            J[6 + i, c] = Jc[3 + i, c]
+    orientation_rows(b, 3, gains[0], gains[1], err_p, om_p, drift_p)
+    orientation_rows(b, 6, gains[2], gains[3], err_c, om_c, drift_c)
+    for f in range(2):
+        Jf = Jl if f == 0 else Jr
+        r0 = 9 + 6 * f
+        for i in range(6):
+            for c in range(nv):
+                J[r0 + i, c] = Jf[i, c]
+        tw = tw_l if f == 0 else tw_r
+        acc = acc_l if f == 0 else acc_r
+        err = err_l if f == 0 else err_r
+        g0 = 8 if swing[f] else 4
+        for i in range(3):
+            if swing[f]:
+                b[r0 + i] = swing_acc[f, i] + gains[g0] * (swing_pos[f, i] - foot_pos[f, i]) \
+                    + gains[g0 + 1] * (swing_vel[f, i] - tw[i]) - acc[i]
+            else:
+                b[r0 + i] = -gains[g0 + 1] * tw[i] - acc[i]
+            b[r0 + 3 + i] = gains[g0 + 2] * err[i] - gains[g0 + 3] * tw[3 + i] - acc[3 + i]
+    r_joint0 = 21
+    for k in range(joint_v.shape[0]):
+        j = joint_v[k] - 6
+        b[r_joint0 + k] = joint_gains[k, 0] * (q_nominal[j] - q[7 + j]) - joint_gains[k, 1] * v[6 + j]
+    if r_ang0 >= 0:
+        for i in range(3):
+            for c in range(Q.shape[1]):
+                J[r_ang0 + i, nv + c] = Q[3 + i, c]
+    weight_rows(J, w, Jw)
+    for i in range(n):
+        for j in range(n):
+            H[i, j] = 0.0
+    for r in range(3, 21):
+        for i in range(nv):
+            a = Jw[r, i]
+            for j in range(nv):
+                H[i, j] = _fma(a, J[r, j], H[i, j])
+    for k in range(joint_v.shape[0]):
+        c = joint_v[k]
+        r = r_joint0 + k
+        H[c, c] = _fma(Jw[r, c], J[r, c], H[c, c])
+    for m in range(rho_rows.shape[0]):
+        r = rho_rows[m]
+        for i in range(nv, n):
+            a = Jw[r, i]
+            for j in range(nv, n):
+                H[i, j] = _fma(a, J[r, j], H[i, j])
+    for i in range(n):
+        H[i, i] = H[i, i] + reg[i]
+
+
+@njit(**_JIT)
+def finish_gradient(g: np.ndarray, jtb: np.ndarray, nv: int, jerk_w: float, qdd_prev: np.ndarray,
+                    rho_rate_w: float, rho_prev: np.ndarray) -> None:
+    """g = −JᵀWb − w_jerk q̈_prev (q̈ part) − w_ρ̇ ρ_prev (ρ part) (:func:`finish_cost`'s g)."""
+    n = g.shape[0]
+    for i in range(nv):
+        g[i] = -jtb[i] - jerk_w * qdd_prev[i]
+    for i in range(n - nv):
+        g[nv + i] = -jtb[nv + i] - rho_rate_w * rho_prev[i]
+
+
+@njit(**_JIT)
+def split_solution(x: np.ndarray, basis: np.ndarray, points: np.ndarray, foot_pos: np.ndarray,
+                   point_foot: np.ndarray, starts: np.ndarray, stops: np.ndarray, qdd: np.ndarray, rho: np.ndarray,
+                   forces: np.ndarray, wrench: np.ndarray) -> tuple[float, bool]:
+    """x = [q̈; ρ] into ``qdd`` and ``rho``, the point forces and foot wrenches
+    (:func:`foot_wrenches`); returns (min ρ as ``np.min``: NaN if any is NaN, x all finite)."""
+    nv = qdd.shape[0]
+    finite = True
+    for i in range(nv):
+        qdd[i] = x[i]
+        if not math.isfinite(x[i]):
+            finite = False
+    rmin = math.inf
+    for i in range(rho.shape[0]):
+        r = x[nv + i]
+        rho[i] = r
+        if not math.isfinite(r):
+            finite = False
+        if r != r:
+            rmin = r
+        elif r < rmin and rmin == rmin:
+            rmin = r
+    foot_wrenches(rho, basis, points, foot_pos, point_foot, starts, stops, forces, wrench)
+    return rmin, finite
+
+
+@njit(**_JIT)
+def finish_torques_from(tau_rnea: np.ndarray, jtw0: np.ndarray, jtw1: np.ndarray, damping: np.ndarray,
+                        v: np.ndarray, limit: np.ndarray, tau_d: np.ndarray, tau: np.ndarray, agq: np.ndarray,
+                        dAgv: np.ndarray) -> tuple[float, int]:
+    """:func:`finish_torques` of τ_rnea − (J_0ᵀW_0 + J_1ᵀW_1) without touching ``tau_rnea``,
+    and the achieved momentum rate A q̈ + Ȧ q̇ in place of ``agq`` (= A q̈ on entry)."""
+    n = tau_rnea.shape[0]
+    res = 0.0
+    clamped = 0
+    for i in range(n):
+        t = tau_rnea[i] - (jtw0[i] + jtw1[i])
+        if i < 6:
+            a = abs(t)
+            if a > res:
+                res = a
+        else:
+            tau_d[i - 6] = t
+            c = t + damping[i - 6] * v[i]
+            lim = limit[i - 6]
+            if abs(c) > lim:
+                clamped += 1
+            tau[i - 6] = min(max(c, -lim), lim)
+    for i in range(agq.shape[0]):
+        agq[i] = agq[i] + dAgv[i]
+    return res, clamped
 
 
 @njit(**_JIT)

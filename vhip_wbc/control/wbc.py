@@ -27,6 +27,7 @@ updated and warm-started from its previous solution.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -123,6 +124,7 @@ class WbcSolution:
     iterations: int
     solve_time_s: float
     timings_s: dict[str, float] = field(default_factory=dict)
+    rho_min: float = math.nan  # min ρ (NaN if any ρ is NaN), as ``rho.min()``
 
 
 def friction_basis(mu: float) -> np.ndarray:
@@ -291,6 +293,22 @@ class WholeBodyController:
         self.kin: Kinematics | None = None
         self._q: np.ndarray | None = None
         self._v: np.ndarray | None = None
+        # the compiled QP build's constant inputs (kernels.qp_cost): the momentum rows' ρ
+        # block (the constant basis), the rows with a ρ block, the joint rows and the gains
+        self.J[self.r_mom, nv:] = self.basis_rows.T
+        self._rho_rows = np.arange(3, dtype=np.int64) if self.r_ang is None else np.concatenate(
+            [np.arange(3), np.arange(self.r_ang.start, self.r_ang.stop)]).astype(np.int64)
+        self._r_ang0 = -1 if self.r_ang is None else self.r_ang.start
+        self._joint_v = np.concatenate([self.spine_v, self.posture_v]).astype(np.int64)
+        self._joint_gains = np.array([(p.spine_kp, p.spine_kd)] * ns + [(p.posture_kp, p.posture_kd)] * npo,
+                                     dtype=float).reshape(ns + npo, 2)
+        self._gains = np.array([p.pelvis_kp, p.pelvis_kd, p.chest_kp, p.chest_kd,
+                                0.0, p.foot_linear_kd, p.foot_angular_kp, p.foot_angular_kd,
+                                p.swing_linear_kp, p.swing_linear_kd, p.swing_angular_kp, p.swing_angular_kd])
+        self._mg = self.mass * GRAVITY_MPS2
+        self._offsets = np.concatenate(self.contact_in_foot).reshape(self.n_points, 3)
+        self._jtw0 = self._jtw  # J_leftᵀ W_left, J_rightᵀ W_right
+        self._wrench0, self._wrench1 = self._wrench[0], self._wrench[1]
 
     # ------------------------------------------------------------------ references
     def set_references_from_state(self, q: np.ndarray) -> None:
@@ -396,16 +414,15 @@ class WholeBodyController:
         feet_pos = np.empty((2, 3))
         feet_rot = np.empty((2, 3, 3))
         pts = np.empty((self.n_points, 3))
-        for i, fid in enumerate(self.feet):
-            m = data.oMf[fid]
-            feet_pos[i] = m.translation
-            feet_rot[i] = m.rotation
-            pts[self.point_slices[i]] = m.translation + self.contact_in_foot[i] @ m.rotation.T
+        of = data.oMf
+        left, right = self.feet
+        kernels.feet_from_placements(of[left].homogeneous, of[right].homogeneous, self._offsets, self._pt_start,
+                                     self._pt_stop, feet_pos, feet_rot, pts)  # p + O Rᵀ per foot
         com = data.com[0].copy()
         # CoM velocity from the centroidal momentum, l = (A v)_lin = m ċ (Eq. 2-15);
         # data.hg is not filled by computeCentroidalMapTimeVariation's Python binding.
         vcom = (data.Ag[:3] @ v) / self.mass
-        self.kin = Kinematics(com, vcom.copy(), pts, feet_pos, feet_rot)
+        self.kin = Kinematics(com, vcom, pts, feet_pos, feet_rot)
         return self.kin
 
     # ------------------------------------------------------------------ QP
@@ -420,65 +437,48 @@ class WholeBodyController:
         q, v = self._q, self._v
         t0 = time.perf_counter()
         J, b = self.J, self.b
-        com = kin.com_m
-        # --- equality: A q̈ − Q ρ = W_g − Ȧ q̇, with Q the contact-point basis vectors
-        #     and their moments about the CoM (compiled: the same arithmetic as numpy's)
-        kernels.fill_momentum_constraint(kin.contact_points_m, com, self.basis, data.Ag, self._Q, self.A_eq, nv)
+        robot = self.robot
+        # --- the tick's Pinocchio read-outs (frame Jacobians, drifts, twists, rotation errors:
+        #     the same calls and numpy products as ever), then one compiled call writes the
+        #     equality A q̈ − Q ρ = W_g − Ȧ q̇ (Q: the contact-point basis vectors and their
+        #     moments about the CoM), the momentum objective on ρ (Q_lin ρ + m g = l̇_d), the
+        #     pelvis/chest orientation rows, the stance or swing foot rows (Table A-1), the
+        #     joint rows, the optional angular rows' ρ block, and H = Jᵀ W J + reg
         dAgv = np.dot(data.dAg, v, out=self._dAgv)
-        np.negative(dAgv, out=self.b_eq)
-        self.b_eq[2] -= self.mass * GRAVITY_MPS2
-        # --- momentum objective, written on ρ: Q_lin ρ + m g = l̇_d (J's ρ block is
-        #     the constant basis, written at the first tick)
-        if not self._initialized:
-            J[self.r_mom, nv:] = self.basis_rows.T
-        b[0], b[1], b[2] = ldot_desired_n[0], ldot_desired_n[1], ldot_desired_n[2]
-        b[2] += self.mass * GRAVITY_MPS2
-        # --- pelvis and chest orientation (angular rows of the frame Jacobians)
-        for r0, fid, rref, kp, kd in (
-            (3, self.robot.pelvis_frame, self.pelvis_rot_ref, p.pelvis_kp, p.pelvis_kd),
-            (6, self.robot.chest_frame, self.chest_rot_ref, p.chest_kp, p.chest_kd),
-        ):
-            Jf = pin.getFrameJacobian(model, data, fid, LWA)
-            drift = pin.getFrameClassicalAcceleration(model, data, fid, LWA).angular
-            omega = Jf[3:] @ v
-            err = rotation_error(rref, data.oMf[fid].rotation)
-            J[r0 : r0 + 3, :nv] = Jf[3:]
-            kernels.orientation_rows(b, r0, kp, kd, err, omega, drift)
-        # --- feet: stance tasks (Table A-1), zero desired linear acceleration, or
-        #     swing tasks tracking the swing trajectory (Table A-1 swing gains)
-        for i, fid in enumerate(self.feet):
-            Jf = pin.getFrameJacobian(model, data, fid, LWA)
-            acc = pin.getFrameClassicalAcceleration(model, data, fid, LWA)
-            tw = Jf @ v
-            r0 = 9 + 6 * i
-            J[r0 : r0 + 6, :nv] = Jf
-            err = rotation_error(self.foot_rot_ref[i], kin.foot_rot[i])
-            if self.swing_active[i]:
-                kernels.foot_rows(b, r0, True, tw, acc.linear, acc.angular, err, kin.foot_pos_m[i],
-                                  self.swing_pos[i], self.swing_vel[i], self.swing_acc[i], p.swing_linear_kp,
-                                  p.swing_linear_kd, p.swing_angular_kp, p.swing_angular_kd)
-            else:
-                kernels.foot_rows(b, r0, False, tw, acc.linear, acc.angular, err, kin.foot_pos_m[i],
-                                  self.swing_pos[i], self.swing_vel[i], self.swing_acc[i], 0.0,
-                                  p.foot_linear_kd, p.foot_angular_kp, p.foot_angular_kd)
-            if i == 0:
-                self._J_left = Jf
-            else:
-                self._J_right = Jf
-        # --- joint tasks (spine, posture)
-        kernels.joint_rows(b, self.r_spine.start, self.spine_v, self.q_nominal, q, v, p.spine_kp, p.spine_kd)
-        kernels.joint_rows(b, self.r_post.start, self.posture_v, self.q_nominal, q, v, p.posture_kp, p.posture_kd)
-        qj, vj = q[7:], v[6:]
+        of = data.oMf
+        pel, chest = robot.pelvis_frame, robot.chest_frame
+        left, right = self.feet
+        Jp = pin.getFrameJacobian(model, data, pel, LWA)
+        Jc = pin.getFrameJacobian(model, data, chest, LWA)
+        Jl = pin.getFrameJacobian(model, data, left, LWA)
+        Jr = pin.getFrameJacobian(model, data, right, LWA)
+        drift_p = pin.getFrameClassicalAcceleration(model, data, pel, LWA).angular
+        drift_c = pin.getFrameClassicalAcceleration(model, data, chest, LWA).angular
+        acc_l = pin.getFrameClassicalAcceleration(model, data, left, LWA).vector  # [linear; angular]
+        acc_r = pin.getFrameClassicalAcceleration(model, data, right, LWA).vector
+        foot_rot = kin.foot_rot
+        err_p = rotation_error(self.pelvis_rot_ref, of[pel].rotation)
+        err_c = rotation_error(self.chest_rot_ref, of[chest].rotation)
+        err_l = rotation_error(self.foot_rot_ref[0], foot_rot[0])
+        err_r = rotation_error(self.foot_rot_ref[1], foot_rot[1])
+        self._J_left, self._J_right = Jl, Jr
         # --- optional (not thesis): angular momentum rate rows, written on ρ: Q_ang ρ = k̇_d
-        #     (k̇_d = −kd k for the walking damping, the controller's for the task)
+        #     (k̇_d = −kd k for the walking damping, the controller's for the task); their ρ
+        #     block (Q's angular rows) is written by the compiled call
         if self.r_ang is not None:
-            J[self.r_ang, nv:] = self._Q[3:6]
             if p.angular_momentum_task:
                 b[self.r_ang] = self.kdot_desired_nm
             else:
                 b[self.r_ang] = -p.momentum_angular_kd * (data.Ag[3:] @ v)
+        kernels.qp_cost(J, b, self.w, self._Jw, self._H, self.reg, self._rho_rows, self._joint_v,
+                        self._joint_gains, self._gains, kin.contact_points_m, kin.com_m, self.basis, data.Ag,
+                        self._Q, self.A_eq, dAgv, self.b_eq, self._mg, ldot_desired_n, self._r_ang0, Jp, Jc, Jl,
+                        Jr, Jp[3:] @ v, Jc[3:] @ v, drift_p, drift_c, Jl @ v, Jr @ v, acc_l, acc_r, err_p, err_c,
+                        err_l, err_r, kin.foot_pos_m, self.swing_active, self.swing_pos, self.swing_vel,
+                        self.swing_acc, self.q_nominal, q, v)
         # --- optional (not thesis): joint limits as acceleration bounds
         if p.joint_limit_horizon_s > 0.0:
+            qj, vj = q[7:], v[6:]
             th = p.joint_limit_horizon_s
             free = qj + vj * th
             hi = np.clip(2.0 * (self.q_upper - free) / th**2, -p.qdd_max, p.qdd_max)
@@ -486,13 +486,10 @@ class WholeBodyController:
             lo = np.minimum(lo, hi)
             self.l_box[6:nv] = lo
             self.u_box[6:nv] = hi
-        # --- assemble H = Jᵀ W J + reg, g = −Jᵀ W b − jerk / ρ-rate terms (same BLAS products)
-        Jw = self._Jw
-        kernels.weight_rows(J, self.w, Jw)
-        H = np.matmul(Jw.T, J, out=self._H)
-        jtb = np.matmul(Jw.T, b, out=self._jtb)
-        g = self._g
-        kernels.finish_cost(H, self.reg, g, jtb, nv, self.jerk_w, self.qdd_prev, self.rho_rate_w, self.rho_prev)
+        # --- g = −Jᵀ W b − jerk / ρ-rate terms (the same BLAS product)
+        H, g = self._H, self._g
+        jtb = np.matmul(self._Jw.T, b, out=self._jtb)
+        kernels.finish_gradient(g, jtb, nv, self.jerk_w, self.qdd_prev, self.rho_rate_w, self.rho_prev)
         # contact switching: a foot out of contact gets ρ = 0
         bounds = tuple(self.contact_active.tolist())
         if bounds != self._rho_bounds:
@@ -517,23 +514,23 @@ class WholeBodyController:
         status = int(info.status.value)
         solved = status == 0  # PROXQP_SOLVED
         x = res.x
-        qdd = x[:nv].copy()
-        rho = x[nv:].copy()
+        qdd = np.empty(nv)
+        rho = np.empty(self.n_rho)
         # --- inverse dynamics, Eq. (2-19): τ = M q̈ + h − Σ J_footᵀ W_foot
         forces = np.empty((self.n_points, 3))
-        wrench = self._wrench
-        kernels.foot_wrenches(rho, self.basis, kin.contact_points_m, kin.foot_pos_m, self.point_foot,
-                              self._pt_start, self._pt_stop, forces, wrench)
-        tau_full = pin.rnea(model, data, q, v, qdd).copy()
-        jtw = np.matmul(self._J_left.T, wrench[0], out=self._jtw)
-        jtw += np.matmul(self._J_right.T, wrench[1], out=self._jtw1)
+        rho_min, finite = kernels.split_solution(x, self.basis, kin.contact_points_m, kin.foot_pos_m,
+                                                 self.point_foot, self._pt_start, self._pt_stop, qdd, rho, forces,
+                                                 self._wrench)
+        tau_rnea = pin.rnea(model, data, q, v, qdd)
+        jtw0 = np.matmul(self._J_left.T, self._wrench0, out=self._jtw0)
+        jtw1 = np.matmul(self._J_right.T, self._wrench1, out=self._jtw1)
         tau_d = np.empty(nv - 6)
         tau = np.empty(nv - 6)
-        base_residual, n_clamped = kernels.finish_torques(tau_full, jtw, self.damping, v, self.tau_limit, tau_d, tau)
         achieved = data.Ag @ qdd
-        achieved += dAgv
+        base_residual, n_clamped = kernels.finish_torques_from(tau_rnea, jtw0, jtw1, self.damping, v, self.tau_limit,
+                                                               tau_d, tau, achieved, dAgv)
         t3 = time.perf_counter()
-        if solved and kernels.all_finite(x):
+        if solved and finite:
             self.qdd_prev, self.rho_prev = qdd, rho
         timings = {}
         if measure:
@@ -551,4 +548,5 @@ class WholeBodyController:
             iterations=int(info.iter),
             solve_time_s=t2 - t1,
             timings_s=timings,
+            rho_min=rho_min,
         )

@@ -41,6 +41,9 @@ from vhip_wbc.robot.model import RobotModel
 
 def qp_signals(sol: WbcSolution, ldot_desired_n: np.ndarray) -> dict[str, Any]:
     """The whole-body QP's per-tick signals, shared by the standing and walking controllers."""
+    rho_min = sol.rho_min
+    if rho_min != rho_min:  # not given (or a NaN ρ): from ρ itself
+        rho_min = float(sol.rho.min())
     return {
         "torque/desired": sol.tau_desired_nm,
         "torque/clamped": sol.tau_clamped,
@@ -51,7 +54,7 @@ def qp_signals(sol: WbcSolution, ldot_desired_n: np.ndarray) -> dict[str, Any]:
         "qp/iterations": sol.iterations,
         "qp/solve_time": sol.solve_time_s,
         "qp/base_residual": sol.base_residual,
-        "qp/rho_min": float(sol.rho.min()),
+        "qp/rho_min": rho_min,
         "contact/qp_forces": sol.contact_forces_n,
     }
 

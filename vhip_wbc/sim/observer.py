@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from vhip_wbc.control import kernels
 from vhip_wbc.robot.model import RobotModel
 
 
@@ -31,12 +32,23 @@ class Observer:
         self.foot_pos_m = np.zeros((n, 3))
         self.foot_rot = np.zeros((n, 3, 3))
         self.contact_points_m = np.zeros((start, 3))
+        self._offsets = np.concatenate(self.offsets).reshape(start, 3)
+        self._starts = np.array([sl.start for sl in self.slices], dtype=np.int64)
+        self._stops = np.array([sl.stop for sl in self.slices], dtype=np.int64)
+        self._two_feet = n == 2
 
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         model, data = self.model, self.data
         pin.centerOfMass(model, data, q, v, False)  # also the joints' placements (forward pass)
         self.com_m[:] = data.com[0]
         self.com_vel_mps[:] = data.vcom[0]
+        if self._two_feet:  # compiled: p, R and p + O Rᵀ per foot, numpy's numbers
+            left, right = self.feet
+            kernels.feet_from_placements(pin.updateFramePlacement(model, data, left).homogeneous,
+                                         pin.updateFramePlacement(model, data, right).homogeneous, self._offsets,
+                                         self._starts, self._stops, self.foot_pos_m, self.foot_rot,
+                                         self.contact_points_m)
+            return
         for i, fid in enumerate(self.feet):
             m = pin.updateFramePlacement(model, data, fid)
             p, r = m.translation, m.rotation
