@@ -18,6 +18,11 @@ warm-up run outside valgrind as long as the longest measured run (a shorter warm
 kernels that only later ticks call uncompiled: the short measured run then compiled them
 under valgrind and the difference came out negative), so both measured runs load the same
 machine code.
+
+``--haswell`` pins ``NUMBA_CPU_FEATURES`` to an AVX2 + FMA set (valgrind runs AVX2, not
+AVX-512) beside ``NUMBA_CPU_NAME=generic``: kernels that use fused multiply-adds (``_fma``)
+then count the FMA instruction the host runs, not a call into libm's software ``fma``
+(the plain ``generic`` target has no FMA), and vectorize as on the host.
 """
 
 from __future__ import annotations
@@ -39,8 +44,15 @@ print(r.ticks)
 """
 
 
+HASWELL_FEATURES = ("+sse,+sse2,+sse3,+ssse3,+sse4.1,+sse4.2,+popcnt,+cx16,+avx,+avx2,+fma,+f16c,+bmi,+bmi2,+lzcnt,"
+                    "+movbe")
+FEATURES: str | None = None
+
+
 def _env(pythonpath: str | None, cache_dir: str) -> dict[str, str]:
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, NUMBA_CPU_NAME="generic")
+    if FEATURES:
+        env["NUMBA_CPU_FEATURES"] = FEATURES
     if pythonpath:
         env["PYTHONPATH"] = pythonpath
     return env
@@ -72,7 +84,10 @@ def main() -> None:
                     help="another checkout to measure beside this one (repeatable)")
     ap.add_argument("--short", type=float, default=0.2)
     ap.add_argument("--long", type=float, default=0.6)
+    ap.add_argument("--haswell", action="store_true", help="numba's target: generic + AVX2/FMA (see above)")
     args = ap.parse_args()
+    global FEATURES
+    FEATURES = HASWELL_FEATURES if args.haswell else None
     rows = []
     for pp in args.pythonpath:
         with tempfile.TemporaryDirectory() as cache:

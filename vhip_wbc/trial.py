@@ -327,6 +327,14 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
     dof_index = np.asarray(robot.mj_dof_index, dtype=np.int64)
     # views of MjData's fixed buffers (allocated with it, never moved): read once
     qpos_mj, qvel_mj, xpos_mj, warnings = d.qpos, d.qvel, d.xpos, d.warning.number
+    # the harness row's fixed arrays, passed to its kernel as one table (numba's dispatch per
+    # argument): MjData's, the observer's, the contact buffers and the recorder's channels
+    row_arrays = kernels.ArrayTable([
+        qpos_mj, qvel_mj, obs.com_m, obs.com_vel_mps, obs.foot_rot, obs.contact_points_m, forces, points,
+        pt_starts, pt_stops, rec.t, rec.qpos, rec.qvel, rec.tau_applied, rec.com, rec.com_vel, rec.icp,
+        rec.polygon, rec.polygon_count, rec.polygon_margin, rec.cop_measured, rec.cop_margin, rec.body_contact,
+        rec.mj_forces, rec.contact_points, rec.friction_ratio, rec.feet_loaded, rec.foot_tilt])
+    row_table = row_arrays.table  # row_arrays keeps the arrays referenced
     ctrl.reset(float(d.time), state)
     for tick in range(n_ticks):
         if tick == pause_tick and on_pause is not None:
@@ -361,12 +369,8 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
         com, vcom = obs.com_m, obs.com_vel_mps
         # the harness's row (compiled, numpy's arithmetic): state, torques, CoM, ICP (Eq. 2-9),
         # loaded feet, measured CoP, support polygon of the loaded feet's points, margins, tilt
-        margin, tilt = kernels.harness_row(
-            i, t, qpos_mj, qvel_mj, tau, com, vcom, GRAVITY_MPS2, obs.foot_rot, obs.contact_points_m, forces,
-            points, pt_starts, pt_stops, loaded_n, int(body_contact), friction_ratio,
-            rec.t, rec.qpos, rec.qvel, rec.tau_applied, rec.com, rec.com_vel, rec.icp, rec.polygon,
-            rec.polygon_count, rec.polygon_margin, rec.cop_measured, rec.cop_margin, rec.body_contact,
-            rec.mj_forces, rec.contact_points, rec.friction_ratio, rec.feet_loaded, rec.foot_tilt)
+        margin, tilt = kernels.harness_row_table(i, t, tau, int(body_contact), friction_ratio, GRAVITY_MPS2,
+                                                 loaded_n, row_table)
         for p in perturbations:
             rec.push_force[i] += p.force_world_n(t)
             rec.push_point[i] = p.point_world_m(d)

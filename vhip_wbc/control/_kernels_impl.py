@@ -42,7 +42,7 @@ def _import_numba_registries_without_scipy_linalg() -> None:
 _import_numba_registries_without_scipy_linalg()
 
 from llvmlite import ir  # noqa: E402
-from numba import njit  # noqa: E402
+from numba import carray, njit  # noqa: E402
 from numba.core import types  # noqa: E402
 from numba.extending import intrinsic  # noqa: E402
 
@@ -66,6 +66,76 @@ def _fma(typingctx, a, b, c):  # type: ignore[no-untyped-def]
         return builder.call(fn, args)
 
     return sig, codegen
+
+
+# --------------------------------------------------------------------------------------
+# fixed arrays passed as one table of addresses (numba's dispatch costs ≈ 0.1 µs per array
+# argument; a kernel called every tick with a trial's fixed buffers reads them from here)
+
+
+@intrinsic
+def _f64_ptr(typingctx, addr):  # type: ignore[no-untyped-def]
+    """The int64 address ``addr`` as a float64 pointer (for ``numba.carray``)."""
+    sig = types.CPointer(types.float64)(types.int64)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+
+    return sig, codegen
+
+
+@intrinsic
+def _i64_ptr(typingctx, addr):  # type: ignore[no-untyped-def]
+    """The int64 address ``addr`` as an int64 pointer (for ``numba.carray``)."""
+    sig = types.CPointer(types.int64)(types.int64)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+
+    return sig, codegen
+
+
+@njit(**_JIT)
+def _f1(tab: np.ndarray, k: int) -> np.ndarray:
+    return carray(_f64_ptr(tab[k, 0]), (tab[k, 1],))
+
+
+@njit(**_JIT)
+def _f2(tab: np.ndarray, k: int) -> np.ndarray:
+    return carray(_f64_ptr(tab[k, 0]), (tab[k, 1], tab[k, 2]))
+
+
+@njit(**_JIT)
+def _f3(tab: np.ndarray, k: int) -> np.ndarray:
+    return carray(_f64_ptr(tab[k, 0]), (tab[k, 1], tab[k, 2], tab[k, 3]))
+
+
+@njit(**_JIT)
+def _i1(tab: np.ndarray, k: int) -> np.ndarray:
+    return carray(_i64_ptr(tab[k, 0]), (tab[k, 1],))
+
+
+@njit(**_JIT)
+def _i2(tab: np.ndarray, k: int) -> np.ndarray:
+    return carray(_i64_ptr(tab[k, 0]), (tab[k, 1], tab[k, 2]))
+
+
+class ArrayTable:
+    """C-contiguous float64/int64 arrays of at most 3 dimensions, as one (k, 4) int64 table of
+    (address, shape) rows that a kernel turns back into the arrays (``_f1``/``_f2``/``_f3``,
+    ``_i1``/``_i2``, by row). Holds a reference to every array, so the memory stays valid for
+    as long as the table; the arrays must never be reallocated (preallocated buffers)."""
+
+    def __init__(self, arrays: list[np.ndarray]):
+        self.arrays = list(arrays)
+        tab = np.ones((len(arrays), 4), dtype=np.int64)
+        for k, a in enumerate(self.arrays):
+            if not isinstance(a, np.ndarray) or a.dtype not in (np.float64, np.int64) or a.ndim > 3 \
+                    or not a.flags["C_CONTIGUOUS"]:
+                raise ValueError(f"array {k}: expected a C-contiguous float64/int64 array of ndim ≤ 3")
+            tab[k, 0] = a.ctypes.data
+            tab[k, 1 : 1 + a.ndim] = a.shape
+        self.table = tab
 
 
 # --------------------------------------------------------------------------------------
@@ -382,6 +452,22 @@ def qp_cost(J: np.ndarray, b: np.ndarray, w: np.ndarray, Jw: np.ndarray, H: np.n
                 H[i, j] = _fma(a, J[r, j], H[i, j])
     for i in range(n):
         H[i, i] = H[i, i] + reg[i]
+
+
+@njit(**_JIT)
+def qp_cost_table(tab: np.ndarray, mg: float, r_ang0: int, ldot: np.ndarray, points: np.ndarray, com: np.ndarray,
+                  Ag: np.ndarray, foot_pos: np.ndarray, swing: np.ndarray, Jp: np.ndarray, Jc: np.ndarray,
+                  Jl: np.ndarray, Jr: np.ndarray, om_p: np.ndarray, om_c: np.ndarray, drift_p: np.ndarray,
+                  drift_c: np.ndarray, tw_l: np.ndarray, tw_r: np.ndarray, acc_l: np.ndarray, acc_r: np.ndarray,
+                  err_p: np.ndarray, err_c: np.ndarray, err_l: np.ndarray, err_r: np.ndarray, q: np.ndarray,
+                  v: np.ndarray) -> None:
+    """:func:`qp_cost` with the controller's fixed arrays from ``tab`` (:class:`ArrayTable`, rows:
+    J, b, w, JW, H, reg, rho_rows, joint_v, joint_gains, gains, basis, Q, A_eq, Ȧq̇, b_eq,
+    swing_pos, swing_vel, swing_acc, q_nominal)."""
+    qp_cost(_f2(tab, 0), _f1(tab, 1), _f1(tab, 2), _f2(tab, 3), _f2(tab, 4), _f1(tab, 5), _i1(tab, 6), _i1(tab, 7),
+            _f2(tab, 8), _f1(tab, 9), points, com, _f2(tab, 10), Ag, _f2(tab, 11), _f2(tab, 12), _f1(tab, 13),
+            _f1(tab, 14), mg, ldot, r_ang0, Jp, Jc, Jl, Jr, om_p, om_c, drift_p, drift_c, tw_l, tw_r, acc_l, acc_r,
+            err_p, err_c, err_l, err_r, foot_pos, swing, _f2(tab, 15), _f2(tab, 16), _f2(tab, 17), _f1(tab, 18), q, v)
 
 
 @njit(**_JIT)
@@ -784,6 +870,22 @@ def harness_row(i: int, t: float, qpos: np.ndarray, qvel: np.ndarray, tau: np.nd
             tilt = x
     r_tilt[i] = tilt
     return margin, tilt
+
+
+@njit(**_JIT)
+def harness_row_table(i: int, t: float, tau: np.ndarray, body_contact: int, friction_ratio: float, gravity: float,
+                      loaded_n: float, tab: np.ndarray) -> tuple[float, float]:
+    """:func:`harness_row` with the trial's fixed arrays from ``tab`` (:class:`ArrayTable`, rows:
+    qpos, qvel, com, vcom, foot_rot, points, forces, contact points, starts, stops, then the
+    recorder's t, qpos, qvel, tau_applied, com, com_vel, icp, polygon, polygon_count,
+    polygon_margin, cop_measured, cop_margin, body_contact, mj_forces, contact_points,
+    friction_ratio, feet_loaded, foot_tilt)."""
+    return harness_row(i, t, _f1(tab, 0), _f1(tab, 1), tau, _f1(tab, 2), _f1(tab, 3), gravity, _f3(tab, 4),
+                       _f2(tab, 5), _f2(tab, 6), _f2(tab, 7), _i1(tab, 8), _i1(tab, 9), loaded_n, body_contact,
+                       friction_ratio, _f1(tab, 10), _f2(tab, 11), _f2(tab, 12), _f2(tab, 13), _f2(tab, 14),
+                       _f2(tab, 15), _f2(tab, 16), _f3(tab, 17), _i1(tab, 18), _f1(tab, 19), _f2(tab, 20),
+                       _f1(tab, 21), _i1(tab, 22), _f3(tab, 23), _f3(tab, 24), _f1(tab, 25), _i2(tab, 26),
+                       _f1(tab, 27))
 
 
 @njit(**_JIT)

@@ -309,6 +309,17 @@ class WholeBodyController:
         self._offsets = np.concatenate(self.contact_in_foot).reshape(self.n_points, 3)
         self._jtw0 = self._jtw  # J_leftᵀ W_left, J_rightᵀ W_right
         self._wrench0, self._wrench1 = self._wrench[0], self._wrench[1]
+        self._cost_arrays: kernels.ArrayTable | None = None  # built on the first solve (kernels' import)
+
+    @property
+    def _cost_table(self) -> np.ndarray:
+        """The compiled QP build's fixed arrays as one table (kernels.qp_cost_table)."""
+        if self._cost_arrays is None:
+            self._cost_arrays = kernels.ArrayTable([
+                self.J, self.b, self.w, self._Jw, self._H, self.reg, self._rho_rows, self._joint_v, self._joint_gains,
+                self._gains, self.basis, self._Q, self.A_eq, self._dAgv, self.b_eq, self.swing_pos, self.swing_vel,
+                self.swing_acc, self.q_nominal])
+        return self._cost_arrays.table
 
     # ------------------------------------------------------------------ references
     def set_references_from_state(self, q: np.ndarray) -> None:
@@ -436,7 +447,7 @@ class WholeBodyController:
         assert kin is not None and self._q is not None and self._v is not None
         q, v = self._q, self._v
         t0 = time.perf_counter()
-        J, b = self.J, self.b
+        b = self.b
         robot = self.robot
         # --- the tick's Pinocchio read-outs (frame Jacobians, drifts, twists, rotation errors:
         #     the same calls and numpy products as ever), then one compiled call writes the
@@ -470,12 +481,10 @@ class WholeBodyController:
                 b[self.r_ang] = self.kdot_desired_nm
             else:
                 b[self.r_ang] = -p.momentum_angular_kd * (data.Ag[3:] @ v)
-        kernels.qp_cost(J, b, self.w, self._Jw, self._H, self.reg, self._rho_rows, self._joint_v,
-                        self._joint_gains, self._gains, kin.contact_points_m, kin.com_m, self.basis, data.Ag,
-                        self._Q, self.A_eq, dAgv, self.b_eq, self._mg, ldot_desired_n, self._r_ang0, Jp, Jc, Jl,
-                        Jr, Jp[3:] @ v, Jc[3:] @ v, drift_p, drift_c, Jl @ v, Jr @ v, acc_l, acc_r, err_p, err_c,
-                        err_l, err_r, kin.foot_pos_m, self.swing_active, self.swing_pos, self.swing_vel,
-                        self.swing_acc, self.q_nominal, q, v)
+        kernels.qp_cost_table(self._cost_table, self._mg, self._r_ang0, ldot_desired_n, kin.contact_points_m,
+                              kin.com_m, data.Ag, kin.foot_pos_m, self.swing_active, Jp, Jc, Jl, Jr, Jp[3:] @ v,
+                              Jc[3:] @ v, drift_p, drift_c, Jl @ v, Jr @ v, acc_l, acc_r, err_p, err_c, err_l, err_r,
+                              q, v)
         # --- optional (not thesis): joint limits as acceleration bounds
         if p.joint_limit_horizon_s > 0.0:
             qj, vj = q[7:], v[6:]
