@@ -369,6 +369,30 @@ def feet_from_placements(h0: np.ndarray, h1: np.ndarray, offsets: np.ndarray, st
 
 
 @njit(**_JIT)
+def _times_transpose(a: np.ndarray, r: np.ndarray, out: np.ndarray) -> None:
+    """out = a rᵀ (3×3), numpy's ``a @ r.T`` as OpenBLAS's fused multiply-add chains."""
+    for i in range(3):
+        for j in range(3):
+            acc = 0.0
+            for k in range(3):
+                acc = _fma(a[i, k], r[j, k], acc)
+            out[i, j] = acc
+
+
+@njit(**_JIT)
+def rotation_error_inputs(ref_p: np.ndarray, rot_p: np.ndarray, ref_c: np.ndarray, rot_c: np.ndarray,
+                          ref_l: np.ndarray, ref_r: np.ndarray, foot_rot: np.ndarray, out: np.ndarray) -> None:
+    """R_d Rᵀ of the pelvis, the chest and the two feet into ``out`` (4, 3, 3): the arguments
+    of ``pin.log3`` in :func:`vhip_wbc.control.wbc.rotation_error`."""
+    _times_transpose(ref_p, rot_p, out[0])
+    _times_transpose(ref_c, rot_c, out[1])
+    _times_transpose(ref_l, foot_rot[0], out[2])
+    _times_transpose(ref_r, foot_rot[1], out[3])
+
+
+
+
+@njit(**_JIT)
 def qp_cost(J: np.ndarray, b: np.ndarray, w: np.ndarray, Jw: np.ndarray, H: np.ndarray, reg: np.ndarray,
             rho_rows: np.ndarray, joint_v: np.ndarray, joint_gains: np.ndarray, gains: np.ndarray,
             points: np.ndarray, com: np.ndarray, basis: np.ndarray, Ag: np.ndarray, Q: np.ndarray,

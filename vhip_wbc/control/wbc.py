@@ -309,6 +309,8 @@ class WholeBodyController:
         self._offsets = np.concatenate(self.contact_in_foot).reshape(self.n_points, 3)
         self._jtw0 = self._jtw  # J_leftᵀ W_left, J_rightᵀ W_right
         self._wrench0, self._wrench1 = self._wrench[0], self._wrench[1]
+        self._rr_all = np.zeros((4, 3, 3))  # R_d Rᵀ of the pelvis, chest, left and right foot
+        self._rr = tuple(self._rr_all[k] for k in range(4))
         self._cost_arrays: kernels.ArrayTable | None = None  # built on the first solve (kernels' import)
 
     @property
@@ -468,10 +470,12 @@ class WholeBodyController:
         acc_l = pin.getFrameClassicalAcceleration(model, data, left, LWA).vector  # [linear; angular]
         acc_r = pin.getFrameClassicalAcceleration(model, data, right, LWA).vector
         foot_rot = kin.foot_rot
-        err_p = rotation_error(self.pelvis_rot_ref, of[pel].rotation)
-        err_c = rotation_error(self.chest_rot_ref, of[chest].rotation)
-        err_l = rotation_error(self.foot_rot_ref[0], foot_rot[0])
-        err_r = rotation_error(self.foot_rot_ref[1], foot_rot[1])
+        # rotation_error(R_d, R) = log3(R_d Rᵀ) per frame, the four products in one compiled call
+        rr = self._rr
+        kernels.rotation_error_inputs(self.pelvis_rot_ref, of[pel].rotation, self.chest_rot_ref, of[chest].rotation,
+                                      self.foot_rot_ref[0], self.foot_rot_ref[1], foot_rot, self._rr_all)
+        log3 = pin.log3
+        err_p, err_c, err_l, err_r = log3(rr[0]), log3(rr[1]), log3(rr[2]), log3(rr[3])
         self._J_left, self._J_right = Jl, Jr
         # --- optional (not thesis): angular momentum rate rows, written on ρ: Q_ang ρ = k̇_d
         #     (k̇_d = −kd k for the walking damping, the controller's for the task); their ρ
