@@ -252,12 +252,14 @@ def _failure(exc: BaseException, t_s: float) -> dict[str, Any]:
     return out
 
 
-def _diverged(d: mujoco.MjData, t_before: float, warnings: np.ndarray | None = None) -> str | None:
-    """Why the simulation is meaningless after this step, or None (``warnings``: the view
-    ``d.warning.number``, read once per trial)."""
+def _diverged(d: mujoco.MjData, t_before: float, warnings: np.ndarray | None = None,
+              qpos: np.ndarray | None = None, qvel: np.ndarray | None = None) -> str | None:
+    """Why the simulation is meaningless after this step, or None (``warnings``, ``qpos``,
+    ``qvel``: the views ``d.warning.number``, ``d.qpos``, ``d.qvel``, read once per trial)."""
     if warnings is None:
         warnings = d.warning.number
-    code = kernels.divergence_code(warnings, _DIVERGENCE_WARNINGS, d.time, t_before, d.qpos, d.qvel)
+    code = kernels.divergence_code(warnings, _DIVERGENCE_WARNINGS, d.time, t_before,
+                                   d.qpos if qpos is None else qpos, d.qvel if qvel is None else qvel)
     if code == 0:
         return None
     if code > 0:
@@ -429,7 +431,7 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
             t4 = clock()
             prof["state"][i], prof["controller"][i] = t1 - t0, t2 - t1
             prof["harness"][i], prof["mj_step"][i] = t3 - t2, t4 - t3
-        why = _diverged(d, t, warnings)
+        why = _diverged(d, t, warnings, qpos_mj, qvel_mj)
         if why is not None:
             reason, failure = "simulation_diverged", {"error": why, "t_s": t}
             break

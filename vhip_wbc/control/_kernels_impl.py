@@ -957,3 +957,17 @@ def icp_command(points: np.ndarray, com: np.ndarray, vcom: np.ndarray, ref_xy: n
     raw[1] = ref_xy[1] + k_xi * e1
     saturated = polygon_clamp(hull, edge, normal, edge_sq, raw[0], raw[1], cop)
     return saturated, math.hypot(e0, e1)
+
+
+@njit(**_JIT)
+def icp_command_delta(points: np.ndarray, com: np.ndarray, vcom: np.ndarray, ref_xy: np.ndarray, k_xi: float,
+                      gravity: float, xi: np.ndarray, raw: np.ndarray, cop: np.ndarray) -> tuple[bool, float, float]:
+    """:func:`icp_command`, and δ = (r_cop,d − c_xy)·(ξ − ξ_ref) as numpy's ``(cop - com[:2]) @ err``
+    (OpenBLAS's ``ddot`` of two elements: the fused multiply-add chain, :func:`_fma`).
+    Returns (saturated, |ξ − ξ_ref|, δ)."""
+    saturated, n = icp_command(points, com, vcom, ref_xy, k_xi, gravity, xi, raw, cop)
+    e0 = xi[0] - ref_xy[0]
+    e1 = xi[1] - ref_xy[1]
+    a0 = cop[0] - com[0]
+    a1 = cop[1] - com[1]
+    return saturated, n, _fma(a1, e1, _fma(a0, e0, 0.0))

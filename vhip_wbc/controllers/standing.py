@@ -176,19 +176,19 @@ class StandingController:
         # the feet's contact points (Eq. 2-12): one compiled call, the numbers of
         # SupportPolygon.from_points + icp + icp_control
         xi, cop_raw, cop_d = np.empty(2), np.empty(2), np.empty(2)
-        saturated, icp_error = kernels.icp_command(kin.contact_points_m, c, cd, self.ref_xy, self.params.k_xi,
-                                                   GRAVITY_MPS2, xi, cop_raw, cop_d)
-        err = xi - self.ref_xy
+        # and δ = (r_cop,d − c)·ξ_e (the sign of δ/|ξ_e|) in the same call
+        saturated, icp_error, delta = kernels.icp_command_delta(kin.contact_points_m, c, cd, self.ref_xy,
+                                                                self.params.k_xi, GRAVITY_MPS2, xi, cop_raw, cop_d)
         n = icp_error
-        # δ = (r_cop,d − c)·ξ_e/|ξ_e| < 0: the CoM is beyond the base (lower first)
-        beyond = n > 0.0 and float((cop_d - c[:2]) @ err) < 0.0
+        # δ/|ξ_e| < 0: the CoM is beyond the base (lower first)
+        beyond = n > 0.0 and delta < 0.0
         self._t_s = t_s
         if self.observes_disturbance:
             self._observe_disturbance(kin)
         decision = None
         if self.trigger is not None:
             polygon = SupportPolygon.from_points(kin.contact_points_m[:, :2])
-            decision = self._trigger_decision(kin, polygon, err, n)
+            decision = self._trigger_decision(kin, polygon, xi - self.ref_xy, n)
         c_z = float(c[2])
         height = self.height_law.update(t_s, c_z, float(cd[2]), icp_error, saturated, beyond, trigger=decision)
         zdd = height.zdd_d
