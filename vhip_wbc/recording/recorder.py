@@ -56,18 +56,10 @@ class Recorder:
         self.push_point = z((n, 3))
         self.signals: dict[str, np.ndarray] = {}
         self.profile: dict[str, np.ndarray] | None = None  # per-tick wall times (s), profiled runs
-        # the last tick's signal names and their arrays, in its order (record_signals' fast path)
-        self._last_keys: tuple[str, ...] = ()
-        self._last_arrays: list[np.ndarray] = []
 
     def record_signals(self, i: int, signals: Mapping[str, Any]) -> None:
         """Write the controller's signals of tick ``i`` (arrays created on first sight)."""
         store = self.signals
-        keys = tuple(signals)
-        if keys == self._last_keys and len(keys) == len(store):  # the same names as the last tick
-            for arr, value in zip(self._last_arrays, signals.values(), strict=True):
-                arr[i] = value
-            return
         for name, value in signals.items():
             arr = store.get(name)
             if arr is None:
@@ -77,8 +69,6 @@ class Recorder:
             for name, arr in store.items():
                 if name not in signals:
                     arr[i] = np.nan if arr.dtype.kind == "f" else 0
-        self._last_keys = keys
-        self._last_arrays = [store[name] for name in keys]
 
     def _new_signal(self, name: str, value: Any) -> np.ndarray:
         v = np.asarray(value)
