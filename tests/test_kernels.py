@@ -41,6 +41,19 @@ def test_qp_cost_matches_numpy(stood) -> None:
     np.testing.assert_allclose(wbc._g, g, rtol=1e-12, atol=1e-12 * np.abs(g).max())
 
 
+def test_frame_supports_are_the_nonzero_columns(stood) -> None:
+    """The QP build skips H's terms outside each frame's supporting joints: they are exact
+    zeros of the frame Jacobian, and the supports are proper subsets (the skip is in use)."""
+    wbc = stood.controller.wbc
+    frames = (wbc.robot.pelvis_frame, wbc.robot.chest_frame, *wbc.feet)
+    wbc.update_kinematics(stood.state.q, stood.state.v)
+    for k, fid in enumerate(frames):
+        cols = wbc._support[k, 1 : 1 + wbc._support[k, 0]]
+        assert 6 <= len(cols) < wbc.nv
+        jac = pin.getFrameJacobian(wbc.model, wbc.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        assert not np.delete(jac, cols, axis=1).any()
+
+
 def test_feet_from_placements(stood) -> None:
     wbc = stood.controller.wbc
     kin = wbc.update_kinematics(stood.state.q, stood.state.v)

@@ -46,6 +46,10 @@ CASES = {
     "push_0deg_0.4_predictive_trigger": {
         "controller": {"type": "vertical_motion", "trigger": "predictive"}, "duration_s": 3.0,
         "push": {"kind": "force", "direction_deg": 0.0, "normalized_impulse": 0.4}},
+    # the QP's optional angular momentum rows with per-tick weights (combined)
+    "push_30deg_0.45_combined": {
+        "controller": {"type": "combined"}, "duration_s": 3.0,
+        "push": {"kind": "force", "direction_deg": 30.0, "normalized_impulse": 0.45}},
 }
 
 #: scenario files run as they are (walking: swing-foot rows, contact switching)

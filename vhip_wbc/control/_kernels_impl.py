@@ -394,7 +394,8 @@ def rotation_error_inputs(ref_p: np.ndarray, rot_p: np.ndarray, ref_c: np.ndarra
 
 @njit(**_JIT)
 def qp_cost(J: np.ndarray, b: np.ndarray, w: np.ndarray, Jw: np.ndarray, H: np.ndarray, reg: np.ndarray,
-            rho_rows: np.ndarray, joint_v: np.ndarray, joint_gains: np.ndarray, gains: np.ndarray,
+            support: np.ndarray, rho_diag: np.ndarray, h_state: np.ndarray, rho_rows: np.ndarray,
+            joint_v: np.ndarray, joint_gains: np.ndarray, gains: np.ndarray,
             points: np.ndarray, com: np.ndarray, basis: np.ndarray, Ag: np.ndarray, Q: np.ndarray,
             A_eq: np.ndarray, dAgv: np.ndarray, b_eq: np.ndarray, mg: float, ldot: np.ndarray, r_ang0: int,
             Jp: np.ndarray, Jc: np.ndarray, Jl: np.ndarray, Jr: np.ndarray, om_p: np.ndarray, om_c: np.ndarray,
@@ -411,8 +412,11 @@ def qp_cost(J: np.ndarray, b: np.ndarray, w: np.ndarray, Jw: np.ndarray, H: np.n
 
     H is written by structure, each element the fused multiply-add chain over the rows in
     order that OpenBLAS's product computes (:func:`_fma`), skipping only terms that are exact
-    zeros: the q̈ block from the frame rows 3-20 and the joint rows' diagonal, the ρ block
-    from ``rho_rows`` (the momentum rows and the optional angular rows), the q̈-ρ blocks 0.
+    zeros: the q̈ block from the frame rows 3-20 over the columns of their frame's supporting
+    joints (``support`` (4, nv + 1): pelvis, chest, left, right foot; count, then columns) and
+    the joint rows' diagonal; the ρ block from ``rho_rows`` (the momentum rows and the optional
+    angular rows), written once and kept (``h_state[0]`` = 1, its diagonal in ``rho_diag``)
+    when there are no angular rows (``r_ang0`` < 0): it is constant then; the q̈-ρ blocks 0.
     ``gains``: pelvis kp, kd, chest kp, kd, then per foot (stance: 0, lin kd, ang kp, ang kd;
     swing: lin kp, lin kd, ang kp, ang kd) for stance and swing: 12 values."""
     nv = Jp.shape[1]
@@ -456,26 +460,48 @@ def qp_cost(J: np.ndarray, b: np.ndarray, w: np.ndarray, Jw: np.ndarray, H: np.n
             for c in range(Q.shape[1]):
                 J[r_ang0 + i, nv + c] = Q[3 + i, c]
     weight_rows(J, w, Jw)
-    for i in range(n):
-        for j in range(n):
+    # q̈ block: the frame rows' terms over their supporting joints' columns (the Jacobian is
+    # exactly 0 elsewhere, so the skipped terms are exact zeros), then the joint rows
+    for i in range(nv):
+        for j in range(nv):
             H[i, j] = 0.0
     for r in range(3, 21):
-        for i in range(nv):
+        f = 0 if r < 6 else (1 if r < 9 else (2 if r < 15 else 3))
+        m = support[f, 0]
+        for ka in range(m):
+            i = support[f, 1 + ka]
             a = Jw[r, i]
-            for j in range(nv):
+            for kb in range(m):
+                j = support[f, 1 + kb]
                 H[i, j] = _fma(a, J[r, j], H[i, j])
     for k in range(joint_v.shape[0]):
         c = joint_v[k]
         r = r_joint0 + k
         H[c, c] = _fma(Jw[r, c], J[r, c], H[c, c])
-    for m in range(rho_rows.shape[0]):
-        r = rho_rows[m]
-        for i in range(nv, n):
-            a = Jw[r, i]
-            for j in range(nv, n):
-                H[i, j] = _fma(a, J[r, j], H[i, j])
-    for i in range(n):
+    for i in range(nv):
         H[i, i] = H[i, i] + reg[i]
+    # ρ block: constant without the angular rows (the momentum rows' basis and weights),
+    # written once, its diagonal (before reg) kept in rho_diag; recomputed with them
+    if r_ang0 >= 0 or h_state[0] == 0:
+        if h_state[0] == 0:
+            for i in range(nv):
+                for j in range(nv, n):
+                    H[i, j] = 0.0
+                    H[j, i] = 0.0
+        for i in range(nv, n):
+            for j in range(nv, n):
+                H[i, j] = 0.0
+        for m in range(rho_rows.shape[0]):
+            r = rho_rows[m]
+            for i in range(nv, n):
+                a = Jw[r, i]
+                for j in range(nv, n):
+                    H[i, j] = _fma(a, J[r, j], H[i, j])
+        for i in range(nv, n):
+            rho_diag[i - nv] = H[i, i]
+        h_state[0] = 1
+    for i in range(nv, n):
+        H[i, i] = rho_diag[i - nv] + reg[i]
 
 
 @njit(**_JIT)
@@ -487,11 +513,12 @@ def qp_cost_table(tab: np.ndarray, mg: float, r_ang0: int, ldot: np.ndarray, poi
                   v: np.ndarray) -> None:
     """:func:`qp_cost` with the controller's fixed arrays from ``tab`` (:class:`ArrayTable`, rows:
     J, b, w, JW, H, reg, rho_rows, joint_v, joint_gains, gains, basis, Q, A_eq, Ȧq̇, b_eq,
-    swing_pos, swing_vel, swing_acc, q_nominal)."""
-    qp_cost(_f2(tab, 0), _f1(tab, 1), _f1(tab, 2), _f2(tab, 3), _f2(tab, 4), _f1(tab, 5), _i1(tab, 6), _i1(tab, 7),
-            _f2(tab, 8), _f1(tab, 9), points, com, _f2(tab, 10), Ag, _f2(tab, 11), _f2(tab, 12), _f1(tab, 13),
-            _f1(tab, 14), mg, ldot, r_ang0, Jp, Jc, Jl, Jr, om_p, om_c, drift_p, drift_c, tw_l, tw_r, acc_l, acc_r,
-            err_p, err_c, err_l, err_r, foot_pos, swing, _f2(tab, 15), _f2(tab, 16), _f2(tab, 17), _f1(tab, 18), q, v)
+    swing_pos, swing_vel, swing_acc, q_nominal, support, rho_diag, h_state)."""
+    qp_cost(_f2(tab, 0), _f1(tab, 1), _f1(tab, 2), _f2(tab, 3), _f2(tab, 4), _f1(tab, 5), _i2(tab, 19),
+            _f1(tab, 20), _i1(tab, 21), _i1(tab, 6), _i1(tab, 7), _f2(tab, 8), _f1(tab, 9), points, com, _f2(tab, 10),
+            Ag, _f2(tab, 11), _f2(tab, 12), _f1(tab, 13), _f1(tab, 14), mg, ldot, r_ang0, Jp, Jc, Jl, Jr, om_p, om_c,
+            drift_p, drift_c, tw_l, tw_r, acc_l, acc_r, err_p, err_c, err_l, err_r, foot_pos, swing, _f2(tab, 15),
+            _f2(tab, 16), _f2(tab, 17), _f1(tab, 18), q, v)
 
 
 @njit(**_JIT)

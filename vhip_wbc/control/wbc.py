@@ -309,9 +309,37 @@ class WholeBodyController:
         self._offsets = np.concatenate(self.contact_in_foot).reshape(self.n_points, 3)
         self._jtw0 = self._jtw  # J_leftᵀ W_left, J_rightᵀ W_right
         self._wrench0, self._wrench1 = self._wrench[0], self._wrench[1]
+        # the columns of the pelvis', chest's and feet's supporting joints (their frame
+        # Jacobians are exactly 0 elsewhere: the QP build skips those terms of H), and the
+        # constant ρ block's state (kernels.qp_cost)
+        self._support = np.zeros((4, nv + 1), dtype=np.int64)
+        for k, fid in enumerate((robot.pelvis_frame, robot.chest_frame, *self.feet)):
+            cols = self._support_columns(fid)
+            self._support[k, 0] = len(cols)
+            self._support[k, 1 : 1 + len(cols)] = cols
+        self._rho_diag = np.zeros(self.n_rho)
+        self._h_state = np.zeros(1, dtype=np.int64)  # 1 once the constant ρ block is written
         self._rr_all = np.zeros((4, 3, 3))  # R_d Rᵀ of the pelvis, chest, left and right foot
         self._rr = tuple(self._rr_all[k] for k in range(4))
         self._cost_arrays: kernels.ArrayTable | None = None  # built on the first solve (kernels' import)
+
+    def _support_columns(self, fid: int) -> list[int]:
+        """Velocity columns of the joints supporting frame ``fid`` (root to frame), checked:
+        the frame's Jacobian is exactly 0 outside them (else every column is returned)."""
+        model = self.model
+        cols: list[int] = []
+        jid = model.frames[fid].parentJoint
+        while jid > 0:
+            joint = model.joints[jid]
+            cols.extend(range(joint.idx_v, joint.idx_v + joint.nv))
+            jid = model.parents[jid]
+        cols.sort()
+        data = model.createData()
+        q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        outside = np.delete(pin.getFrameJacobian(model, data, fid, LWA), cols, axis=1)
+        return cols if not outside.any() else list(range(self.nv))
 
     @property
     def _cost_table(self) -> np.ndarray:
@@ -320,7 +348,7 @@ class WholeBodyController:
             self._cost_arrays = kernels.ArrayTable([
                 self.J, self.b, self.w, self._Jw, self._H, self.reg, self._rho_rows, self._joint_v, self._joint_gains,
                 self._gains, self.basis, self._Q, self.A_eq, self._dAgv, self.b_eq, self.swing_pos, self.swing_vel,
-                self.swing_acc, self.q_nominal])
+                self.swing_acc, self.q_nominal, self._support, self._rho_diag, self._h_state])
         return self._cost_arrays.table
 
     # ------------------------------------------------------------------ references
