@@ -406,8 +406,9 @@ def qp_cost(J: np.ndarray, b: np.ndarray, w: np.ndarray, Jw: np.ndarray, H: np.n
     """Everything of the QP (Eq. 2-17) that follows the tick's Pinocchio read-outs, with the
     arithmetic of the numpy code it replaces: the equality rows (:func:`fill_momentum_constraint`,
     b_eq = −Ȧq̇ − m g e_z), the momentum rows' targets, the task rows J, b (pelvis and chest
-    orientation rows 3-8, stance or swing foot rows 9-20, joint rows; :func:`orientation_rows`,
-    :func:`foot_rows`, :func:`joint_rows`), the optional angular rows' ρ block (Q's angular
+    orientation rows 3-8 (:func:`orientation_rows`), stance foot rows −kd v − a_drift and
+    kp e_R − kd ω − α_drift or swing rows a_d + kp (p_d − p) + kd (v_d − v) − a_drift (Table A-1),
+    joint rows kp (q_nom − q) − kd q̇), the optional angular rows' ρ block (Q's angular
     rows, from row ``r_ang0`` ≥ 0), JW = diag(w) J and H = (JW)ᵀ J + diag(reg).
 
     H is written by structure, each element the fused multiply-add chain over the rows in
@@ -524,7 +525,7 @@ def qp_cost_table(tab: np.ndarray, mg: float, r_ang0: int, ldot: np.ndarray, poi
 @njit(**_JIT)
 def finish_gradient(g: np.ndarray, jtb: np.ndarray, nv: int, jerk_w: float, qdd_prev: np.ndarray,
                     rho_rate_w: float, rho_prev: np.ndarray) -> None:
-    """g = −JᵀWb − w_jerk q̈_prev (q̈ part) − w_ρ̇ ρ_prev (ρ part) (:func:`finish_cost`'s g)."""
+    """g = −JᵀWb − w_jerk q̈_prev (q̈ part) − w_ρ̇ ρ_prev (ρ part)."""
     n = g.shape[0]
     for i in range(nv):
         g[i] = -jtb[i] - jerk_w * qdd_prev[i]
@@ -562,8 +563,9 @@ def split_solution(x: np.ndarray, basis: np.ndarray, points: np.ndarray, foot_po
 def finish_torques_from(tau_rnea: np.ndarray, jtw0: np.ndarray, jtw1: np.ndarray, damping: np.ndarray,
                         v: np.ndarray, limit: np.ndarray, tau_d: np.ndarray, tau: np.ndarray, agq: np.ndarray,
                         dAgv: np.ndarray) -> tuple[float, int]:
-    """:func:`finish_torques` of τ_rnea − (J_0ᵀW_0 + J_1ᵀW_1) without touching ``tau_rnea``,
-    and the achieved momentum rate A q̈ + Ȧ q̇ in place of ``agq`` (= A q̈ on entry)."""
+    """τ_full = τ_rnea − (J_0ᵀW_0 + J_1ᵀW_1) (``tau_rnea`` untouched); returns (max |base rows|,
+    joints at the limit); τ_d = the joint rows, τ = clip(τ_d + d q̇, ±τ_max); and the achieved
+    momentum rate A q̈ + Ȧ q̇ in place of ``agq`` (= A q̈ on entry)."""
     n = tau_rnea.shape[0]
     res = 0.0
     clamped = 0
@@ -620,47 +622,11 @@ def orientation_rows(b: np.ndarray, row0: int, kp: float, kd: float, err: np.nda
 
 
 @njit(**_JIT)
-def foot_rows(b: np.ndarray, row0: int, swing: bool, tw: np.ndarray, acc_lin: np.ndarray, acc_ang: np.ndarray,
-              err: np.ndarray, pos: np.ndarray, swing_pos: np.ndarray, swing_vel: np.ndarray,
-              swing_acc: np.ndarray, lin_kp: float, lin_kd: float, ang_kp: float, ang_kd: float) -> None:
-    """Stance rows (−kd v − a_drift; kp e_R − kd ω − α_drift) or swing rows (a_d + kp (p_d − p)
-    + kd (v_d − v) − a_drift; angular as stance), Table A-1."""
-    for i in range(3):
-        if swing:
-            b[row0 + i] = swing_acc[i] + lin_kp * (swing_pos[i] - pos[i]) + lin_kd * (swing_vel[i] - tw[i]) \
-                - acc_lin[i]
-        else:
-            b[row0 + i] = -lin_kd * tw[i] - acc_lin[i]
-        b[row0 + 3 + i] = ang_kp * err[i] - ang_kd * tw[3 + i] - acc_ang[i]
-
-
-@njit(**_JIT)
-def joint_rows(b: np.ndarray, row0: int, idx_v: np.ndarray, q_nominal: np.ndarray, q: np.ndarray, v: np.ndarray,
-               kp: float, kd: float) -> None:
-    for k in range(idx_v.shape[0]):
-        j = idx_v[k] - 6
-        b[row0 + k] = kp * (q_nominal[j] - q[7 + j]) - kd * v[6 + j]
-
-
-@njit(**_JIT)
 def weight_rows(J: np.ndarray, w: np.ndarray, Jw: np.ndarray) -> None:
     for r in range(J.shape[0]):
         wr = w[r]
         for c in range(J.shape[1]):
             Jw[r, c] = J[r, c] * wr
-
-
-@njit(**_JIT)
-def finish_cost(H: np.ndarray, reg: np.ndarray, g: np.ndarray, jtb: np.ndarray, nv: int, jerk_w: float,
-                qdd_prev: np.ndarray, rho_rate_w: float, rho_prev: np.ndarray) -> None:
-    """H += diag(reg); g = −JᵀWb − w_jerk q̈_prev (q̈ part) − w_ρ̇ ρ_prev (ρ part)."""
-    n = H.shape[0]
-    for i in range(n):
-        H[i, i] = H[i, i] + reg[i]
-    for i in range(nv):
-        g[i] = -jtb[i] - jerk_w * qdd_prev[i]
-    for i in range(n - nv):
-        g[nv + i] = -jtb[nv + i] - rho_rate_w * rho_prev[i]
 
 
 @njit(**_JIT)
@@ -693,35 +659,6 @@ def foot_wrenches(rho: np.ndarray, basis: np.ndarray, points: np.ndarray, foot_p
             mz += rx * forces[p, 1] - ry * forces[p, 0]
         wrench[f, 0], wrench[f, 1], wrench[f, 2] = fx, fy, fz
         wrench[f, 3], wrench[f, 4], wrench[f, 5] = mx, my, mz
-
-
-@njit(**_JIT)
-def finish_torques(tau_full: np.ndarray, jtw: np.ndarray, damping: np.ndarray, v: np.ndarray, limit: np.ndarray,
-                   tau_d: np.ndarray, tau: np.ndarray) -> tuple[float, int]:
-    """τ_full −= Σ Jᵀ W; returns (max |base rows|, joints at the limit); τ_d = joint rows,
-    τ = clip(τ_d + d q̇, ±τ_max)."""
-    n = tau_full.shape[0]
-    for i in range(n):
-        tau_full[i] = tau_full[i] - jtw[i]
-    res = 0.0
-    for i in range(6):
-        a = abs(tau_full[i])
-        if a > res:
-            res = a
-    clamped = 0
-    for i in range(n - 6):
-        td = tau_full[6 + i]
-        tau_d[i] = td
-        c = td + damping[i] * v[6 + i]
-        lim = limit[i]
-        if abs(c) > lim:
-            clamped += 1
-        tau[i] = min(max(c, -lim), lim)
-    return res, clamped
-
-
-# --------------------------------------------------------------------------------------
-# harness read-out of the floor contacts (trial loop)
 
 
 @njit(**_JIT)
