@@ -313,8 +313,12 @@ class WholeBodyController:
         # Jacobians are exactly 0 elsewhere: the QP build skips those terms of H), and the
         # constant ρ block's state (kernels.qp_cost)
         self._support = np.zeros((4, nv + 1), dtype=np.int64)
+        check = self.model.createData()  # Jacobians at a random configuration, for the check
+        pin.computeJointJacobians(self.model, check, pin.randomConfiguration(
+            self.model, -np.ones(self.model.nq), np.ones(self.model.nq)))
+        pin.updateFramePlacements(self.model, check)
         for k, fid in enumerate((robot.pelvis_frame, robot.chest_frame, *self.feet)):
-            cols = self._support_columns(fid)
+            cols = self._support_columns(fid, check)
             self._support[k, 0] = len(cols)
             self._support[k, 1 : 1 + len(cols)] = cols
         self._rho_diag = np.zeros(self.n_rho)
@@ -323,9 +327,10 @@ class WholeBodyController:
         self._rr = tuple(self._rr_all[k] for k in range(4))
         self._cost_arrays: kernels.ArrayTable | None = None  # built on the first solve (kernels' import)
 
-    def _support_columns(self, fid: int) -> list[int]:
-        """Velocity columns of the joints supporting frame ``fid`` (root to frame), checked:
-        the frame's Jacobian is exactly 0 outside them (else every column is returned)."""
+    def _support_columns(self, fid: int, check: pin.Data) -> list[int]:
+        """Velocity columns of the joints supporting frame ``fid`` (root to frame), checked on
+        ``check`` (joint Jacobians and frames computed): the frame's Jacobian is exactly 0
+        outside them (else every column is returned)."""
         model = self.model
         cols: list[int] = []
         jid = model.frames[fid].parentJoint
@@ -334,11 +339,7 @@ class WholeBodyController:
             cols.extend(range(joint.idx_v, joint.idx_v + joint.nv))
             jid = model.parents[jid]
         cols.sort()
-        data = model.createData()
-        q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        outside = np.delete(pin.getFrameJacobian(model, data, fid, LWA), cols, axis=1)
+        outside = np.delete(pin.getFrameJacobian(model, check, fid, LWA), cols, axis=1)
         return cols if not outside.any() else list(range(self.nv))
 
     @property
