@@ -41,9 +41,101 @@ def _import_numba_registries_without_scipy_linalg() -> None:
 
 _import_numba_registries_without_scipy_linalg()
 
-from numba import njit  # noqa: E402
+from llvmlite import ir  # noqa: E402
+from numba import carray, njit  # noqa: E402
+from numba.core import types  # noqa: E402
+from numba.extending import intrinsic  # noqa: E402
 
 _JIT = {"cache": True, "nogil": True}
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):  # type: ignore[no-untyped-def]
+    """a b + c with one rounding (LLVM's ``llvm.fma.f64``: the CPU's FMA instruction, or
+    libm's ``fma`` where there is none). OpenBLAS's small matrix products (the frame points
+    ``p + O Rᵀ``, the QP's ``Jᵀ W J``) accumulate each element as a chain of such fused
+    multiply-adds over k, from 0, in order: the kernels below that replace them do the same,
+    which gives numpy's numbers bit for bit on this machine (checked by
+    experiments/speed/compare_torques.py; the matrix-vector products are not such chains
+    and stay numpy calls)."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        d = ir.DoubleType()
+        fn = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
+        return builder.call(fn, args)
+
+    return sig, codegen
+
+
+# --------------------------------------------------------------------------------------
+# fixed arrays passed as one table of addresses (numba's dispatch costs ≈ 0.1 µs per array
+# argument; a kernel called every tick with a trial's fixed buffers reads them from here)
+
+
+@intrinsic
+def _f64_ptr(typingctx, addr):  # type: ignore[no-untyped-def]
+    """The int64 address ``addr`` as a float64 pointer (for ``numba.carray``)."""
+    sig = types.CPointer(types.float64)(types.int64)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+
+    return sig, codegen
+
+
+@intrinsic
+def _i64_ptr(typingctx, addr):  # type: ignore[no-untyped-def]
+    """The int64 address ``addr`` as an int64 pointer (for ``numba.carray``)."""
+    sig = types.CPointer(types.int64)(types.int64)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+
+    return sig, codegen
+
+
+@njit(**_JIT)
+def _f1(tab: np.ndarray, k: int) -> np.ndarray:
+    return carray(_f64_ptr(tab[k, 0]), (tab[k, 1],))
+
+
+@njit(**_JIT)
+def _f2(tab: np.ndarray, k: int) -> np.ndarray:
+    return carray(_f64_ptr(tab[k, 0]), (tab[k, 1], tab[k, 2]))
+
+
+@njit(**_JIT)
+def _f3(tab: np.ndarray, k: int) -> np.ndarray:
+    return carray(_f64_ptr(tab[k, 0]), (tab[k, 1], tab[k, 2], tab[k, 3]))
+
+
+@njit(**_JIT)
+def _i1(tab: np.ndarray, k: int) -> np.ndarray:
+    return carray(_i64_ptr(tab[k, 0]), (tab[k, 1],))
+
+
+@njit(**_JIT)
+def _i2(tab: np.ndarray, k: int) -> np.ndarray:
+    return carray(_i64_ptr(tab[k, 0]), (tab[k, 1], tab[k, 2]))
+
+
+class ArrayTable:
+    """C-contiguous float64/int64 arrays of at most 3 dimensions, as one (k, 4) int64 table of
+    (address, shape) rows that a kernel turns back into the arrays (``_f1``/``_f2``/``_f3``,
+    ``_i1``/``_i2``, by row). Holds a reference to every array, so the memory stays valid for
+    as long as the table; the arrays must never be reallocated (preallocated buffers)."""
+
+    def __init__(self, arrays: list[np.ndarray]):
+        self.arrays = list(arrays)
+        tab = np.ones((len(arrays), 4), dtype=np.int64)
+        for k, a in enumerate(self.arrays):
+            if not isinstance(a, np.ndarray) or a.dtype not in (np.float64, np.int64) or a.ndim > 3 \
+                    or not a.flags["C_CONTIGUOUS"]:
+                raise ValueError(f"array {k}: expected a C-contiguous float64/int64 array of ndim ≤ 3")
+            tab[k, 0] = a.ctypes.data
+            tab[k, 1 : 1 + a.ndim] = a.shape
+        self.table = tab
 
 
 # --------------------------------------------------------------------------------------
@@ -251,8 +343,248 @@ def foot_points(translation: np.ndarray, rotation: np.ndarray, offsets: np.ndarr
                 offsets[k, 0] * rotation[i, 0] + offsets[k, 1] * rotation[i, 1] + offsets[k, 2] * rotation[i, 2])
 
 
+@njit(**_JIT)
+def feet_from_placements(h0: np.ndarray, h1: np.ndarray, offsets: np.ndarray, starts: np.ndarray,
+                         stops: np.ndarray, foot_pos: np.ndarray, foot_rot: np.ndarray, points: np.ndarray) -> None:
+    """Two feet's placements (4×4 homogeneous, world) into ``foot_pos`` (2, 3), ``foot_rot``
+    (2, 3, 3) and their contact points ``points[starts[f]:stops[f]] = p + O Rᵀ`` (``offsets``
+    the points in the foot frame, stacked foot by foot): numpy's ``p + offsets @ R.T``, the
+    product as OpenBLAS's fused multiply-add chain (:func:`_fma`)."""
+    for f in range(2):
+        h = h0 if f == 0 else h1
+        for i in range(3):
+            foot_pos[f, i] = h[i, 3]
+            for j in range(3):
+                foot_rot[f, i, j] = h[i, j]
+        for k in range(starts[f], stops[f]):
+            for i in range(3):
+                acc = 0.0
+                for j in range(3):
+                    acc = _fma(offsets[k, j], h[i, j], acc)
+                points[k, i] = h[i, 3] + acc
+
+
 # --------------------------------------------------------------------------------------
 # the whole-body QP (Eq. 2-17) and the inverse dynamics glue (Eq. 2-19)
+
+
+@njit(**_JIT)
+def _times_transpose(a: np.ndarray, r: np.ndarray, out: np.ndarray) -> None:
+    """out = a rᵀ (3×3), numpy's ``a @ r.T`` as OpenBLAS's fused multiply-add chains."""
+    for i in range(3):
+        for j in range(3):
+            acc = 0.0
+            for k in range(3):
+                acc = _fma(a[i, k], r[j, k], acc)
+            out[i, j] = acc
+
+
+@njit(**_JIT)
+def rotation_error_inputs(ref_p: np.ndarray, rot_p: np.ndarray, ref_c: np.ndarray, rot_c: np.ndarray,
+                          ref_l: np.ndarray, ref_r: np.ndarray, foot_rot: np.ndarray, out: np.ndarray) -> None:
+    """R_d Rᵀ of the pelvis, the chest and the two feet into ``out`` (4, 3, 3): the arguments
+    of ``pin.log3`` in :func:`vhip_wbc.control.wbc.rotation_error`."""
+    _times_transpose(ref_p, rot_p, out[0])
+    _times_transpose(ref_c, rot_c, out[1])
+    _times_transpose(ref_l, foot_rot[0], out[2])
+    _times_transpose(ref_r, foot_rot[1], out[3])
+
+
+
+
+@njit(**_JIT)
+def qp_cost(J: np.ndarray, b: np.ndarray, w: np.ndarray, Jw: np.ndarray, H: np.ndarray, reg: np.ndarray,
+            support: np.ndarray, rho_diag: np.ndarray, h_state: np.ndarray, rho_rows: np.ndarray,
+            joint_v: np.ndarray, joint_gains: np.ndarray, gains: np.ndarray,
+            points: np.ndarray, com: np.ndarray, basis: np.ndarray, Ag: np.ndarray, Q: np.ndarray,
+            A_eq: np.ndarray, dAgv: np.ndarray, b_eq: np.ndarray, mg: float, ldot: np.ndarray, r_ang0: int,
+            Jp: np.ndarray, Jc: np.ndarray, Jl: np.ndarray, Jr: np.ndarray, om_p: np.ndarray, om_c: np.ndarray,
+            drift_p: np.ndarray, drift_c: np.ndarray, tw_l: np.ndarray, tw_r: np.ndarray, acc_l: np.ndarray,
+            acc_r: np.ndarray, err_p: np.ndarray, err_c: np.ndarray, err_l: np.ndarray, err_r: np.ndarray,
+            foot_pos: np.ndarray, swing: np.ndarray, swing_pos: np.ndarray, swing_vel: np.ndarray,
+            swing_acc: np.ndarray, q_nominal: np.ndarray, q: np.ndarray, v: np.ndarray) -> None:
+    """Everything of the QP (Eq. 2-17) that follows the tick's Pinocchio read-outs, with the
+    arithmetic of the numpy code it replaces: the equality rows (:func:`fill_momentum_constraint`,
+    b_eq = −Ȧq̇ − m g e_z), the momentum rows' targets, the task rows J, b (pelvis and chest
+    orientation rows 3-8 (:func:`orientation_rows`), stance foot rows −kd v − a_drift and
+    kp e_R − kd ω − α_drift or swing rows a_d + kp (p_d − p) + kd (v_d − v) − a_drift (Table A-1),
+    joint rows kp (q_nom − q) − kd q̇), the optional angular rows' ρ block (Q's angular
+    rows, from row ``r_ang0`` ≥ 0), JW = diag(w) J and H = (JW)ᵀ J + diag(reg).
+
+    H is written by structure, each element the fused multiply-add chain over the rows in
+    order that OpenBLAS's product computes (:func:`_fma`), skipping only terms that are exact
+    zeros: the q̈ block from the frame rows 3-20 over the columns of their frame's supporting
+    joints (``support`` (4, nv + 1): pelvis, chest, left, right foot; count, then columns) and
+    the joint rows' diagonal; the ρ block from ``rho_rows`` (the momentum rows and the optional
+    angular rows), written once and kept (``h_state[0]`` = 1, its diagonal in ``rho_diag``)
+    when there are no angular rows (``r_ang0`` < 0): it is constant then; the q̈-ρ blocks 0.
+    ``gains``: pelvis kp, kd, chest kp, kd, then per foot (stance: 0, lin kd, ang kp, ang kd;
+    swing: lin kp, lin kd, ang kp, ang kd) for stance and swing: 12 values."""
+    nv = Jp.shape[1]
+    n = H.shape[0]
+    fill_momentum_constraint(points, com, basis, Ag, Q, A_eq, nv)
+    for i in range(6):
+        b_eq[i] = -dAgv[i]
+    b_eq[2] = b_eq[2] - mg
+    b[0], b[1], b[2] = ldot[0], ldot[1], ldot[2]
+    b[2] = b[2] + mg
+    # pelvis, chest: angular rows of the frame Jacobians
+    for i in range(3):
+        for c in range(nv):
+            J[3 + i, c] = Jp[3 + i, c]
+            J[6 + i, c] = Jc[3 + i, c]
+    orientation_rows(b, 3, gains[0], gains[1], err_p, om_p, drift_p)
+    orientation_rows(b, 6, gains[2], gains[3], err_c, om_c, drift_c)
+    for f in range(2):
+        Jf = Jl if f == 0 else Jr
+        r0 = 9 + 6 * f
+        for i in range(6):
+            for c in range(nv):
+                J[r0 + i, c] = Jf[i, c]
+        tw = tw_l if f == 0 else tw_r
+        acc = acc_l if f == 0 else acc_r
+        err = err_l if f == 0 else err_r
+        g0 = 8 if swing[f] else 4
+        for i in range(3):
+            if swing[f]:
+                b[r0 + i] = swing_acc[f, i] + gains[g0] * (swing_pos[f, i] - foot_pos[f, i]) \
+                    + gains[g0 + 1] * (swing_vel[f, i] - tw[i]) - acc[i]
+            else:
+                b[r0 + i] = -gains[g0 + 1] * tw[i] - acc[i]
+            b[r0 + 3 + i] = gains[g0 + 2] * err[i] - gains[g0 + 3] * tw[3 + i] - acc[3 + i]
+    r_joint0 = 21
+    for k in range(joint_v.shape[0]):
+        j = joint_v[k] - 6
+        b[r_joint0 + k] = joint_gains[k, 0] * (q_nominal[j] - q[7 + j]) - joint_gains[k, 1] * v[6 + j]
+    if r_ang0 >= 0:
+        for i in range(3):
+            for c in range(Q.shape[1]):
+                J[r_ang0 + i, nv + c] = Q[3 + i, c]
+    weight_rows(J, w, Jw)
+    # q̈ block: the frame rows' terms over their supporting joints' columns (the Jacobian is
+    # exactly 0 elsewhere, so the skipped terms are exact zeros), then the joint rows
+    for i in range(nv):
+        for j in range(nv):
+            H[i, j] = 0.0
+    for r in range(3, 21):
+        f = 0 if r < 6 else (1 if r < 9 else (2 if r < 15 else 3))
+        m = support[f, 0]
+        for ka in range(m):
+            i = support[f, 1 + ka]
+            a = Jw[r, i]
+            for kb in range(m):
+                j = support[f, 1 + kb]
+                H[i, j] = _fma(a, J[r, j], H[i, j])
+    for k in range(joint_v.shape[0]):
+        c = joint_v[k]
+        r = r_joint0 + k
+        H[c, c] = _fma(Jw[r, c], J[r, c], H[c, c])
+    for i in range(nv):
+        H[i, i] = H[i, i] + reg[i]
+    # ρ block: constant without the angular rows (the momentum rows' basis and weights),
+    # written once, its diagonal (before reg) kept in rho_diag; recomputed with them
+    if r_ang0 >= 0 or h_state[0] == 0:
+        if h_state[0] == 0:
+            for i in range(nv):
+                for j in range(nv, n):
+                    H[i, j] = 0.0
+                    H[j, i] = 0.0
+        for i in range(nv, n):
+            for j in range(nv, n):
+                H[i, j] = 0.0
+        for m in range(rho_rows.shape[0]):
+            r = rho_rows[m]
+            for i in range(nv, n):
+                a = Jw[r, i]
+                for j in range(nv, n):
+                    H[i, j] = _fma(a, J[r, j], H[i, j])
+        for i in range(nv, n):
+            rho_diag[i - nv] = H[i, i]
+        h_state[0] = 1
+    for i in range(nv, n):
+        H[i, i] = rho_diag[i - nv] + reg[i]
+
+
+@njit(**_JIT)
+def qp_cost_table(tab: np.ndarray, mg: float, r_ang0: int, ldot: np.ndarray, points: np.ndarray, com: np.ndarray,
+                  Ag: np.ndarray, foot_pos: np.ndarray, swing: np.ndarray, Jp: np.ndarray, Jc: np.ndarray,
+                  Jl: np.ndarray, Jr: np.ndarray, om_p: np.ndarray, om_c: np.ndarray, drift_p: np.ndarray,
+                  drift_c: np.ndarray, tw_l: np.ndarray, tw_r: np.ndarray, acc_l: np.ndarray, acc_r: np.ndarray,
+                  err_p: np.ndarray, err_c: np.ndarray, err_l: np.ndarray, err_r: np.ndarray, q: np.ndarray,
+                  v: np.ndarray) -> None:
+    """:func:`qp_cost` with the controller's fixed arrays from ``tab`` (:class:`ArrayTable`, rows:
+    J, b, w, JW, H, reg, rho_rows, joint_v, joint_gains, gains, basis, Q, A_eq, Ȧq̇, b_eq,
+    swing_pos, swing_vel, swing_acc, q_nominal, support, rho_diag, h_state)."""
+    qp_cost(_f2(tab, 0), _f1(tab, 1), _f1(tab, 2), _f2(tab, 3), _f2(tab, 4), _f1(tab, 5), _i2(tab, 19),
+            _f1(tab, 20), _i1(tab, 21), _i1(tab, 6), _i1(tab, 7), _f2(tab, 8), _f1(tab, 9), points, com, _f2(tab, 10),
+            Ag, _f2(tab, 11), _f2(tab, 12), _f1(tab, 13), _f1(tab, 14), mg, ldot, r_ang0, Jp, Jc, Jl, Jr, om_p, om_c,
+            drift_p, drift_c, tw_l, tw_r, acc_l, acc_r, err_p, err_c, err_l, err_r, foot_pos, swing, _f2(tab, 15),
+            _f2(tab, 16), _f2(tab, 17), _f1(tab, 18), q, v)
+
+
+@njit(**_JIT)
+def finish_gradient(g: np.ndarray, jtb: np.ndarray, nv: int, jerk_w: float, qdd_prev: np.ndarray,
+                    rho_rate_w: float, rho_prev: np.ndarray) -> None:
+    """g = −JᵀWb − w_jerk q̈_prev (q̈ part) − w_ρ̇ ρ_prev (ρ part)."""
+    n = g.shape[0]
+    for i in range(nv):
+        g[i] = -jtb[i] - jerk_w * qdd_prev[i]
+    for i in range(n - nv):
+        g[nv + i] = -jtb[nv + i] - rho_rate_w * rho_prev[i]
+
+
+@njit(**_JIT)
+def split_solution(x: np.ndarray, basis: np.ndarray, points: np.ndarray, foot_pos: np.ndarray,
+                   point_foot: np.ndarray, starts: np.ndarray, stops: np.ndarray, qdd: np.ndarray, rho: np.ndarray,
+                   forces: np.ndarray, wrench: np.ndarray) -> tuple[float, bool]:
+    """x = [q̈; ρ] into ``qdd`` and ``rho``, the point forces and foot wrenches
+    (:func:`foot_wrenches`); returns (min ρ as ``np.min``: NaN if any is NaN, x all finite)."""
+    nv = qdd.shape[0]
+    finite = True
+    for i in range(nv):
+        qdd[i] = x[i]
+        if not math.isfinite(x[i]):
+            finite = False
+    rmin = math.inf
+    for i in range(rho.shape[0]):
+        r = x[nv + i]
+        rho[i] = r
+        if not math.isfinite(r):
+            finite = False
+        if r != r:
+            rmin = r
+        elif r < rmin and rmin == rmin:
+            rmin = r
+    foot_wrenches(rho, basis, points, foot_pos, point_foot, starts, stops, forces, wrench)
+    return rmin, finite
+
+
+@njit(**_JIT)
+def finish_torques_from(tau_rnea: np.ndarray, jtw0: np.ndarray, jtw1: np.ndarray, damping: np.ndarray,
+                        v: np.ndarray, limit: np.ndarray, tau_d: np.ndarray, tau: np.ndarray, agq: np.ndarray,
+                        dAgv: np.ndarray) -> tuple[float, int]:
+    """τ_full = τ_rnea − (J_0ᵀW_0 + J_1ᵀW_1) (``tau_rnea`` untouched); returns (max |base rows|,
+    joints at the limit); τ_d = the joint rows, τ = clip(τ_d + d q̇, ±τ_max); and the achieved
+    momentum rate A q̈ + Ȧ q̇ in place of ``agq`` (= A q̈ on entry)."""
+    n = tau_rnea.shape[0]
+    res = 0.0
+    clamped = 0
+    for i in range(n):
+        t = tau_rnea[i] - (jtw0[i] + jtw1[i])
+        if i < 6:
+            a = abs(t)
+            if a > res:
+                res = a
+        else:
+            tau_d[i - 6] = t
+            c = t + damping[i - 6] * v[i]
+            lim = limit[i - 6]
+            if abs(c) > lim:
+                clamped += 1
+            tau[i - 6] = min(max(c, -lim), lim)
+    for i in range(agq.shape[0]):
+        agq[i] = agq[i] + dAgv[i]
+    return res, clamped
 
 
 @njit(**_JIT)
@@ -290,47 +622,11 @@ def orientation_rows(b: np.ndarray, row0: int, kp: float, kd: float, err: np.nda
 
 
 @njit(**_JIT)
-def foot_rows(b: np.ndarray, row0: int, swing: bool, tw: np.ndarray, acc_lin: np.ndarray, acc_ang: np.ndarray,
-              err: np.ndarray, pos: np.ndarray, swing_pos: np.ndarray, swing_vel: np.ndarray,
-              swing_acc: np.ndarray, lin_kp: float, lin_kd: float, ang_kp: float, ang_kd: float) -> None:
-    """Stance rows (−kd v − a_drift; kp e_R − kd ω − α_drift) or swing rows (a_d + kp (p_d − p)
-    + kd (v_d − v) − a_drift; angular as stance), Table A-1."""
-    for i in range(3):
-        if swing:
-            b[row0 + i] = swing_acc[i] + lin_kp * (swing_pos[i] - pos[i]) + lin_kd * (swing_vel[i] - tw[i]) \
-                - acc_lin[i]
-        else:
-            b[row0 + i] = -lin_kd * tw[i] - acc_lin[i]
-        b[row0 + 3 + i] = ang_kp * err[i] - ang_kd * tw[3 + i] - acc_ang[i]
-
-
-@njit(**_JIT)
-def joint_rows(b: np.ndarray, row0: int, idx_v: np.ndarray, q_nominal: np.ndarray, q: np.ndarray, v: np.ndarray,
-               kp: float, kd: float) -> None:
-    for k in range(idx_v.shape[0]):
-        j = idx_v[k] - 6
-        b[row0 + k] = kp * (q_nominal[j] - q[7 + j]) - kd * v[6 + j]
-
-
-@njit(**_JIT)
 def weight_rows(J: np.ndarray, w: np.ndarray, Jw: np.ndarray) -> None:
     for r in range(J.shape[0]):
         wr = w[r]
         for c in range(J.shape[1]):
             Jw[r, c] = J[r, c] * wr
-
-
-@njit(**_JIT)
-def finish_cost(H: np.ndarray, reg: np.ndarray, g: np.ndarray, jtb: np.ndarray, nv: int, jerk_w: float,
-                qdd_prev: np.ndarray, rho_rate_w: float, rho_prev: np.ndarray) -> None:
-    """H += diag(reg); g = −JᵀWb − w_jerk q̈_prev (q̈ part) − w_ρ̇ ρ_prev (ρ part)."""
-    n = H.shape[0]
-    for i in range(n):
-        H[i, i] = H[i, i] + reg[i]
-    for i in range(nv):
-        g[i] = -jtb[i] - jerk_w * qdd_prev[i]
-    for i in range(n - nv):
-        g[nv + i] = -jtb[nv + i] - rho_rate_w * rho_prev[i]
 
 
 @njit(**_JIT)
@@ -363,35 +659,6 @@ def foot_wrenches(rho: np.ndarray, basis: np.ndarray, points: np.ndarray, foot_p
             mz += rx * forces[p, 1] - ry * forces[p, 0]
         wrench[f, 0], wrench[f, 1], wrench[f, 2] = fx, fy, fz
         wrench[f, 3], wrench[f, 4], wrench[f, 5] = mx, my, mz
-
-
-@njit(**_JIT)
-def finish_torques(tau_full: np.ndarray, jtw: np.ndarray, damping: np.ndarray, v: np.ndarray, limit: np.ndarray,
-                   tau_d: np.ndarray, tau: np.ndarray) -> tuple[float, int]:
-    """τ_full −= Σ Jᵀ W; returns (max |base rows|, joints at the limit); τ_d = joint rows,
-    τ = clip(τ_d + d q̇, ±τ_max)."""
-    n = tau_full.shape[0]
-    for i in range(n):
-        tau_full[i] = tau_full[i] - jtw[i]
-    res = 0.0
-    for i in range(6):
-        a = abs(tau_full[i])
-        if a > res:
-            res = a
-    clamped = 0
-    for i in range(n - 6):
-        td = tau_full[6 + i]
-        tau_d[i] = td
-        c = td + damping[i] * v[6 + i]
-        lim = limit[i]
-        if abs(c) > lim:
-            clamped += 1
-        tau[i] = min(max(c, -lim), lim)
-    return res, clamped
-
-
-# --------------------------------------------------------------------------------------
-# harness read-out of the floor contacts (trial loop)
 
 
 @njit(**_JIT)
@@ -594,6 +861,22 @@ def harness_row(i: int, t: float, qpos: np.ndarray, qvel: np.ndarray, tau: np.nd
 
 
 @njit(**_JIT)
+def harness_row_table(i: int, t: float, tau: np.ndarray, body_contact: int, friction_ratio: float, gravity: float,
+                      loaded_n: float, tab: np.ndarray) -> tuple[float, float]:
+    """:func:`harness_row` with the trial's fixed arrays from ``tab`` (:class:`ArrayTable`, rows:
+    qpos, qvel, com, vcom, foot_rot, points, forces, contact points, starts, stops, then the
+    recorder's t, qpos, qvel, tau_applied, com, com_vel, icp, polygon, polygon_count,
+    polygon_margin, cop_measured, cop_margin, body_contact, mj_forces, contact_points,
+    friction_ratio, feet_loaded, foot_tilt)."""
+    return harness_row(i, t, _f1(tab, 0), _f1(tab, 1), tau, _f1(tab, 2), _f1(tab, 3), gravity, _f3(tab, 4),
+                       _f2(tab, 5), _f2(tab, 6), _f2(tab, 7), _i1(tab, 8), _i1(tab, 9), loaded_n, body_contact,
+                       friction_ratio, _f1(tab, 10), _f2(tab, 11), _f2(tab, 12), _f2(tab, 13), _f2(tab, 14),
+                       _f2(tab, 15), _f2(tab, 16), _f3(tab, 17), _i1(tab, 18), _f1(tab, 19), _f2(tab, 20),
+                       _f1(tab, 21), _i1(tab, 22), _f3(tab, 23), _f3(tab, 24), _f1(tab, 25), _i2(tab, 26),
+                       _f1(tab, 27))
+
+
+@njit(**_JIT)
 def divergence_code(warning_number: np.ndarray, watched: np.ndarray, time_s: float, t_before_s: float,
                     qpos: np.ndarray, qvel: np.ndarray) -> int:
     """0 if the step is sound; else 1 + the index in ``watched`` of the first MuJoCo warning
@@ -638,3 +921,17 @@ def icp_command(points: np.ndarray, com: np.ndarray, vcom: np.ndarray, ref_xy: n
     raw[1] = ref_xy[1] + k_xi * e1
     saturated = polygon_clamp(hull, edge, normal, edge_sq, raw[0], raw[1], cop)
     return saturated, math.hypot(e0, e1)
+
+
+@njit(**_JIT)
+def icp_command_delta(points: np.ndarray, com: np.ndarray, vcom: np.ndarray, ref_xy: np.ndarray, k_xi: float,
+                      gravity: float, xi: np.ndarray, raw: np.ndarray, cop: np.ndarray) -> tuple[bool, float, float]:
+    """:func:`icp_command`, and δ = (r_cop,d − c_xy)·(ξ − ξ_ref) as numpy's ``(cop - com[:2]) @ err``
+    (OpenBLAS's ``ddot`` of two elements: the fused multiply-add chain, :func:`_fma`).
+    Returns (saturated, |ξ − ξ_ref|, δ)."""
+    saturated, n = icp_command(points, com, vcom, ref_xy, k_xi, gravity, xi, raw, cop)
+    e0 = xi[0] - ref_xy[0]
+    e1 = xi[1] - ref_xy[1]
+    a0 = cop[0] - com[0]
+    a1 = cop[1] - com[1]
+    return saturated, n, _fma(a1, e1, _fma(a0, e0, 0.0))

@@ -41,6 +41,9 @@ from vhip_wbc.robot.model import RobotModel
 
 def qp_signals(sol: WbcSolution, ldot_desired_n: np.ndarray) -> dict[str, Any]:
     """The whole-body QP's per-tick signals, shared by the standing and walking controllers."""
+    rho_min = sol.rho_min
+    if rho_min != rho_min:  # not given (or a NaN ρ): from ρ itself
+        rho_min = float(sol.rho.min())
     return {
         "torque/desired": sol.tau_desired_nm,
         "torque/clamped": sol.tau_clamped,
@@ -51,7 +54,7 @@ def qp_signals(sol: WbcSolution, ldot_desired_n: np.ndarray) -> dict[str, Any]:
         "qp/iterations": sol.iterations,
         "qp/solve_time": sol.solve_time_s,
         "qp/base_residual": sol.base_residual,
-        "qp/rho_min": float(sol.rho.min()),
+        "qp/rho_min": rho_min,
         "contact/qp_forces": sol.contact_forces_n,
     }
 
@@ -173,19 +176,19 @@ class StandingController:
         # the feet's contact points (Eq. 2-12): one compiled call, the numbers of
         # SupportPolygon.from_points + icp + icp_control
         xi, cop_raw, cop_d = np.empty(2), np.empty(2), np.empty(2)
-        saturated, icp_error = kernels.icp_command(kin.contact_points_m, c, cd, self.ref_xy, self.params.k_xi,
-                                                   GRAVITY_MPS2, xi, cop_raw, cop_d)
-        err = xi - self.ref_xy
+        # and δ = (r_cop,d − c)·ξ_e (the sign of δ/|ξ_e|) in the same call
+        saturated, icp_error, delta = kernels.icp_command_delta(kin.contact_points_m, c, cd, self.ref_xy,
+                                                                self.params.k_xi, GRAVITY_MPS2, xi, cop_raw, cop_d)
         n = icp_error
-        # δ = (r_cop,d − c)·ξ_e/|ξ_e| < 0: the CoM is beyond the base (lower first)
-        beyond = n > 0.0 and float((cop_d - c[:2]) @ err) < 0.0
+        # δ/|ξ_e| < 0: the CoM is beyond the base (lower first)
+        beyond = n > 0.0 and delta < 0.0
         self._t_s = t_s
         if self.observes_disturbance:
             self._observe_disturbance(kin)
         decision = None
         if self.trigger is not None:
             polygon = SupportPolygon.from_points(kin.contact_points_m[:, :2])
-            decision = self._trigger_decision(kin, polygon, err, n)
+            decision = self._trigger_decision(kin, polygon, xi - self.ref_xy, n)
         c_z = float(c[2])
         height = self.height_law.update(t_s, c_z, float(cd[2]), icp_error, saturated, beyond, trigger=decision)
         zdd = height.zdd_d
