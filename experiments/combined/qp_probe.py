@@ -98,6 +98,9 @@ def main() -> None:
     ap.add_argument("--scenario", default="experiments/combined/scenarios/valkyrie_combined.yaml")
     ap.add_argument("--set", action="append", default=[], dest="overrides")
     ap.add_argument("--at", action="append", type=float, default=[])
+    ap.add_argument("--stop-joint", action="append", default=[],
+                    help="variants: this joint's torque row freed on the side of the range stop it "
+                         "rests on, with and without its q̈ locked on the stop")
     a = ap.parse_args()
     mapping = load_scenario_mapping(a.scenario, a.overrides)
     trial = assemble(parse_scenario(mapping, source=a.scenario))
@@ -109,6 +112,10 @@ def main() -> None:
     for _t, s in sorted(shots.items()):
         print(f"t = {s['t']:.3f} s: asked kdot_d = {s['kdot_d'][:2].round(1)}, ldot_d = {s['ldot_d'].round(1)}")
         report(wbc, s, s["x"], "as run (controller)")
+        show = [trial.robot.joint_names.index(j) for j in a.stop_joint]
+        if s["C"] is not None and show:
+            print("  as run: " + ", ".join(f"{trial.robot.joint_names[j]} qdd {s['x'][6 + j]:.1f} "
+                                           f"Cx {(s['C'] @ s['x'])[j]:.1f} in [{s['lc'][j]:.1f}, {s['uc'][j]:.1f}]" for j in show))
         x, st = solve_offline(wbc, s)
         report(wbc, s, x, f"offline (status {st})")
         qm = wbc.p.qdd_max - 1e-9
@@ -151,6 +158,23 @@ def main() -> None:
         variants.append(("no joint-limit q̈ bounds", dict(lbox=lb, ubox=ub)))
         variants.append(("no torque rows", dict(torque_rows=False)))
         variants.append(("no jerk / rho-rate terms", dict(jerk=False)))
+        for jn in a.stop_joint:
+            j = trial.robot.joint_names.index(jn)
+            if s["C"] is None:
+                continue
+            at_hi = s["ubox"][6 + j] < 1.0 and abs(s["ubox"][6 + j]) < abs(s["lbox"][6 + j])
+            for lock in (False, True):
+                sv = dict(s, lc=s["lc"].copy(), uc=s["uc"].copy())
+                lb, ub = s["lbox"].copy(), s["ubox"].copy()
+                if at_hi:  # on the upper stop: the stop pushes back (τ_stop ≤ 0)
+                    sv["lc"][j] = -1e10
+                    if lock:
+                        lb[6 + j] = ub[6 + j]
+                else:
+                    sv["uc"][j] = 1e10
+                    if lock:
+                        ub[6 + j] = lb[6 + j]
+                variants.append((f"{jn} stop side free{' +lock' if lock else ''}", dict(s=sv, lbox=lb, ubox=ub)))
         for label, kw in variants:
             x, st = solve_offline(wbc, kw.pop("s", s), **kw)
             report(wbc, s, x, f"{label} ({st})")

@@ -96,6 +96,13 @@ class WbcParams:
     #: optional (off = the thesis's QP): actuator torque limits as inequality rows on
     #: τ = M q̈ + h − Σ J_footᵀ W_foot(ρ) + damping (Eq. 2-19), so the clamp never acts
     torque_limits: bool = False
+    #: optional (off; needs torque_limits and joint_limit_horizon_s > 0): a joint resting on
+    #: its range stop (within range_stop_margin_rad) whose previous plan used its full
+    #: actuator torque on the stop's side is held on the stop (its q̈ fixed to the joint-limit
+    #: bound) and its torque row loses that side's bound: the stop's reaction (unilateral,
+    #: away from the limit) carries the rest, as MuJoCo's (and a real robot's) stop does
+    range_stop_support: bool = False
+    range_stop_margin_rad: float = 0.01
 
 
 @dataclass
@@ -288,6 +295,10 @@ class WholeBodyController:
         self.q_upper = np.asarray(self.model.upperPositionLimit[7:], float)
         self.damping = np.asarray(robot.joint_damping, float)
         self.tau_limit = np.asarray(robot.torque_limit_nm, float)
+        #: the previous solve's planned joint torques (before the clamp) and the joints held
+        #: on their range stop this tick (range_stop_support)
+        self.tau_desired_prev = np.zeros(robot.n_joints)
+        self.stop_held = np.zeros(robot.n_joints, dtype=bool)
         self.kin: Kinematics | None = None
         self._q: np.ndarray | None = None
         self._v: np.ndarray | None = None
@@ -383,6 +394,29 @@ class WholeBodyController:
         self.l_in[:] = -lim - offset
         self.u_in[:] = lim - offset
         return C, self.l_in, self.u_in
+
+    def _hold_on_stops(self, qj: np.ndarray) -> None:
+        """``range_stop_support``: a joint on its upper stop that the previous plan drove with
+        τ ≤ −τ_max (or on its lower stop with τ ≥ τ_max) — the motor cannot keep it from
+        pressing into the stop — keeps q̈ at the joint-limit bound (it rests on the stop) and
+        its torque row loses that side's bound: τ = M q̈ + h − Jᵀf ∈ (−∞, τ_max] at the upper
+        stop, the stop's reaction τ_stop ≤ 0 carrying τ + τ_max. Without it the QP, which
+        knows only the motor, buys the missing torque with accelerations elsewhere (Talos,
+        torso_2 at +45° under a bowed chest: the whole upper body planned to fall)."""
+        p, nv = self.p, self.nv
+        lim = self.tau_limit * (1.0 - 1e-3)
+        prev = self.tau_desired_prev
+        up = (qj >= self.q_upper - p.range_stop_margin_rad) & (prev <= -lim)
+        dn = (qj <= self.q_lower + p.range_stop_margin_rad) & (prev >= lim)
+        self.stop_held = up | dn
+        if not self.stop_held.any():
+            return
+        big = 1e10
+        self.l_in[up] = -big
+        self.u_in[dn] = big
+        lb, ub = self.l_box[6:nv], self.u_box[6:nv]  # views: rewritten every tick (horizon > 0)
+        lb[up] = ub[up]
+        ub[dn] = lb[dn]
 
     # ------------------------------------------------------------------ kinematics
     def update_kinematics(self, q: np.ndarray, v: np.ndarray) -> Kinematics:
@@ -503,6 +537,8 @@ class WholeBodyController:
         C = lc = uc = None
         if self.n_in:
             C, lc, uc = self._torque_rows(q, v, kin)
+            if p.range_stop_support and p.joint_limit_horizon_s > 0.0:
+                self._hold_on_stops(qj)
         t1 = time.perf_counter()
         qp = self.qp
         if not self._initialized:
@@ -535,6 +571,7 @@ class WholeBodyController:
         t3 = time.perf_counter()
         if solved and kernels.all_finite(x):
             self.qdd_prev, self.rho_prev = qdd, rho
+            self.tau_desired_prev = tau_d
         timings = {}
         if measure:
             timings = {"qp_build": t1 - t0, "qp_solve": t2 - t1, "inverse_dynamics": t3 - t2}

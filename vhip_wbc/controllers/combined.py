@@ -111,6 +111,15 @@ class CombinedParams(ThesisParams):
     un-bowing the trunk and pelvis, so a PD towards z_max plans k̇ against the asked one
     (issue 15, Talos 0.44 m/s at 1.40 s: l̇_z +307 N asked, −24 planned; k̇_y −48 planned,
     +48 asked).
+    range_stop_support: a joint resting on its range stop whose previous plan used its full
+    actuator torque on the stop's side is held on the stop in the QP (q̈ at the joint-limit
+    bound) and its torque row loses that side's bound (``WbcParams.range_stop_support``;
+    needs ``joint_limits`` and ``torque_limits``): the stop's reaction carries what the motor
+    cannot, as it does in MuJoCo. Without it the QP, which knows only the motor's torque,
+    buys the missing torque with accelerations elsewhere (issue 15, Talos 0.44375 m/s from
+    behind, 2.18 s: torso_2 on its +45° stop at −78 N m under a chest bowed past
+    horizontal, l̇_z −312 N planned for +223 asked — the upper body planned to fall onto the
+    hips — and −42 N with the stop side of the torso_2 row free; its stop carried 1-3 N m).
     """
 
     trigger: str = field(default="predictive", metadata={"choices": ("threshold", "predictive")})
@@ -136,6 +145,7 @@ class CombinedParams(ThesisParams):
     pelvis_takeover_rad: float | None = field(default=None, metadata=_NONNEG)
     relax_return_s: float = field(default=0.2, metadata=_NONNEG)
     height_relax_scale: float = field(default=0.2, metadata={"lo": 0.0, "hi": 1.0})
+    range_stop_support: bool = False
 
 
 class CombinedController(StandingController):
@@ -145,7 +155,8 @@ class CombinedController(StandingController):
         wbc = WbcParams(friction_mu=robot.description.friction_mu,
                         angular_momentum_task=params.angular_momentum,
                         joint_limit_horizon_s=params.joint_limit_horizon_s if params.joint_limits else 0.0,
-                        torque_limits=params.torque_limits)
+                        torque_limits=params.torque_limits,
+                        range_stop_support=params.range_stop_support)
         if params.stance_foot_kd > 0.0:  # damp a stance foot's velocity (an unloaded one drifts)
             wbc = replace(wbc, foot_linear_kd=params.stance_foot_kd)
         if params.stance_foot_weight_scale != 1.0:
@@ -305,6 +316,7 @@ class CombinedController(StandingController):
             "cmp/desired": cmp_d,
             "cmp/outside": outside,
             "relax/level": self._level.copy(),  # trunk/arm and pelvis weight scales
+            "stop/held": int(self.wbc.stop_held.sum()),  # joints held on their range stop
             "momentum/kdot_desired": kdot,
             "height/phase": int(height.phase),
             "height/zdd_desired": height.zdd_d,
