@@ -114,8 +114,9 @@ def main() -> None:
         report(wbc, s, s["x"], "as run (controller)")
         show = [trial.robot.joint_names.index(j) for j in a.stop_joint]
         if s["C"] is not None and show:
+            cx = s["C"] @ s["x"]
             print("  as run: " + ", ".join(f"{trial.robot.joint_names[j]} qdd {s['x'][6 + j]:.1f} "
-                                           f"Cx {(s['C'] @ s['x'])[j]:.1f} in [{s['lc'][j]:.1f}, {s['uc'][j]:.1f}]" for j in show))
+                                           f"Cx {cx[j]:.1f} in [{s['lc'][j]:.1f}, {s['uc'][j]:.1f}]" for j in show))
         x, st = solve_offline(wbc, s)
         report(wbc, s, x, f"offline (status {st})")
         qm = wbc.p.qdd_max - 1e-9

@@ -96,11 +96,12 @@ class WbcParams:
     #: optional (off = the thesis's QP): actuator torque limits as inequality rows on
     #: τ = M q̈ + h − Σ J_footᵀ W_foot(ρ) + damping (Eq. 2-19), so the clamp never acts
     torque_limits: bool = False
-    #: optional (off; needs torque_limits and joint_limit_horizon_s > 0): a joint resting on
-    #: its range stop (within range_stop_margin_rad) whose previous plan used its full
-    #: actuator torque on the stop's side is held on the stop (its q̈ fixed to the joint-limit
-    #: bound) and its torque row loses that side's bound: the stop's reaction (unilateral,
-    #: away from the limit) carries the rest, as MuJoCo's (and a real robot's) stop does
+    #: optional (off; needs torque_limits and joint_limit_horizon_s > 0): a joint on its range
+    #: stop (within range_stop_margin_rad) whose previous plan used its full actuator torque
+    #: against the stop, pressing into it (q̈ at its bound, or gravity beyond the motor), is
+    #: held on the stop (q̈ fixed to the joint-limit bound) and its torque row loses that
+    #: side's bound: the stop's reaction (unilateral, away from the limit) carries the rest,
+    #: as MuJoCo's (and a real robot's) stop does (WholeBodyController._hold_on_stops)
     range_stop_support: bool = False
     range_stop_margin_rad: float = 0.01
 
@@ -298,6 +299,8 @@ class WholeBodyController:
         #: the previous solve's planned joint torques (before the clamp) and the joints held
         #: on their range stop this tick (range_stop_support)
         self.tau_desired_prev = np.zeros(robot.n_joints)
+        self.pressed_hi = np.zeros(robot.n_joints, dtype=bool)  # previous q̈ at its upper bound
+        self.pressed_lo = np.zeros(robot.n_joints, dtype=bool)
         self.stop_held = np.zeros(robot.n_joints, dtype=bool)
         self.kin: Kinematics | None = None
         self._q: np.ndarray | None = None
@@ -395,19 +398,28 @@ class WholeBodyController:
         self.u_in[:] = lim - offset
         return C, self.l_in, self.u_in
 
-    def _hold_on_stops(self, qj: np.ndarray) -> None:
-        """``range_stop_support``: a joint on its upper stop that the previous plan drove with
-        τ ≤ −τ_max (or on its lower stop with τ ≥ τ_max) — the motor cannot keep it from
-        pressing into the stop — keeps q̈ at the joint-limit bound (it rests on the stop) and
-        its torque row loses that side's bound: τ = M q̈ + h − Jᵀf ∈ (−∞, τ_max] at the upper
-        stop, the stop's reaction τ_stop ≤ 0 carrying τ + τ_max. Without it the QP, which
-        knows only the motor, buys the missing torque with accelerations elsewhere (Talos,
-        torso_2 at +45° under a bowed chest: the whole upper body planned to fall)."""
+    def _hold_on_stops(self, q: np.ndarray) -> None:
+        """``range_stop_support``: a joint on its upper stop (within ``range_stop_margin_rad``)
+        whose previous plan drove it with τ ≤ −τ_max, and which either pressed into the stop
+        in that plan (q̈ at the joint-limit bound) or is pressed into it by gravity beyond the
+        motor's limit (generalized gravity g_j(q) ≤ −τ_max; mirrored at the lower stop) —
+        the motor cannot keep it from pressing into the stop — keeps q̈ at the joint-limit
+        bound (it rests on the stop) and its torque row loses that side's bound:
+        τ = M q̈ + h − Jᵀf ∈ (−∞, τ_max] at the upper stop, the stop's reaction τ_stop ≤ 0
+        carrying τ + τ_max. Without it the QP, which knows only the motor, buys the missing
+        torque with accelerations elsewhere (Talos, torso_2 at +45° under a bowed chest: the
+        whole upper body planned to fall). A joint pulled off its stop at full torque with
+        gravity within the motor's reach is left to the motor."""
         p, nv = self.p, self.nv
+        qj = q[7:]
         lim = self.tau_limit * (1.0 - 1e-3)
         prev = self.tau_desired_prev
         up = (qj >= self.q_upper - p.range_stop_margin_rad) & (prev <= -lim)
         dn = (qj <= self.q_lower + p.range_stop_margin_rad) & (prev >= lim)
+        if up.any() or dn.any():
+            g = pin.computeGeneralizedGravity(self.model, self._data_aux, q)[6:]
+            up &= self.pressed_hi | (g <= -lim)
+            dn &= self.pressed_lo | (g >= lim)
         self.stop_held = up | dn
         if not self.stop_held.any():
             return
@@ -538,7 +550,7 @@ class WholeBodyController:
         if self.n_in:
             C, lc, uc = self._torque_rows(q, v, kin)
             if p.range_stop_support and p.joint_limit_horizon_s > 0.0:
-                self._hold_on_stops(qj)
+                self._hold_on_stops(q)
         t1 = time.perf_counter()
         qp = self.qp
         if not self._initialized:
@@ -572,6 +584,9 @@ class WholeBodyController:
         if solved and kernels.all_finite(x):
             self.qdd_prev, self.rho_prev = qdd, rho
             self.tau_desired_prev = tau_d
+            if p.range_stop_support:
+                self.pressed_hi = qdd[6:] >= self.u_box[6:nv] - 1e-3
+                self.pressed_lo = qdd[6:] <= self.l_box[6:nv] + 1e-3
         timings = {}
         if measure:
             timings = {"qp_build": t1 - t0, "qp_solve": t2 - t1, "inverse_dynamics": t3 - t2}
