@@ -83,3 +83,15 @@ def test_off_the_stop_or_unsaturated_nothing_is_held(robot):
         out = ctrl.step(k * DT, RobotState(q, np.zeros(robot.nv), q))
         assert not ctrl.wbc.stop_held.any()
         assert out.signals["stop/held"] == 0
+
+
+def test_only_joints_with_no_foot_in_their_subtree_can_be_held(robot):
+    """The mask against Pinocchio's own subtrees: a joint is excluded iff a foot's joint is in it."""
+    ctrl = CombinedController(robot, CombinedParams(range_stop_support=True), DT)
+    model = robot.pin_model
+    feet = {model.frames[f].parentJoint for f in (robot.left_foot_frame, robot.right_foot_frame)}
+    for k, name in enumerate(robot.joint_names):
+        jid = model.getJointId(name)
+        assert ctrl.wbc.free_subtree[k] == (not feet & set(model.subtrees[jid])), name
+    assert ctrl.wbc.free_subtree[list(robot.joint_names).index("spine_pitch")]
+    assert not ctrl.wbc.free_subtree[list(robot.joint_names).index("left_hip_pitch")]

@@ -101,7 +101,8 @@ class WbcParams:
     #: against the stop, pressing into it (q̈ at its bound, or gravity beyond the motor), is
     #: held on the stop (q̈ fixed to the joint-limit bound) and its torque row loses that
     #: side's bound: the stop's reaction (unilateral, away from the limit) carries the rest,
-    #: as MuJoCo's (and a real robot's) stop does (WholeBodyController._hold_on_stops)
+    #: as MuJoCo's (and a real robot's) stop does (WholeBodyController._hold_on_stops);
+    #: joints whose subtree holds no foot only (trunk, arms)
     range_stop_support: bool = False
     range_stop_margin_rad: float = 0.01
 
@@ -187,6 +188,9 @@ class WholeBodyController:
             if (6 + k) not in leg_like and (6 + k) not in set(self.spine_v.tolist())
         ]
         self.posture_v = np.asarray(posture, dtype=np.int64)
+        #: actuated joints whose subtree holds no foot (trunk, arms): range_stop_support acts
+        #: on these only (a stop on a leg's chain would also carry ground-contact wrenches)
+        self.free_subtree = np.array([(6 + k) not in leg_like for k in range(len(names))])
         self.q_nominal = np.zeros(robot.n_joints)
         for k, name in enumerate(names):
             self.q_nominal[k] = robot.description.nominal_posture_rad.get(name, 0.0)
@@ -409,13 +413,16 @@ class WholeBodyController:
         carrying τ + τ_max. Without it the QP, which knows only the motor, buys the missing
         torque with accelerations elsewhere (Talos, torso_2 at +45° under a bowed chest: the
         whole upper body planned to fall). A joint pulled off its stop at full torque with
-        gravity within the motor's reach is left to the motor."""
+        gravity within the motor's reach is left to the motor. Only joints whose subtree holds
+        no foot (trunk, arms): on a leg's chain the stop's reaction would also carry the
+        ground's wrench, which the QP would then be free to use without limit (Talos 135°,
+        0.5 m/s: a stance hip held on its +40° stop, the foot tipped)."""
         p, nv = self.p, self.nv
         qj = q[7:]
         lim = self.tau_limit * (1.0 - 1e-3)
         prev = self.tau_desired_prev
-        up = (qj >= self.q_upper - p.range_stop_margin_rad) & (prev <= -lim)
-        dn = (qj <= self.q_lower + p.range_stop_margin_rad) & (prev >= lim)
+        up = (qj >= self.q_upper - p.range_stop_margin_rad) & (prev <= -lim) & self.free_subtree
+        dn = (qj <= self.q_lower + p.range_stop_margin_rad) & (prev >= lim) & self.free_subtree
         if up.any() or dn.any():
             g = pin.computeGeneralizedGravity(self.model, self._data_aux, q)[6:]
             up &= self.pressed_hi | (g <= -lim)

@@ -111,15 +111,17 @@ class CombinedParams(ThesisParams):
     un-bowing the trunk and pelvis, so a PD towards z_max plans k̇ against the asked one
     (issue 15, Talos 0.44 m/s at 1.40 s: l̇_z +307 N asked, −24 planned; k̇_y −48 planned,
     +48 asked).
-    range_stop_support: a joint resting on its range stop whose previous plan used its full
-    actuator torque on the stop's side is held on the stop in the QP (q̈ at the joint-limit
-    bound) and its torque row loses that side's bound (``WbcParams.range_stop_support``;
-    needs ``joint_limits`` and ``torque_limits``): the stop's reaction carries what the motor
-    cannot, as it does in MuJoCo. Without it the QP, which knows only the motor's torque,
-    buys the missing torque with accelerations elsewhere (issue 15, Talos 0.44375 m/s from
-    behind, 2.18 s: torso_2 on its +45° stop at −78 N m under a chest bowed past
-    horizontal, l̇_z −312 N planned for +223 asked — the upper body planned to fall onto the
-    hips — and −42 N with the stop side of the torso_2 row free; its stop carried 1-3 N m).
+    range_stop_support: a trunk or arm joint (no foot in its subtree) resting on its range stop
+    whose previous plan used its full actuator torque against the stop, pressing into it (q̈
+    at the joint-limit bound, or gravity beyond the motor), is held on the stop in the QP (q̈
+    at the joint-limit bound) and its torque row loses that side's bound
+    (``WbcParams.range_stop_support``; needs ``joint_limits`` and ``torque_limits``): the
+    stop's reaction carries what the motor cannot, as it does in MuJoCo. Without it the QP,
+    which knows only the motor's torque, buys the missing torque with accelerations
+    elsewhere (issue 15, Talos 0.44375 m/s from behind, 2.18 s: torso_2 on its +45° stop at
+    −78 N m under a chest bowed past horizontal, l̇_z −312 N planned for +223 asked — the
+    upper body planned to fall onto the hips — and −42 N with the stop side of the torso_2
+    row free; MuJoCo's stop carried 1-3 N m). Off by default; on in Talos's robot file.
     """
 
     trigger: str = field(default="predictive", metadata={"choices": ("threshold", "predictive")})
