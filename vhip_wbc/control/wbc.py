@@ -97,6 +97,15 @@ class WbcParams:
     #: optional (off = the thesis's QP): actuator torque limits as inequality rows on
     #: τ = M q̈ + h − Σ J_footᵀ W_foot(ρ) + damping (Eq. 2-19), so the clamp never acts
     torque_limits: bool = False
+    #: optional (off; needs torque_limits and joint_limit_horizon_s > 0): a joint on its range
+    #: stop (within range_stop_margin_rad) whose previous plan used its full actuator torque
+    #: against the stop, pressing into it (q̈ at its bound, or gravity beyond the motor), is
+    #: held on the stop (q̈ fixed to the joint-limit bound) and its torque row loses that
+    #: side's bound: the stop's reaction (unilateral, away from the limit) carries the rest,
+    #: as MuJoCo's (and a real robot's) stop does (WholeBodyController._hold_on_stops);
+    #: joints whose subtree holds no foot only (trunk, arms)
+    range_stop_support: bool = False
+    range_stop_margin_rad: float = 0.01
 
 
 @dataclass
@@ -181,6 +190,9 @@ class WholeBodyController:
             if (6 + k) not in leg_like and (6 + k) not in set(self.spine_v.tolist())
         ]
         self.posture_v = np.asarray(posture, dtype=np.int64)
+        #: actuated joints whose subtree holds no foot (trunk, arms): range_stop_support acts
+        #: on these only (a stop on a leg's chain would also carry ground-contact wrenches)
+        self.free_subtree = np.array([(6 + k) not in leg_like for k in range(len(names))])
         self.q_nominal = np.zeros(robot.n_joints)
         for k, name in enumerate(names):
             self.q_nominal[k] = robot.description.nominal_posture_rad.get(name, 0.0)
@@ -290,6 +302,12 @@ class WholeBodyController:
         self.q_upper = np.asarray(self.model.upperPositionLimit[7:], float)
         self.damping = np.asarray(robot.joint_damping, float)
         self.tau_limit = np.asarray(robot.torque_limit_nm, float)
+        #: the previous solve's planned joint torques (before the clamp) and the joints held
+        #: on their range stop this tick (range_stop_support)
+        self.tau_desired_prev = np.zeros(robot.n_joints)
+        self.pressed_hi = np.zeros(robot.n_joints, dtype=bool)  # previous q̈ at its upper bound
+        self.pressed_lo = np.zeros(robot.n_joints, dtype=bool)
+        self.stop_held = np.zeros(robot.n_joints, dtype=bool)
         self.kin: Kinematics | None = None
         self._q: np.ndarray | None = None
         self._v: np.ndarray | None = None
@@ -444,6 +462,41 @@ class WholeBodyController:
         self.u_in[:] = lim - offset
         return C, self.l_in, self.u_in
 
+    def _hold_on_stops(self, q: np.ndarray) -> None:
+        """``range_stop_support``: a joint on its upper stop (within ``range_stop_margin_rad``)
+        whose previous plan drove it with τ ≤ −τ_max, and which either pressed into the stop
+        in that plan (q̈ at the joint-limit bound) or is pressed into it by gravity beyond the
+        motor's limit (generalized gravity g_j(q) ≤ −τ_max; mirrored at the lower stop) —
+        the motor cannot keep it from pressing into the stop — keeps q̈ at the joint-limit
+        bound (it rests on the stop) and its torque row loses that side's bound:
+        τ = M q̈ + h − Jᵀf ∈ (−∞, τ_max] at the upper stop, the stop's reaction τ_stop ≤ 0
+        carrying τ + τ_max. Without it the QP, which knows only the motor, buys the missing
+        torque with accelerations elsewhere (Talos, torso_2 at +45° under a bowed chest: the
+        whole upper body planned to fall). A joint pulled off its stop at full torque with
+        gravity within the motor's reach is left to the motor. Only joints whose subtree holds
+        no foot (trunk, arms): on a leg's chain the stop's reaction would also carry the
+        ground's wrench, which the QP would then be free to use without limit (Talos 135°,
+        0.5 m/s: a stance hip held on its +40° stop, the foot tipped)."""
+        p, nv = self.p, self.nv
+        qj = q[7:]
+        lim = self.tau_limit * (1.0 - 1e-3)
+        prev = self.tau_desired_prev
+        up = (qj >= self.q_upper - p.range_stop_margin_rad) & (prev <= -lim) & self.free_subtree
+        dn = (qj <= self.q_lower + p.range_stop_margin_rad) & (prev >= lim) & self.free_subtree
+        if up.any() or dn.any():
+            g = pin.computeGeneralizedGravity(self.model, self._data_aux, q)[6:]
+            up &= self.pressed_hi | (g <= -lim)
+            dn &= self.pressed_lo | (g >= lim)
+        self.stop_held = up | dn
+        if not self.stop_held.any():
+            return
+        big = 1e10
+        self.l_in[up] = -big
+        self.u_in[dn] = big
+        lb, ub = self.l_box[6:nv], self.u_box[6:nv]  # views: rewritten every tick (horizon > 0)
+        lb[up] = ub[up]
+        ub[dn] = lb[dn]
+
     # ------------------------------------------------------------------ kinematics
     def update_kinematics(self, q: np.ndarray, v: np.ndarray) -> Kinematics:
         """Pinocchio pass for this tick: frames, Jacobians, A, Ȧq̇, CoM (Eq. 2-15, 2-16)."""
@@ -542,6 +595,8 @@ class WholeBodyController:
         C = lc = uc = None
         if self.n_in:
             C, lc, uc = self._torque_rows(q, v, kin)
+            if p.range_stop_support and p.joint_limit_horizon_s > 0.0:
+                self._hold_on_stops(q)
         t1 = time.perf_counter()
         qp = self.qp
         if not self._initialized:
@@ -574,6 +629,10 @@ class WholeBodyController:
         t3 = time.perf_counter()
         if solved and finite:
             self.qdd_prev, self.rho_prev = qdd, rho
+            self.tau_desired_prev = tau_d
+            if p.range_stop_support:
+                self.pressed_hi = qdd[6:] >= self.u_box[6:nv] - 1e-3
+                self.pressed_lo = qdd[6:] <= self.l_box[6:nv] + 1e-3
         timings = {}
         if measure:
             timings = {"qp_build": t1 - t0, "qp_solve": t2 - t1, "inverse_dynamics": t3 - t2}
