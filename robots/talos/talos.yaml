@@ -51,8 +51,5 @@ fall: {pelvis_min_height_m: 0.5}
 # the trunk-only flywheel is spent 0.45 s after a rear push (torso_2 at its limit) while the
 # hips (−120..40°, 2 × 160 N m) stay unused; sagittal excursions only (a relaxed pelvis
 # rolls over the one loaded foot at a side push). experiments/combined/README.md, fifth session.
-# range_stop_support: torso_2 (78 N m) rests on its +45° stop under a chest bowed past
-# horizontal (gravity torque up to 129 N m); the QP lets the stop carry what the motor cannot
-# instead of planning the upper body to fall (same README, "second pass").
 controller_defaults:
-  combined: {relax_pelvis: true, relax_pelvis_pitch_only: true, range_stop_support: true}
+  combined: {relax_pelvis: true, relax_pelvis_pitch_only: true}

@@ -121,7 +121,8 @@ class CombinedParams(ThesisParams):
     elsewhere (issue 15, Talos 0.44375 m/s from behind, 2.18 s: torso_2 on its +45° stop at
     −78 N m under a chest bowed past horizontal, l̇_z −312 N planned for +223 asked — the
     upper body planned to fall onto the hips — and −42 N with the stop side of the torso_2
-    row free; MuJoCo's stop carried 1-3 N m). Off by default; on in Talos's robot file.
+    row free; MuJoCo's stop carried 1-3 N m). On by default (fifth session: valkyrie_scale's
+    72-direction mean +19.9 % → +21.1 % over ``default``, the rear band 0.389-0.4125 gone).
     """
 
     trigger: str = field(default="predictive", metadata={"choices": ("threshold", "predictive")})
@@ -147,7 +148,7 @@ class CombinedParams(ThesisParams):
     pelvis_takeover_rad: float | None = field(default=None, metadata=_NONNEG)
     relax_return_s: float = field(default=0.2, metadata=_NONNEG)
     height_relax_scale: float = field(default=0.2, metadata={"lo": 0.0, "hi": 1.0})
-    range_stop_support: bool = False
+    range_stop_support: bool = True
 
 
 class CombinedController(StandingController):
