@@ -77,7 +77,7 @@ def main() -> int:
             if pairs:
                 rows.append((name, c, float(np.mean([p[0] for p in pairs])),
                              float(np.mean([p[1] for p in pairs]))))
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    fig, ax = plt.subplots(figsize=(10, 4.5))
     xs = np.linspace(0.05, 0.2, 50)
     v_lip = xs * z0 / lip_capture_point(z0, 1.0) / math.sqrt(G * z0)  # dimensionless ẋ' for x'
     ax.plot(xs, v_lip, "k-", label="LIP (default)")
@@ -95,7 +95,7 @@ def main() -> int:
     ax.set_xlabel("x' = x / z0 (distance of the base, from the default's limit)")
     ax.set_ylabel("ẋ' = ẋ / √(g z0) (recoverable velocity)")
     ax.set_title("Fig. 5-13: measured gain vs VHIP capture regions (valkyrie_scale)", fontsize=9)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(args.out, dpi=130)
