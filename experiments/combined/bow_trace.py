@@ -27,14 +27,10 @@ import argparse
 import mujoco
 import numpy as np
 import pinocchio as pin
+from posture_trace import pitch_deg  # the same pitch, next to this script
 
 from vhip_wbc.scenario import parse_scenario
 from vhip_wbc.trial import assemble, load_scenario_mapping, simulate
-
-
-def pitch_deg(xmat: np.ndarray) -> float:
-    """World pitch of a body from its rotation matrix (row-major 9)."""
-    return float(np.degrees(np.arctan2(xmat[2], xmat[8])))
 
 
 def main() -> None:
