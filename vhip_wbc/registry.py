@@ -72,6 +72,13 @@ def controller_names() -> list[str]:
     return sorted({*_REGISTERED[g], *_builtin(g), *_entry_points(g)})
 
 
+def is_controller_name(name: str) -> bool:
+    """Whether ``name`` can name a controller: registered, built in, an import path, or an
+    entry point (scanned only when none of the cheaper ones holds; the scan costs ms)."""
+    g = CONTROLLER_GROUP
+    return name in _REGISTERED[g] or name in _builtin(g) or ":" in name or name in _entry_points(g)
+
+
 def _import_factory(target: str, source: str | None, field: str) -> Callable[..., Any]:
     module_name, _, attr = target.partition(":")
     if not module_name or not attr:

@@ -38,7 +38,13 @@ from vhip_wbc.contract import RobotState
 from vhip_wbc.control import kernels
 from vhip_wbc.exceptions import ControllerFailure, InputError, ParameterError, PluginError, RobotError, ScenarioError
 from vhip_wbc.recording.recorder import Recorder
-from vhip_wbc.registry import build_params, controller_names, resolve_controller, resolve_perturbation
+from vhip_wbc.registry import (
+    build_params,
+    controller_names,
+    is_controller_name,
+    resolve_controller,
+    resolve_perturbation,
+)
 from vhip_wbc.robot.description import RobotDescription
 from vhip_wbc.robot.model import RobotModel, load_robot
 from vhip_wbc.scenario import Scenario, apply_overrides, parse_scenario, read_scenario_mapping
@@ -169,13 +175,12 @@ def controller_factory_and_params(scenario: Scenario, robot: RobotDescription | 
                                 "have no 'walking' field)", source=scenario.source, field="motion")
         extra["walking"] = scenario.walking
     mapping = spec.params
-    if robot is not None:  # a misspelt type in the robot file would otherwise never apply
-        known = controller_names()
-        for name in robot.controller_defaults:
-            if name not in known and ":" not in name:
-                raise PluginError(f"unknown controller type {name!r}{suggest(name, known)}; expected one of "
-                                  f"{', '.join(known)} or 'package.module:factory'",
-                                  source=str(robot.yaml_path), field="controller_defaults")
+    for name in robot.controller_defaults if robot is not None else ():
+        if not is_controller_name(name):  # a misspelt type in the robot file would never apply
+            known = controller_names()
+            raise PluginError(f"unknown controller type {name!r}{suggest(name, known)}; expected one of "
+                              f"{', '.join(known)} or 'package.module:factory'",
+                              source=str(robot.yaml_path), field="controller_defaults")
     robot_keys = robot.controller_defaults.get(spec.type) if robot is not None else None
     if robot_keys:
         build_params(factory, robot_keys, f"controller_defaults.{spec.type}", str(robot.yaml_path), extra)
