@@ -281,10 +281,11 @@ class CombinedController(StandingController):
             raise ControllerFailure(f"CoM height must be > 0 m, got {c[2]!r}")
         ldot[:2] = (c[:2] - cmp_d) * (fz / float(c[2]))  # Eq. (5-6) with the CMP
         kdot = np.zeros(3)
+        loads = self._foot_loads_n()  # the previous plan's, for the yaw row and the held feet
         if p.angular_momentum:
             d = cop_d - cmp_d
             # yaw: no free moment about the vertical, k̇_z = (d × f)_z with f = (l̇_xy, f_z)
-            wz = p.yaw_torsion_weight if (cmd.cop_saturated or self._one_foot()) else 0.0
+            wz = p.yaw_torsion_weight if (cmd.cop_saturated or self._one_foot(loads)) else 0.0
             kdot[2] = d[0] * ldot[1] - d[1] * ldot[0]
             if outside:
                 kdot[0], kdot[1] = fz * d[1], -fz * d[0]
@@ -300,7 +301,7 @@ class CombinedController(StandingController):
             self.wbc.set_angular_momentum_task(kdot, w, scale_chest=lv, scale_spine=lv,
                                                scale_posture=lv, scale_pelvis=lp)
         if p.hold_unloaded_foot:
-            self._hold_unloaded_feet(kin.foot_pos_m)
+            self._hold_unloaded_feet(kin.foot_pos_m, loads)
         sol = self.wbc.solve(ldot)
         self.solution = sol
         check_solution(sol, t_s)
@@ -338,13 +339,16 @@ class CombinedController(StandingController):
         if sol is None:
             return None
         fz = sol.contact_forces_n[:, 2]
-        foot = self.robot.contact_point_foot
-        return np.array([fz[foot == 0].sum(), fz[foot == 1].sum()])
+        left, right = self.robot.contact_point_slices  # each foot's points, contiguous
+        return np.array([fz[left].sum(), fz[right].sum()])
 
-    def _hold_unloaded_feet(self, foot_pos_m: np.ndarray) -> None:
-        loads = self._foot_loads_n()
+    def _unloaded_n(self) -> float:
+        """Below this normal force (10 % of the weight) a foot counts as unloaded (N)."""
+        return 0.1 * self.mass * GRAVITY_MPS2
+
+    def _hold_unloaded_feet(self, foot_pos_m: np.ndarray, loads: np.ndarray | None) -> None:
         for i in range(2):
-            unloaded = loads is not None and loads[i] < 0.1 * self.mass * GRAVITY_MPS2
+            unloaded = loads is not None and loads[i] < self._unloaded_n()
             if unloaded:
                 if self._held[i] is None:
                     self._held[i] = foot_pos_m[i].copy()  # where it lost its load
@@ -353,11 +357,10 @@ class CombinedController(StandingController):
                 self._held[i] = None
                 self.wbc.set_stance(i)
 
-    def _one_foot(self) -> bool:
+    def _one_foot(self, loads: np.ndarray | None) -> bool:
         """A foot carried less than 10 % of the weight in the previous tick's plan (then the
         other one alone holds any yaw moment, by torsional friction)."""
-        loads = self._foot_loads_n()
-        return loads is not None and bool(loads.min() < 0.1 * self.mass * GRAVITY_MPS2)
+        return loads is not None and bool(loads.min() < self._unloaded_n())
 
     def summary(self) -> dict[str, Any]:
         out = super().summary()
