@@ -172,11 +172,7 @@ class CombinedController(StandingController):
         self._cmp_ticks = 0
         self._episode_ticks = 0
         self._held: list[np.ndarray | None] = [None, None]
-        model = robot.pin_model
-        sq = np.asarray(robot.spine_v_index, dtype=np.int64) + 1  # revolute: q index = v index + 1
-        self._spine_q = sq
-        self._spine_lo = np.asarray(model.lowerPositionLimit)[sq]
-        self._spine_hi = np.asarray(model.upperPositionLimit)[sq]
+        self._spine_j = self.wbc.spine_v - 6  # the spine's joints (rows of the WBC's joint limits)
         self._takeover = False
         self._takeover_ticks = 0
         self._level = np.ones(2)  # current scale of the trunk/arm and of the pelvis weights
@@ -224,8 +220,9 @@ class CombinedController(StandingController):
 
     def _spine_at_limit(self, q: np.ndarray, margin_rad: float) -> bool:
         """A spine joint within ``margin_rad`` of its range limit."""
-        qs = q[self._spine_q]
-        return bool(np.any((qs > self._spine_hi - margin_rad) | (qs < self._spine_lo + margin_rad)))
+        j, wbc = self._spine_j, self.wbc
+        qs = q[7:][j]
+        return bool(np.any((qs > wbc.q_upper[j] - margin_rad) | (qs < wbc.q_lower[j] + margin_rad)))
 
     def step(self, t_s: float, state: RobotState) -> ControllerOutput:
         p = self.cparams
