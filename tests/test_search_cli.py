@@ -1,6 +1,7 @@
 """The search command end to end with the synthetic trial function (tests/search_fakes.py)."""
 
 import json
+from pathlib import Path
 
 import pytest
 from search_helpers import (
@@ -174,3 +175,27 @@ def test_help_teaches(capsys):
     for needle in ("m/s", "0:360:5", "--resume", "bisection", "examples:", "0 = from behind"):
         assert needle in text
     assert FAKE_TRIAL not in text
+
+
+def test_resume_refuses_an_edited_robot(tmp_path, capsys):
+    """A resumed search must not reuse trials simulated with other robot files."""
+    import shutil
+
+    from vhip_wbc.paths import ROBOTS_DIR
+
+    robot = tmp_path / "robot"
+    shutil.copytree(Path(ROBOTS_DIR) / "valkyrie_scale", robot)
+    scen = write_scenario(tmp_path, sleep_s=0)
+    scen.write_text(scen.read_text().replace("robot: fake_biped", f"robot: {robot / 'valkyrie_scale.yaml'}"))
+    out = tmp_path / "out"
+    assert main(search_argv(scen, out, "--directions", "0", "--workers", "1")) == 0
+    assert json.loads((out / "search.json").read_text())["robot_digest"]
+    assert main(search_argv(scen, out, "--directions", "0", "--resume")) == 0  # same files
+    before = tree_snapshot(out)
+    capsys.readouterr()
+    mjcf = robot / "valkyrie_scale.xml"
+    mjcf.write_text(mjcf.read_text().replace('<option ', '<option impratio="1" ', 1))
+    assert main(search_argv(scen, out, "--directions", "0", "--resume")) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "robot_digest (the robot's description YAML or its MJCF changed)" in err
+    assert tree_snapshot(out) == before

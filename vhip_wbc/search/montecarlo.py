@@ -105,6 +105,8 @@ def prepare_montecarlo(mc: MonteCarloRequest) -> list[PreparedSearch]:
     if mc_path.exists():
         old = json.loads(mc_path.read_text(encoding="utf-8"))
         new = montecarlo_spec(preps[0], mc)
+        if isinstance(old.get("search"), dict) and "robot_digest" not in old["search"]:
+            new["search"].pop("robot_digest", None)  # recorded before robot digests existed
         diff = [k for k in new if old.get(k) != new[k]]
         if diff:
             raise SearchInputError("cannot resume: this Monte Carlo search differs from the one "

@@ -33,7 +33,7 @@ from vhip_wbc.search.runner import (
     spec_path,
     write_atomic,
 )
-from vhip_wbc.search.spec import SearchSpec, scenario_digest, trial_mapping, trial_overrides
+from vhip_wbc.search.spec import SearchSpec, robot_digest, scenario_digest, trial_mapping, trial_overrides
 from vhip_wbc.search.store import check_fingerprints, store_fingerprint
 
 OUTPUT_FILES = ("results.json", "results.csv", "gains.csv", "gains.md", "polar.png")
@@ -109,6 +109,7 @@ def prepare(req: SearchRequest) -> PreparedSearch:
         controllers=tuple(req.controllers),
         bracket=req.bracket,
         trial_fn=req.trial_fn,
+        robot_digest=robot_digest(mapping),
     )
     check_output_dir(req.out_dir)
     previous = check_store(req.out_dir, spec, resume=req.resume)

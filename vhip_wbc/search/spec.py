@@ -50,6 +50,23 @@ def _profile_csv(raw: object, overrides: tuple[str, ...], path: Path) -> Path | 
     return csv if csv is not None and csv.is_file() else None
 
 
+def robot_digest(mapping: dict) -> str | None:
+    """SHA-256 of the robot's description YAML and the MJCF it simulates (for a URDF robot,
+    the converted MJCF): a resumed search must not reuse trials of an edited robot. None
+    when the robot does not resolve (the scenario's validation reports that)."""
+    from vhip_wbc.exceptions import InputError
+    from vhip_wbc.robot.description import load_description
+
+    try:
+        desc = load_description(robot_name(mapping))
+    except InputError:
+        return None
+    h = hashlib.sha256()
+    for path in (desc.yaml_path, desc.mjcf_path):
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
 def robot_name(mapping: dict) -> str:
     robot = mapping.get("robot")
     if isinstance(robot, dict):
@@ -68,6 +85,8 @@ class SearchSpec:
     controllers: tuple[str, ...]
     bracket: Bracket
     trial_fn: str
+    #: the robot's files (:func:`robot_digest`); None in searches recorded before it existed
+    robot_digest: str | None = None
 
     def to_dict(self) -> dict:
         return {
@@ -79,6 +98,7 @@ class SearchSpec:
             "controllers": list(self.controllers),
             "bracket": self.bracket.to_dict(),
             "trial_fn": self.trial_fn,
+            "robot_digest": self.robot_digest,
         }
 
     @classmethod
@@ -91,12 +111,23 @@ class SearchSpec:
             controllers=tuple(data["controllers"]),
             bracket=Bracket.from_dict(data["bracket"]),
             trial_fn=str(data["trial_fn"]),
+            robot_digest=data.get("robot_digest"),
         )
 
     def differences(self, other: SearchSpec) -> list[str]:
-        """Names of the fields (other than the scenario's path spelling) that differ."""
+        """What differs, field by field (not the scenario's path spelling; the robot's
+        files only when both searches recorded them)."""
         a, b = self.to_dict(), other.to_dict()
-        return [k for k in a if k != "scenario" and a[k] != b[k]]
+        out = []
+        for k in a:
+            if k == "scenario" or a[k] == b[k]:
+                continue
+            if k == "robot_digest":
+                if a[k] is not None and b[k] is not None:
+                    out.append("robot_digest (the robot's description YAML or its MJCF changed)")
+                continue
+            out.append(k)
+        return out
 
 
 def trial_overrides(direction_deg: float, controller: str,
