@@ -15,6 +15,9 @@ Columns (every ``--every`` s in the window; world x is the push's direction for 
 * ``ank``: the two ankle-pitch joints' planned torque against their limit [N m];
 * ``res``: the QP's floating-base residual max |M q̈ + h − Jᵀ f|_base;
 * ``tilt``/``slip``: the worst foot's [deg] / [mm];
+* summary: ``icp_weighted_cmp_offset_mm``, MuJoCo's CMP−CoP offset weighted as the ICP
+  feels it, ∫ ω e^{−ω(t − t0)} (cmp_x − cop_x) dt over the window (the constant offset with the
+  same effect on ξ; thesis Eq. 3-37's effective offset), and the peak k_y;
 * ``stops``: joints within 0.5° of a range limit (+ upper, − lower), ``tau``: joints whose
   planned torque is ≥ 99.9 % of the limit.
 
@@ -101,6 +104,14 @@ def main() -> None:
     out["icp_margin_min_mm"] = round(float(marg[win].min() * 1e3), 1)
     out["kdy_int_asked_planned_mj"] = [round(float(np.nansum(x[win]) * dt), 2)
                                        for x in (kd_a[:, 1], kd_p[:, 1], kd_mj[:, 1])]
+    # the CMP's offset beyond the CoP weighted as the ICP feels it (LIP, ω at the nominal
+    # height): the constant offset with the same effect on ξ, ∫ ω e^{−ω(t − t0)} δ dt
+    # (the definition behind the thesis's effective flywheel offset, Eq. 3-37)
+    omega = np.sqrt(9.81 / float(com[0, 2]))
+    delta = np.nan_to_num(cmp_x - cop[:, 0])
+    w = omega * np.exp(-omega * (t - a.t0)) * win
+    out["icp_weighted_cmp_offset_mm"] = round(float((w * delta).sum() * dt * 1e3), 1)
+    out["k_y_max_nms"] = round(float(k[win, 1].max()), 1)
     if a.json:
         print(json.dumps(out, indent=1, default=float))
         return
