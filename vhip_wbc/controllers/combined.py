@@ -58,7 +58,9 @@ class CombinedParams(ThesisParams):
     """``controller:`` keys of ``combined``: the thesis's keys plus its pieces' switches.
 
     angular_momentum: CMP outside the polygon via a centroidal angular momentum rate.
-    cmp_outside_m: how far r_cmp,d may leave the polygon [m] (Fig. 6-7).
+    cmp_outside_m: how far r_cmp,d may leave the polygon [m] (Fig. 6-7); robots/talos sets 0.06:
+    with a finite lunge the effective CMP offset grows with this bound (Eq. 3-37/3-38), and at
+    0.04 Talos's spin-up was capped by the ask, not by the robot (issue 15, sixth session).
     angular_momentum_weight: weight of the k̇_d rows while the CMP is outside [1/(N m)²].
     angular_momentum_weight_idle: their weight otherwise (k̇_d = −k_k k).
     angular_momentum_kd: k_k, damping of the centroidal angular momentum [1/s].
