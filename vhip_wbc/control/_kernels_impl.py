@@ -42,9 +42,11 @@ def _import_numba_registries_without_scipy_linalg() -> None:
 _import_numba_registries_without_scipy_linalg()
 
 from llvmlite import ir  # noqa: E402
-from numba import carray, njit  # noqa: E402
-from numba.core import types  # noqa: E402
+from numba import njit  # noqa: E402
+from numba.core import cgutils, types  # noqa: E402
+from numba.core.imputils import impl_ret_new_ref  # noqa: E402
 from numba.extending import intrinsic  # noqa: E402
+from numba.np.arrayobj import populate_array  # noqa: E402
 
 _JIT = {"cache": True, "nogil": True}
 
@@ -73,57 +75,62 @@ def _fma(typingctx, a, b, c):  # type: ignore[no-untyped-def]
 # argument; a kernel called every tick with a trial's fixed buffers reads them from here)
 
 
-@intrinsic
-def _f64_ptr(typingctx, addr):  # type: ignore[no-untyped-def]
-    """The int64 address ``addr`` as a float64 pointer (for ``numba.carray``)."""
-    sig = types.CPointer(types.float64)(types.int64)
+def _table_array(dtype: types.Type, ndim: int, name: str):  # type: ignore[no-untyped-def]
+    """An intrinsic ``name(tab, k)``: row ``k`` of an :class:`ArrayTable` table (address, shape)
+    as a C-contiguous ``dtype`` array of ``ndim`` dimensions, not memory-managed (what
+    ``numba.carray`` on the address makes, built in place). An intrinsic, not a jitted
+    helper: a jitted helper would be compiled again for every literal row index ``k`` of
+    every call site (numba specializes on literal integer arguments), ≈ 0.08 s of one-time
+    compilation each (experiments/speed/README.md §9)."""
+    aryty = types.Array(dtype, ndim, "C")
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-        return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+    def table_array(typingctx, tab, k):  # type: ignore[no-untyped-def]
+        if not (isinstance(tab, types.Array) and tab.dtype == types.int64 and tab.ndim == 2
+                and isinstance(k, types.Integer)):
+            return None
+        sig = aryty(tab, k)
 
-    return sig, codegen
+        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+            tabty, kty = signature.args
+            tab_ary = context.make_array(tabty)(context, builder, args[0])
+            row = context.cast(builder, args[1], kty, types.intp)
+
+            def entry(j: int):  # type: ignore[no-untyped-def]
+                ptr = cgutils.get_item_pointer(context, builder, tabty, tab_ary,
+                                               [row, context.get_constant(types.intp, j)])
+                return builder.load(ptr)
+
+            shapes = [entry(1 + d) for d in range(ndim)]
+            itemsize = context.get_abi_sizeof(context.get_data_type(dtype))
+            strides = []
+            off = cgutils.intp_t(itemsize)
+            for extent in reversed(shapes):
+                strides.append(off)
+                off = builder.mul(off, extent)
+            strides.reverse()
+            data = builder.inttoptr(entry(0), context.get_data_type(dtype).as_pointer())
+            out = context.make_array(aryty)(context, builder)
+            populate_array(out, data=data, shape=shapes, strides=strides, itemsize=cgutils.intp_t(itemsize),
+                           meminfo=None)
+            return impl_ret_new_ref(context, builder, aryty, out._getvalue())
+
+        return sig, codegen
+
+    table_array.__name__ = table_array.__qualname__ = name
+    return intrinsic(table_array)
 
 
-@intrinsic
-def _i64_ptr(typingctx, addr):  # type: ignore[no-untyped-def]
-    """The int64 address ``addr`` as an int64 pointer (for ``numba.carray``)."""
-    sig = types.CPointer(types.int64)(types.int64)
-
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-        return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
-
-    return sig, codegen
-
-
-@njit(**_JIT)
-def _f1(tab: np.ndarray, k: int) -> np.ndarray:
-    return carray(_f64_ptr(tab[k, 0]), (tab[k, 1],))
-
-
-@njit(**_JIT)
-def _f2(tab: np.ndarray, k: int) -> np.ndarray:
-    return carray(_f64_ptr(tab[k, 0]), (tab[k, 1], tab[k, 2]))
-
-
-@njit(**_JIT)
-def _f3(tab: np.ndarray, k: int) -> np.ndarray:
-    return carray(_f64_ptr(tab[k, 0]), (tab[k, 1], tab[k, 2], tab[k, 3]))
-
-
-@njit(**_JIT)
-def _i1(tab: np.ndarray, k: int) -> np.ndarray:
-    return carray(_i64_ptr(tab[k, 0]), (tab[k, 1],))
-
-
-@njit(**_JIT)
-def _i2(tab: np.ndarray, k: int) -> np.ndarray:
-    return carray(_i64_ptr(tab[k, 0]), (tab[k, 1], tab[k, 2]))
+_f1 = _table_array(types.float64, 1, "_f1")
+_f2 = _table_array(types.float64, 2, "_f2")
+_f3 = _table_array(types.float64, 3, "_f3")
+_i1 = _table_array(types.int64, 1, "_i1")
+_i2 = _table_array(types.int64, 2, "_i2")
 
 
 class ArrayTable:
     """C-contiguous float64/int64 arrays of at most 3 dimensions, as one (k, 4) int64 table of
     (address, shape) rows that a kernel turns back into the arrays (``_f1``/``_f2``/``_f3``,
-    ``_i1``/``_i2``, by row). Holds a reference to every array, so the memory stays valid for
+    ``_i1``/``_i2``, by row: intrinsics, :func:`_table_array`). Holds a reference to every array, so the memory stays valid for
     as long as the table; the arrays must never be reallocated (preallocated buffers)."""
 
     def __init__(self, arrays: list[np.ndarray]):
