@@ -49,6 +49,10 @@ from numba.extending import intrinsic  # noqa: E402
 from numba.np.arrayobj import populate_array  # noqa: E402
 
 _JIT = {"cache": True, "nogil": True}
+#: helpers of other kernels, inlined into them by numba (before typing): no compilation of their
+#: own (each compiled signature costs ≥ 0.07 s once: experiments/speed/README.md §9) and no
+#: specialization on literal arguments; still callable from Python (then compiled as usual)
+_INLINE = dict(_JIT, inline="always")
 
 
 @intrinsic
@@ -129,9 +133,10 @@ _i2 = _table_array(types.int64, 2, "_i2")
 
 class ArrayTable:
     """C-contiguous float64/int64 arrays of at most 3 dimensions, as one (k, 4) int64 table of
-    (address, shape) rows that a kernel turns back into the arrays (``_f1``/``_f2``/``_f3``,
-    ``_i1``/``_i2``, by row: intrinsics, :func:`_table_array`). Holds a reference to every array, so the memory stays valid for
-    as long as the table; the arrays must never be reallocated (preallocated buffers)."""
+    (address, shape) rows that a kernel turns back into the arrays (by row: ``_f1``/``_f2``/
+    ``_f3``, ``_i1``/``_i2``, intrinsics, :func:`_table_array`). Holds a reference to every
+    array, so the memory stays valid for as long as the table; the arrays must never be
+    reallocated (preallocated buffers)."""
 
     def __init__(self, arrays: list[np.ndarray]):
         self.arrays = list(arrays)
@@ -375,7 +380,7 @@ def feet_from_placements(h0: np.ndarray, h1: np.ndarray, offsets: np.ndarray, st
 # the whole-body QP (Eq. 2-17) and the inverse dynamics glue (Eq. 2-19)
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def _times_transpose(a: np.ndarray, r: np.ndarray, out: np.ndarray) -> None:
     """out = a rᵀ (3×3), numpy's ``a @ r.T`` as OpenBLAS's fused multiply-add chains."""
     for i in range(3):
@@ -400,16 +405,12 @@ def rotation_error_inputs(ref_p: np.ndarray, rot_p: np.ndarray, ref_c: np.ndarra
 
 
 @njit(**_JIT)
-def qp_cost(J: np.ndarray, b: np.ndarray, w: np.ndarray, Jw: np.ndarray, H: np.ndarray, reg: np.ndarray,
-            support: np.ndarray, rho_diag: np.ndarray, h_state: np.ndarray, rho_rows: np.ndarray,
-            joint_v: np.ndarray, joint_gains: np.ndarray, gains: np.ndarray,
-            points: np.ndarray, com: np.ndarray, basis: np.ndarray, Ag: np.ndarray, Q: np.ndarray,
-            A_eq: np.ndarray, dAgv: np.ndarray, b_eq: np.ndarray, mg: float, ldot: np.ndarray, r_ang0: int,
-            Jp: np.ndarray, Jc: np.ndarray, Jl: np.ndarray, Jr: np.ndarray, om_p: np.ndarray, om_c: np.ndarray,
-            drift_p: np.ndarray, drift_c: np.ndarray, tw_l: np.ndarray, tw_r: np.ndarray, acc_l: np.ndarray,
-            acc_r: np.ndarray, err_p: np.ndarray, err_c: np.ndarray, err_l: np.ndarray, err_r: np.ndarray,
-            foot_pos: np.ndarray, swing: np.ndarray, swing_pos: np.ndarray, swing_vel: np.ndarray,
-            swing_acc: np.ndarray, q_nominal: np.ndarray, q: np.ndarray, v: np.ndarray) -> None:
+def qp_cost_table(tab: np.ndarray, mg: float, r_ang0: int, ldot: np.ndarray, points: np.ndarray, com: np.ndarray,
+                  Ag: np.ndarray, foot_pos: np.ndarray, swing: np.ndarray, Jp: np.ndarray, Jc: np.ndarray,
+                  Jl: np.ndarray, Jr: np.ndarray, om_p: np.ndarray, om_c: np.ndarray, drift_p: np.ndarray,
+                  drift_c: np.ndarray, tw_l: np.ndarray, tw_r: np.ndarray, acc_l: np.ndarray, acc_r: np.ndarray,
+                  err_p: np.ndarray, err_c: np.ndarray, err_l: np.ndarray, err_r: np.ndarray, q: np.ndarray,
+                  v: np.ndarray) -> None:
     """Everything of the QP (Eq. 2-17) that follows the tick's Pinocchio read-outs, with the
     arithmetic of the numpy code it replaces: the equality rows (:func:`fill_momentum_constraint`,
     b_eq = −Ȧq̇ − m g e_z), the momentum rows' targets, the task rows J, b (pelvis and chest
@@ -426,7 +427,19 @@ def qp_cost(J: np.ndarray, b: np.ndarray, w: np.ndarray, Jw: np.ndarray, H: np.n
     angular rows), written once and kept (``h_state[0]`` = 1, its diagonal in ``rho_diag``)
     when there are no angular rows (``r_ang0`` < 0): it is constant then; the q̈-ρ blocks 0.
     ``gains``: pelvis kp, kd, chest kp, kd, then per foot (stance: 0, lin kd, ang kp, ang kd;
-    swing: lin kp, lin kd, ang kp, ang kd) for stance and swing: 12 values."""
+    swing: lin kp, lin kd, ang kp, ang kd) for stance and swing: 12 values.
+
+    The controller's fixed arrays come from ``tab`` (:class:`ArrayTable`, rows: J, b, w, JW, H,
+    reg, rho_rows, joint_v, joint_gains, gains, basis, Q, A_eq, Ȧq̇, b_eq, swing_pos, swing_vel,
+    swing_acc, q_nominal, support, rho_diag, h_state); :func:`qp_cost` takes them as arrays.
+    One kernel, not a table wrapper around a kernel of plain arrays: numba compiles (and LLVM
+    optimizes) a callee once on its own and once more inside each caller (§9 of
+    experiments/speed/README.md)."""
+    J, b, w, Jw, H, reg = _f2(tab, 0), _f1(tab, 1), _f1(tab, 2), _f2(tab, 3), _f2(tab, 4), _f1(tab, 5)
+    rho_rows, joint_v, joint_gains, gains = _i1(tab, 6), _i1(tab, 7), _f2(tab, 8), _f1(tab, 9)
+    basis, Q, A_eq, dAgv, b_eq = _f2(tab, 10), _f2(tab, 11), _f2(tab, 12), _f1(tab, 13), _f1(tab, 14)
+    swing_pos, swing_vel, swing_acc, q_nominal = _f2(tab, 15), _f2(tab, 16), _f2(tab, 17), _f1(tab, 18)
+    support, rho_diag, h_state = _i2(tab, 19), _f1(tab, 20), _i1(tab, 21)
     nv = Jp.shape[1]
     n = H.shape[0]
     fill_momentum_constraint(points, com, basis, Ag, Q, A_eq, nv)
@@ -512,21 +525,22 @@ def qp_cost(J: np.ndarray, b: np.ndarray, w: np.ndarray, Jw: np.ndarray, H: np.n
         H[i, i] = rho_diag[i - nv] + reg[i]
 
 
-@njit(**_JIT)
-def qp_cost_table(tab: np.ndarray, mg: float, r_ang0: int, ldot: np.ndarray, points: np.ndarray, com: np.ndarray,
-                  Ag: np.ndarray, foot_pos: np.ndarray, swing: np.ndarray, Jp: np.ndarray, Jc: np.ndarray,
-                  Jl: np.ndarray, Jr: np.ndarray, om_p: np.ndarray, om_c: np.ndarray, drift_p: np.ndarray,
-                  drift_c: np.ndarray, tw_l: np.ndarray, tw_r: np.ndarray, acc_l: np.ndarray, acc_r: np.ndarray,
-                  err_p: np.ndarray, err_c: np.ndarray, err_l: np.ndarray, err_r: np.ndarray, q: np.ndarray,
-                  v: np.ndarray) -> None:
-    """:func:`qp_cost` with the controller's fixed arrays from ``tab`` (:class:`ArrayTable`, rows:
-    J, b, w, JW, H, reg, rho_rows, joint_v, joint_gains, gains, basis, Q, A_eq, Ȧq̇, b_eq,
-    swing_pos, swing_vel, swing_acc, q_nominal, support, rho_diag, h_state)."""
-    qp_cost(_f2(tab, 0), _f1(tab, 1), _f1(tab, 2), _f2(tab, 3), _f2(tab, 4), _f1(tab, 5), _i2(tab, 19),
-            _f1(tab, 20), _i1(tab, 21), _i1(tab, 6), _i1(tab, 7), _f2(tab, 8), _f1(tab, 9), points, com, _f2(tab, 10),
-            Ag, _f2(tab, 11), _f2(tab, 12), _f1(tab, 13), _f1(tab, 14), mg, ldot, r_ang0, Jp, Jc, Jl, Jr, om_p, om_c,
-            drift_p, drift_c, tw_l, tw_r, acc_l, acc_r, err_p, err_c, err_l, err_r, foot_pos, swing, _f2(tab, 15),
-            _f2(tab, 16), _f2(tab, 17), _f1(tab, 18), q, v)
+def qp_cost(J: np.ndarray, b: np.ndarray, w: np.ndarray, Jw: np.ndarray, H: np.ndarray, reg: np.ndarray,
+            support: np.ndarray, rho_diag: np.ndarray, h_state: np.ndarray, rho_rows: np.ndarray,
+            joint_v: np.ndarray, joint_gains: np.ndarray, gains: np.ndarray,
+            points: np.ndarray, com: np.ndarray, basis: np.ndarray, Ag: np.ndarray, Q: np.ndarray,
+            A_eq: np.ndarray, dAgv: np.ndarray, b_eq: np.ndarray, mg: float, ldot: np.ndarray, r_ang0: int,
+            Jp: np.ndarray, Jc: np.ndarray, Jl: np.ndarray, Jr: np.ndarray, om_p: np.ndarray, om_c: np.ndarray,
+            drift_p: np.ndarray, drift_c: np.ndarray, tw_l: np.ndarray, tw_r: np.ndarray, acc_l: np.ndarray,
+            acc_r: np.ndarray, err_p: np.ndarray, err_c: np.ndarray, err_l: np.ndarray, err_r: np.ndarray,
+            foot_pos: np.ndarray, swing: np.ndarray, swing_pos: np.ndarray, swing_vel: np.ndarray,
+            swing_acc: np.ndarray, q_nominal: np.ndarray, q: np.ndarray, v: np.ndarray) -> None:
+    """:func:`qp_cost_table` with the fixed arrays as arguments (Python: builds the table; the
+    arrays must be C-contiguous float64/int64)."""
+    tab = ArrayTable([J, b, w, Jw, H, reg, rho_rows, joint_v, joint_gains, gains, basis, Q, A_eq, dAgv, b_eq,
+                      swing_pos, swing_vel, swing_acc, q_nominal, support, rho_diag, h_state])
+    qp_cost_table(tab.table, mg, r_ang0, ldot, points, com, Ag, foot_pos, swing, Jp, Jc, Jl, Jr, om_p, om_c,
+                  drift_p, drift_c, tw_l, tw_r, acc_l, acc_r, err_p, err_c, err_l, err_r, q, v)
 
 
 @njit(**_JIT)
@@ -594,7 +608,7 @@ def finish_torques_from(tau_rnea: np.ndarray, jtw0: np.ndarray, jtw1: np.ndarray
     return res, clamped
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def fill_momentum_constraint(points: np.ndarray, com: np.ndarray, basis: np.ndarray, Ag: np.ndarray,
                              Q: np.ndarray, A_eq: np.ndarray, nv: int) -> None:
     """Q = [β; r × β] per contact point and basis vector (moments about the CoM), and
@@ -621,14 +635,14 @@ def fill_momentum_constraint(points: np.ndarray, com: np.ndarray, basis: np.ndar
             A_eq[r, nv + c] = -Q[r, c]
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def orientation_rows(b: np.ndarray, row0: int, kp: float, kd: float, err: np.ndarray, omega: np.ndarray,
                      drift: np.ndarray) -> None:
     for i in range(3):
         b[row0 + i] = kp * err[i] - kd * omega[i] - drift[i]
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def weight_rows(J: np.ndarray, w: np.ndarray, Jw: np.ndarray) -> None:
     for r in range(J.shape[0]):
         wr = w[r]
@@ -636,7 +650,7 @@ def weight_rows(J: np.ndarray, w: np.ndarray, Jw: np.ndarray) -> None:
             Jw[r, c] = J[r, c] * wr
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def foot_wrenches(rho: np.ndarray, basis: np.ndarray, points: np.ndarray, foot_pos: np.ndarray,
                   point_foot: np.ndarray, starts: np.ndarray, stops: np.ndarray, forces: np.ndarray,
                   wrench: np.ndarray) -> None:
@@ -668,7 +682,7 @@ def foot_wrenches(rho: np.ndarray, basis: np.ndarray, points: np.ndarray, foot_p
         wrench[f, 3], wrench[f, 4], wrench[f, 5] = mx, my, mz
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def _numpy_sum(a: np.ndarray, n: int) -> float:
     """Σ a[:n] in numpy's order (pairwise summation with 8 accumulators, n ≤ 128)."""
     if n < 8:
@@ -693,7 +707,7 @@ def _numpy_sum(a: np.ndarray, n: int) -> float:
     return res
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def contact_summary(forces: np.ndarray, points: np.ndarray, starts: np.ndarray, stops: np.ndarray,
                     loaded_n: float, loaded: np.ndarray, mask: np.ndarray, cop: np.ndarray) -> None:
     """Per foot: loaded (Σ f_z > ``loaded_n``) and its rows in ``mask``; the measured CoP
@@ -786,7 +800,7 @@ def decode_contacts_into(geom: np.ndarray, efc_address: np.ndarray, dist: np.nda
                            slot_of_geom, forces, points)
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def _tilt_rad(rot: np.ndarray) -> float:
     """``vhip_wbc.sim.outcome.foot_tilt_rad``: acos of R[2, 2] clipped to [−1, 1] as
     Python's ``max(-1.0, min(1.0, c))`` does it (NaN → 1.0)."""
@@ -797,21 +811,27 @@ def _tilt_rad(rot: np.ndarray) -> float:
 
 
 @njit(**_JIT)
-def harness_row(i: int, t: float, qpos: np.ndarray, qvel: np.ndarray, tau: np.ndarray, com: np.ndarray,
-                vcom: np.ndarray, gravity: float, foot_rot: np.ndarray, pts: np.ndarray, forces: np.ndarray,
-                cpoints: np.ndarray, starts: np.ndarray, stops: np.ndarray, loaded_n: float,
-                body_contact: int, friction_ratio: float,
-                r_t: np.ndarray, r_qpos: np.ndarray, r_qvel: np.ndarray, r_tau: np.ndarray, r_com: np.ndarray,
-                r_vcom: np.ndarray, r_icp: np.ndarray, r_polygon: np.ndarray, r_count: np.ndarray,
-                r_margin: np.ndarray, r_cop: np.ndarray, r_cop_margin: np.ndarray, r_body: np.ndarray,
-                r_forces: np.ndarray, r_points: np.ndarray, r_friction: np.ndarray, r_loaded: np.ndarray,
-                r_tilt: np.ndarray) -> tuple[float, float]:
+def harness_row_table(i: int, t: float, tau: np.ndarray, body_contact: int, friction_ratio: float, gravity: float,
+                      loaded_n: float, tab: np.ndarray) -> tuple[float, float]:
     """The harness's row ``i`` of the recorder, the way the trial loop computed it with numpy:
     the ICP ξ = c_xy + √(z/g) ċ_xy (Eq. 2-9), the loaded feet and measured CoP
     (:func:`contact_summary`), the support polygon of the loaded feet's contact points
     (:func:`convex_hull_xy`, all points if none is loaded), the ICP's and the CoP's signed
     distances to it (−inf for the CoP when airborne), the worst foot tilt; and the copies of
-    the state, torques, CoM, forces and points. Returns (ICP margin, worst tilt)."""
+    the state, torques, CoM, forces and points. Returns (ICP margin, worst tilt).
+
+    The trial's fixed arrays come from ``tab`` (:class:`ArrayTable`, rows: qpos, qvel, com, vcom,
+    foot_rot, points, forces, contact points, starts, stops, then the recorder's t, qpos, qvel,
+    tau_applied, com, com_vel, icp, polygon, polygon_count, polygon_margin, cop_measured,
+    cop_margin, body_contact, mj_forces, contact_points, friction_ratio, feet_loaded,
+    foot_tilt); :func:`harness_row` takes them as arrays (one kernel: see :func:`qp_cost_table`)."""
+    qpos, qvel, com, vcom, foot_rot = _f1(tab, 0), _f1(tab, 1), _f1(tab, 2), _f1(tab, 3), _f3(tab, 4)
+    pts, forces, cpoints, starts, stops = _f2(tab, 5), _f2(tab, 6), _f2(tab, 7), _i1(tab, 8), _i1(tab, 9)
+    r_t, r_qpos, r_qvel, r_tau, r_com = _f1(tab, 10), _f2(tab, 11), _f2(tab, 12), _f2(tab, 13), _f2(tab, 14)
+    r_vcom, r_icp, r_polygon, r_count = _f2(tab, 15), _f2(tab, 16), _f3(tab, 17), _i1(tab, 18)
+    r_margin, r_cop, r_cop_margin, r_body = _f1(tab, 19), _f2(tab, 20), _f1(tab, 21), _i1(tab, 22)
+    r_forces, r_points, r_friction = _f3(tab, 23), _f3(tab, 24), _f1(tab, 25)
+    r_loaded, r_tilt = _i2(tab, 26), _f1(tab, 27)
     r_t[i] = t
     for k in range(r_qpos.shape[1]):
         r_qpos[i, k] = qpos[k]
@@ -867,20 +887,21 @@ def harness_row(i: int, t: float, qpos: np.ndarray, qvel: np.ndarray, tau: np.nd
     return margin, tilt
 
 
-@njit(**_JIT)
-def harness_row_table(i: int, t: float, tau: np.ndarray, body_contact: int, friction_ratio: float, gravity: float,
-                      loaded_n: float, tab: np.ndarray) -> tuple[float, float]:
-    """:func:`harness_row` with the trial's fixed arrays from ``tab`` (:class:`ArrayTable`, rows:
-    qpos, qvel, com, vcom, foot_rot, points, forces, contact points, starts, stops, then the
-    recorder's t, qpos, qvel, tau_applied, com, com_vel, icp, polygon, polygon_count,
-    polygon_margin, cop_measured, cop_margin, body_contact, mj_forces, contact_points,
-    friction_ratio, feet_loaded, foot_tilt)."""
-    return harness_row(i, t, _f1(tab, 0), _f1(tab, 1), tau, _f1(tab, 2), _f1(tab, 3), gravity, _f3(tab, 4),
-                       _f2(tab, 5), _f2(tab, 6), _f2(tab, 7), _i1(tab, 8), _i1(tab, 9), loaded_n, body_contact,
-                       friction_ratio, _f1(tab, 10), _f2(tab, 11), _f2(tab, 12), _f2(tab, 13), _f2(tab, 14),
-                       _f2(tab, 15), _f2(tab, 16), _f3(tab, 17), _i1(tab, 18), _f1(tab, 19), _f2(tab, 20),
-                       _f1(tab, 21), _i1(tab, 22), _f3(tab, 23), _f3(tab, 24), _f1(tab, 25), _i2(tab, 26),
-                       _f1(tab, 27))
+def harness_row(i: int, t: float, qpos: np.ndarray, qvel: np.ndarray, tau: np.ndarray, com: np.ndarray,
+                vcom: np.ndarray, gravity: float, foot_rot: np.ndarray, pts: np.ndarray, forces: np.ndarray,
+                cpoints: np.ndarray, starts: np.ndarray, stops: np.ndarray, loaded_n: float,
+                body_contact: int, friction_ratio: float,
+                r_t: np.ndarray, r_qpos: np.ndarray, r_qvel: np.ndarray, r_tau: np.ndarray, r_com: np.ndarray,
+                r_vcom: np.ndarray, r_icp: np.ndarray, r_polygon: np.ndarray, r_count: np.ndarray,
+                r_margin: np.ndarray, r_cop: np.ndarray, r_cop_margin: np.ndarray, r_body: np.ndarray,
+                r_forces: np.ndarray, r_points: np.ndarray, r_friction: np.ndarray, r_loaded: np.ndarray,
+                r_tilt: np.ndarray) -> tuple[float, float]:
+    """:func:`harness_row_table` with the fixed arrays as arguments (Python: builds the table;
+    the arrays must be C-contiguous float64/int64)."""
+    tab = ArrayTable([qpos, qvel, com, vcom, foot_rot, pts, forces, cpoints, starts, stops, r_t, r_qpos, r_qvel,
+                      r_tau, r_com, r_vcom, r_icp, r_polygon, r_count, r_margin, r_cop, r_cop_margin, r_body,
+                      r_forces, r_points, r_friction, r_loaded, r_tilt])
+    return harness_row_table(i, t, tau, body_contact, friction_ratio, gravity, loaded_n, tab.table)
 
 
 @njit(**_JIT)
@@ -906,7 +927,7 @@ def divergence_code(warning_number: np.ndarray, watched: np.ndarray, time_s: flo
 # the standing controller's ICP law (Eq. 2-9, 2-12) on its own support polygon
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def icp_command(points: np.ndarray, com: np.ndarray, vcom: np.ndarray, ref_xy: np.ndarray, k_xi: float,
                 gravity: float, xi: np.ndarray, raw: np.ndarray, cop: np.ndarray) -> tuple[bool, float]:
     """The support polygon of every row of ``points`` (:func:`convex_hull_xy`), the ICP
