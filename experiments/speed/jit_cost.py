@@ -174,17 +174,30 @@ def main() -> None:
                     help="the checkout to measure (default: this one)")
     ap.add_argument("--top", type=int, default=25, help="rows of the per-kernel table")
     ap.add_argument("--other", action="store_true", help="also compile for walking and combined")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="cold runs, each on its own empty cache; the table shows the run of least total CPU")
     ap.add_argument("--keep-cache", action="store_true")
     ap.add_argument("--json", help="write both children's raw numbers here")
     a = ap.parse_args()
-    cache = tempfile.mkdtemp(prefix="jit_cost_")
-    print(f"checkout {a.pythonpath}; NUMBA_CACHE_DIR={cache}; load before {os.getloadavg()[0]:.2f}")
-    try:
-        cold = _run(a.pythonpath, cache, a.other)
-        warm = _run(a.pythonpath, cache, a.other)
-    finally:
-        if not a.keep_cache:
+    print(f"checkout {a.pythonpath}; load before {os.getloadavg()[0]:.2f}")
+    colds = []
+    cache = ""
+    for _ in range(a.repeat):
+        if cache:
             shutil.rmtree(cache, ignore_errors=True)
+        cache = tempfile.mkdtemp(prefix="jit_cost_")
+        colds.append(_run(a.pythonpath, cache, a.other))
+    try:
+        warm = _run(a.pythonpath, cache, a.other)  # on the last cold run's cache
+    finally:
+        if a.keep_cache:
+            print(f"cache kept: NUMBA_CACHE_DIR={cache}")
+        else:
+            shutil.rmtree(cache, ignore_errors=True)
+    totals = [c["phases"]["total"] for c in colds]
+    cold = min(colds, key=lambda c: c["phases"]["total"])
+    if len(colds) > 1:
+        print("cold totals (CPU s): " + ", ".join(f"{x:.2f}" for x in totals))
     _report("cold (empty cache)", cold, a.top)
     _report("warm (the cache of the cold run)", warm, 5)
     print(f"\none-time compilation = cold − warm total: {cold['phases']['total'] - warm['phases']['total']:.2f} s CPU; "
