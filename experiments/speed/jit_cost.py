@@ -51,6 +51,7 @@ from numba.core.dispatcher import Dispatcher
 
 stack = []          # [key, start, child_time, llvm_time]
 records = {}        # key -> dict
+entries = {}        # kernels called from Python: name -> CPU s inclusive of their callees
 
 def _key(disp, sig):
     return f"{disp.py_func.__module__.rsplit('.', 1)[-1]}.{disp.py_func.__qualname__}{sig}"
@@ -68,6 +69,8 @@ def compile_(self, sig):
         total = time.process_time() - frame[1]
         if stack:
             stack[-1][2] += total
+        elif new_misses_ := sum(self._cache_misses.values()) - misses:
+            entries[self.py_func.__name__] = entries.get(self.py_func.__name__, 0.0) + total
         excl = total - frame[2]
         new_hits = sum(self._cache_hits.values()) - hits
         new_misses = sum(self._cache_misses.values()) - misses
@@ -133,7 +136,7 @@ for name in dir(K):
     d = getattr(K, name)
     if isinstance(d, Dispatcher):
         sigs[name] = [str(s) for s in d.signatures]
-print("JSON" + json.dumps({"phases": phases, "records": records, "signatures": sigs,
+print("JSON" + json.dumps({"phases": phases, "records": records, "signatures": sigs, "entries": entries,
                            "wall_s": time.perf_counter() - w0}))
 """
 
@@ -163,6 +166,10 @@ def _report(label: str, res: dict, top: int) -> None:
     for k, r in recs[:top]:
         sig = k if len(k) < 150 else k[:147] + "..."
         print(f"  {r['excl_s']:8.3f} {r['llvm_s']:7.3f}  {r['compiled']}/{r['loaded']}  {sig}")
+    ent = sorted(res.get("entries", {}).items(), key=lambda kv: -kv[1])
+    if ent and top:
+        print("  kernels called from Python, CPU s inclusive of the callees they compiled first: "
+              + ", ".join(f"{k} {v:.2f}" for k, v in ent))
     multi = {k: v for k, v in res["signatures"].items() if len(v) > 1}
     if multi:
         print("  kernels with more than one signature: " + ", ".join(f"{k} ({len(v)})" for k, v in multi.items()))

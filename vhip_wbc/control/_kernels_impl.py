@@ -48,11 +48,13 @@ from numba.core.imputils import impl_ret_new_ref  # noqa: E402
 from numba.extending import intrinsic  # noqa: E402
 from numba.np.arrayobj import populate_array  # noqa: E402
 
-_JIT = {"cache": True, "nogil": True}
+_JIT = {"cache": True, "nogil": True, "no_cfunc_wrapper": True}
 #: helpers of other kernels, inlined into them by numba (before typing): no compilation of their
 #: own (each compiled signature costs ≥ 0.07 s once: experiments/speed/README.md §9) and no
 #: specialization on literal arguments; still callable from Python (then compiled as usual)
 _INLINE = dict(_JIT, inline="always")
+#: helpers of other kernels, compiled once (inlined by LLVM) and never called from Python
+_HELPER = dict(_JIT, no_cpython_wrapper=True)
 
 
 @intrinsic
@@ -154,7 +156,7 @@ class ArrayTable:
 # support polygon (Andrew's monotone chain, signed distance, clamp)
 
 
-@njit(**_JIT)
+@njit(**_HELPER)
 def _cross(ox: float, oy: float, ax: float, ay: float, bx: float, by: float) -> float:
     return (ax - ox) * (by - oy) - (ay - oy) * (bx - ox)
 
@@ -294,7 +296,7 @@ def polygon_clamp(start: np.ndarray, edge: np.ndarray, normal: np.ndarray, edge_
 # MuJoCo floor contacts (pyramidal cone, condim 3)
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def decode_contacts(geom: np.ndarray, efc_address: np.ndarray, dist: np.ndarray, dim: np.ndarray,
                     friction: np.ndarray, frame: np.ndarray, pos: np.ndarray, efc_force: np.ndarray,
                     is_ground: np.ndarray, slot_of_geom: np.ndarray, forces: np.ndarray,
@@ -682,7 +684,7 @@ def foot_wrenches(rho: np.ndarray, basis: np.ndarray, points: np.ndarray, foot_p
         wrench[f, 3], wrench[f, 4], wrench[f, 5] = mx, my, mz
 
 
-@njit(**_INLINE)
+@njit(**_HELPER)
 def _numpy_sum(a: np.ndarray, n: int) -> float:
     """Σ a[:n] in numpy's order (pairwise summation with 8 accumulators, n ≤ 128)."""
     if n < 8:
@@ -715,7 +717,7 @@ def contact_summary(forces: np.ndarray, points: np.ndarray, starts: np.ndarray, 
     n = forces.shape[0]
     buf = np.empty(n)
     for f in range(starts.shape[0]):
-        k = 0
+        k = np.int64(0)  # not the literal 0: numba would compile _numpy_sum once more for Literal[int](0)
         for p in range(starts[f], stops[f]):
             buf[k] = forces[p, 2]
             k += 1
@@ -729,7 +731,7 @@ def contact_summary(forces: np.ndarray, points: np.ndarray, starts: np.ndarray, 
         cop[0] = math.nan
         cop[1] = math.nan
         return
-    k = 0
+    k = np.int64(0)
     sx = sy = 0.0
     for p in range(n):
         fz = forces[p, 2]
