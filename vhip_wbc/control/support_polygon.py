@@ -65,7 +65,9 @@ class SupportPolygon:
     def from_points(points_xy: np.ndarray, mask: np.ndarray | None = None) -> SupportPolygon:
         """Hull of ``points_xy`` (k, ≥2) — of the rows ``mask`` selects, all rows if it
         selects none (compiled monotone chain, the same vertices as :func:`convex_hull`)."""
-        pts = np.asarray(points_xy, dtype=float)
+        # C-contiguous (the callers pass column slices): one compiled signature of the hull
+        # for every caller, not a second one for strided arrays (≈ 0.5 s of compilation once)
+        pts = np.ascontiguousarray(points_xy, dtype=float)
         if pts.ndim != 2 or pts.shape[0] == 0:
             return SupportPolygon(convex_hull(pts))
         if mask is None:
