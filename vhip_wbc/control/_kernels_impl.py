@@ -788,7 +788,14 @@ def all_finite(x: np.ndarray) -> bool:
     return True
 
 
-@njit(**_JIT)
+#: decode_contacts_into's one signature: MjData's contact fields are strided views ("A"),
+#: except when there is one contact (numpy then flags them contiguous: "C", a second compilation
+#: of ≈ 0.4 s in the middle of a search); C arrays are passed to this signature as they are
+_DECODE_SIG = ("Tuple((int64, float64))(int32[:, :], int32[:], float64[:], int32[:], float64[:, :], float64[:, :], "
+               "float64[:, :], float64[::1], boolean[::1], int64[::1], float64[:, ::1], float64[:, ::1])")
+
+
+@njit(_DECODE_SIG, **_JIT)
 def decode_contacts_into(geom: np.ndarray, efc_address: np.ndarray, dist: np.ndarray, dim: np.ndarray,
                          friction: np.ndarray, frame: np.ndarray, pos: np.ndarray, efc_force: np.ndarray,
                          is_ground: np.ndarray, slot_of_geom: np.ndarray, forces: np.ndarray,
