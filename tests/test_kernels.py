@@ -2,7 +2,7 @@
 
 Bit-identity with numpy (OpenBLAS's fused multiply-add chains) is a property of this machine's
 BLAS and is checked by experiments/speed/compare_torques.py; here the kernels must agree with
-the numpy expressions to rounding, and the table-passing variants with the plain kernels exactly.
+the numpy expressions to rounding, and the table-passing kernels with their plain-array wrappers exactly.
 """
 
 from __future__ import annotations
@@ -74,14 +74,32 @@ def test_rotation_error_inputs() -> None:
         np.testing.assert_allclose(out[k], a @ r.T, rtol=0, atol=1e-15)
 
 
-def test_harness_row_table_equals_harness_row() -> None:
+def _signed_distance_numpy(poly: np.ndarray, p: np.ndarray) -> float:
+    """Distance of ``p`` to the boundary of the CCW convex polygon ``poly``, + inside, − outside."""
+    a, b = poly, np.roll(poly, -1, axis=0)
+    e = b - a
+    t = np.clip(((p - a) * e).sum(axis=1) / (e * e).sum(axis=1), 0.0, 1.0)
+    d = np.hypot(*(a + t[:, None] * e - p).T).min()
+    inside = np.all(e[:, 0] * (p[1] - a[:, 1]) - e[:, 1] * (p[0] - a[:, 0]) >= 0.0)
+    return float(d if inside else -d)
+
+
+@pytest.mark.parametrize("loaded_n", [150.0, 1e9])  # some feet loaded; none (the hull of all points)
+def test_harness_row_against_numpy(loaded_n: float) -> None:
+    """The harness's recorder row (one compiled kernel fed by a table) against numpy: copies,
+    the ICP (Eq. 2-9), loaded feet, measured CoP, support polygon (numpy's monotone chain),
+    the ICP's and CoP's signed distances, the worst foot tilt; and harness_row (plain arrays)
+    writes the same row as harness_row_table."""
+    from vhip_wbc.control.support_polygon import convex_hull
+
     rng = np.random.default_rng(1)
-    n, nq, nv, nj, p = 4, 9, 8, 2, 8
+    n, nq, nv, nj, p, g = 4, 9, 8, 2, 8, 9.81
     qpos, qvel, tau = rng.standard_normal(nq), rng.standard_normal(nv), rng.standard_normal(nj)
-    com, vcom = np.array([0.01, 0.02, 1.0]), rng.standard_normal(3)
+    com, vcom = np.array([0.01, 0.02, 1.0]), 0.1 * rng.standard_normal(3)
     foot_rot = np.stack([pin.exp3(0.1 * rng.standard_normal(3)) for _ in range(2)])
-    pts, cpoints = rng.standard_normal((p, 3)), rng.standard_normal((p, 3))
+    pts, cpoints = 0.2 * rng.standard_normal((p, 3)), 0.2 * rng.standard_normal((p, 3))
     forces = np.abs(rng.standard_normal((p, 3))) * 100.0
+    forces[1, 2] = -5.0  # a pulling point: left out of the CoP
     starts, stops = np.array([0, 4]), np.array([4, 8])
 
     def channels() -> list[np.ndarray]:
@@ -91,13 +109,38 @@ def test_harness_row_table_equals_harness_row() -> None:
                 z((n, 2), dtype=np.int64), z(n)]
 
     a, b = channels(), channels()
-    r1 = kernels.harness_row(2, 0.5, qpos, qvel, tau, com, vcom, 9.81, foot_rot, pts, forces, cpoints, starts, stops,
-                             150.0, 1, 0.3, *a)
+    i = 2
+    margin, tilt = kernels.harness_row(i, 0.5, qpos, qvel, tau, com, vcom, g, foot_rot, pts, forces, cpoints,
+                                       starts, stops, loaded_n, 1, 0.3, *a)
     table = kernels.ArrayTable([qpos, qvel, com, vcom, foot_rot, pts, forces, cpoints, starts, stops, *b])
-    r2 = kernels.harness_row_table(2, 0.5, tau, 1, 0.3, 9.81, 150.0, table.table)
-    assert r1 == r2
+    assert kernels.harness_row_table(i, 0.5, tau, 1, 0.3, g, loaded_n, table.table) == (margin, tilt)
     for x, y in zip(a, b, strict=True):
         np.testing.assert_array_equal(x, y)
+
+    (r_t, r_qpos, r_qvel, r_tau, r_com, r_vcom, r_icp, r_polygon, r_count, r_margin, r_cop, r_cop_margin, r_body,
+     r_forces, r_points, r_friction, r_loaded, r_tilt) = a
+    assert r_t[i] == 0.5 and r_body[i] == 1 and r_friction[i] == 0.3
+    for got, want in ((r_qpos, qpos), (r_qvel, qvel), (r_tau, tau), (r_com, com), (r_vcom, vcom),
+                      (r_forces, forces), (r_points, pts)):
+        np.testing.assert_array_equal(got[i], want)
+    xi = com[:2] + np.sqrt(com[2] / g) * vcom[:2]
+    np.testing.assert_array_equal(r_icp[i], xi)
+    loaded = np.array([forces[s:e, 2].sum() > loaded_n for s, e in zip(starts, stops, strict=True)])
+    np.testing.assert_array_equal(r_loaded[i], loaded.astype(np.int64))
+    on = forces[:, 2] > 0
+    cop = (cpoints[on, :2] * forces[on, 2:3]).sum(axis=0) / forces[on, 2].sum()
+    np.testing.assert_allclose(r_cop[i], cop, rtol=0, atol=1e-12)
+    mask = np.repeat(loaded, 4)
+    hull = convex_hull(pts[mask if mask.any() else slice(None), :2])
+    k = len(hull)
+    assert r_count[i] == k
+    np.testing.assert_array_equal(r_polygon[i, :k], hull)
+    np.testing.assert_array_equal(r_polygon[i, k:], np.broadcast_to(hull[0], (p + 1 - k, 2)))
+    assert margin == r_margin[i]
+    assert margin == pytest.approx(_signed_distance_numpy(hull, xi), abs=1e-12)
+    assert r_cop_margin[i] == pytest.approx(_signed_distance_numpy(hull, r_cop[i]), abs=1e-12)
+    want_tilt = max(np.arccos(np.clip(r[2, 2], -1.0, 1.0)) for r in foot_rot)
+    assert tilt == r_tilt[i] == pytest.approx(want_tilt, abs=1e-15)
 
 
 def test_array_table_rejects_non_contiguous() -> None:
@@ -121,3 +164,23 @@ def test_record_signals_same_and_changing_names() -> None:
     b = rec.signal("b")
     np.testing.assert_array_equal(b[:3], [[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]])
     assert np.isnan(b[3]).all()
+
+
+def test_decode_contacts_into_one_signature_for_one_contact() -> None:
+    """With one contact, MjData's contact fields are flagged contiguous: the kernel takes them
+    through its one strided signature (no second compilation) and decodes the same force."""
+    frame = np.eye(3).reshape(1, 9)
+    geom, efc, dist, dim = (np.array([[0, 1]], dtype=np.int32), np.zeros(1, dtype=np.int32), np.array([-1e-3]),
+                            np.full(1, 3, dtype=np.int32))
+    friction, pos, efc_force = np.array([[0.8, 0.8, 0.0, 0.0, 0.0]]), np.array([[0.1, 0.2, 0.0]]), np.array(
+        [10.0, 20.0, 30.0, 40.0])
+    is_ground, slot = np.array([True, False]), np.array([-1, 0])
+    forces, points = np.empty((1, 3)), np.empty((1, 3))
+    assert geom.flags["C_CONTIGUOUS"]
+    body, worst = kernels.decode_contacts_into(geom, efc, dist, dim, friction, frame, pos, efc_force, is_ground, slot,
+                                               forces, points)
+    assert len(kernels.decode_contacts_into.signatures) == 1
+    assert body == 0
+    np.testing.assert_allclose(forces[0], [100.0, 0.8 * (10.0 - 20.0), 0.8 * (30.0 - 40.0)], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(points[0], pos[0])
+    assert worst == pytest.approx(np.hypot(8.0, 8.0) / (0.8 * 100.0))
