@@ -8,8 +8,16 @@ products stay with numpy's BLAS in the callers (same calls as before, same bits)
 
 JIT compilation is cached (``cache=True``): numba writes the machine code next to this
 file in ``__pycache__`` or, when that is not writable (an installed package), into its
-user-wide cache directory (``NUMBA_CACHE_DIR`` overrides both), so pool workers and later
-runs load it instead of compiling (experiments/speed/README.md reports the one-time cost).
+user-wide cache directory (``~/.cache/numba``; ``NUMBA_CACHE_DIR`` overrides both), so
+later runs load it instead of compiling; a search's pool workers are forked from a fork
+server that compiled or loaded the kernels once (:mod:`vhip_wbc.search.preload`).
+
+The one-time compilation (≈ 6 s of CPU, experiments/speed/README.md §9) is kept small by
+compiling every piece of code once: the table kernels are the kernels (no wrapper around a
+plain-array kernel, which numba compiles on its own and LLVM once more inside the caller),
+small helpers of one kernel are inlined by numba (``_INLINE``), no kernel is called with
+literal integers it would be specialized on (the table rows are intrinsics), and the Python
+callers pass one array layout per argument (one signature per kernel).
 """
 
 from __future__ import annotations
