@@ -121,3 +121,55 @@ def test_record_signals_same_and_changing_names() -> None:
     b = rec.signal("b")
     np.testing.assert_array_equal(b[:3], [[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]])
     assert np.isnan(b[3]).all()
+
+
+@pytest.mark.parametrize("robot", ["valkyrie_scale", "atlas_scale"])
+def test_frame_readout_equals_binding(robot: str) -> None:
+    """The QP build's frame read-outs from the Data's memory (frame Jacobians, classical
+    accelerations, R_d Rᵀ) against Pinocchio's binding at random states: to rounding always,
+    bit for bit where the controller's construction check chose them (this installation)."""
+    trial = assemble(bench_scenario(robot, 0.01))
+    wbc = trial.controller.wbc
+    model, data = wbc.model, wbc.data
+    exact = wbc._readout_matches_binding()
+    jac, acc, rr = np.zeros((4, 6, wbc.nv)), np.zeros((4, 6)), np.zeros((4, 3, 3))
+    table = wbc._frame_table_of(data, jac, acc, rr)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q = pin.integrate(model, pin.neutral(model), rng.normal(size=model.nv))
+        v = rng.normal(size=model.nv)
+        wbc.update_kinematics(q, v)
+        refs = [pin.exp3(rng.normal(size=3)) for _ in range(4)]
+        kernels.frame_readout_table(table.table, *refs)
+        rots = [data.oMf[f].rotation for f in wbc._frame_ids]
+        for k, fid in enumerate(wbc._frame_ids):
+            j_ref = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+            a_ref = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED).vector
+            r_ref = refs[k] @ rots[k].T
+            np.testing.assert_allclose(jac[k], j_ref, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(acc[k], a_ref, rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(rr[k], r_ref, rtol=0, atol=1e-15)
+            if exact:
+                np.testing.assert_array_equal(jac[k], j_ref)
+                np.testing.assert_array_equal(acc[k], a_ref)
+
+
+def test_observer_table_equals_binding(stood) -> None:
+    """The observer's CoM, CoM velocity and feet read in place equal the binding's values."""
+    from vhip_wbc.sim.observer import Observer
+
+    obs = Observer(stood.robot)
+    rng = np.random.default_rng(4)
+    model, data = obs.model, obs.data
+    for _ in range(5):
+        q = pin.integrate(model, pin.neutral(model), rng.normal(size=model.nv))
+        v = rng.normal(size=model.nv)
+        obs.update(q, v)
+        np.testing.assert_array_equal(obs.com_m, data.com[0])
+        np.testing.assert_array_equal(obs.com_vel_mps, data.vcom[0])
+        for i, fid in enumerate(obs.feet):
+            m = data.oMf[fid]
+            np.testing.assert_array_equal(obs.foot_pos_m[i], m.translation)
+            np.testing.assert_array_equal(obs.foot_rot[i], m.rotation)
+            expect = m.translation + obs.offsets[i] @ m.rotation.T
+            np.testing.assert_allclose(obs.contact_points_m[obs.slices[i]], expect, rtol=0, atol=1e-15)

@@ -935,3 +935,129 @@ def icp_command_delta(points: np.ndarray, com: np.ndarray, vcom: np.ndarray, ref
     a0 = cop[0] - com[0]
     a1 = cop[1] - com[1]
     return saturated, n, _fma(a1, e1, _fma(a0, e0, 0.0))
+
+
+# --------------------------------------------------------------------------------------
+# Pinocchio's frame read-outs from its Data's own memory (sixth session). eigenpy's views of
+# ``data.J``, ``data.oMf[i]``, ``data.oMi[i]``, ``data.v[i]``, ``data.a[i]``, ``data.com[0]``
+# point into the Data's fixed buffers (allocated with it, never moved): their transposes (C
+# order) go into an ArrayTable once, and the kernels below read them directly instead of one
+# binding call per quantity per tick. The arithmetic is Pinocchio's own (frames.hxx,
+# jacobian.hxx, compiled with Eigen's SSE2 packets and no fused multiply-add), operation by
+# operation; the controller checks the bits against the binding at construction
+# (vhip_wbc.control.wbc.WholeBodyController) and keeps the binding calls where they differ.
+
+
+@njit(**_JIT)
+def _pin_cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    """out = a × b as Eigen's ``cross`` (each component a_i b_j − a_j b_i, two products)."""
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+
+
+@njit(**_JIT)
+def _pin_rot_times(rt: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
+    """out = R x for ``rt`` = Rᵀ (C order: Eigen's column-major R), as Eigen's fixed 3×3 product
+    with SSE2 packets: rows 0 and 1 as a packet over the columns in order, row 2 by the scalar
+    reduction's halving (x0 + (x1 + x2))."""
+    for i in range(2):
+        out[i] = (rt[0, i] * x[0] + rt[1, i] * x[1]) + rt[2, i] * x[2]
+    out[2] = rt[0, 2] * x[0] + (rt[1, 2] * x[1] + rt[2, 2] * x[2])
+
+
+@njit(**_JIT)
+def frame_readout_table(tab: np.ndarray, ref_p: np.ndarray, ref_c: np.ndarray, ref_l: np.ndarray,
+                        ref_r: np.ndarray) -> None:
+    """The QP build's Pinocchio read-outs of the pelvis, chest, left and right foot frames, in
+    that order, from the Data's memory (``tab``, :class:`ArrayTable` rows: ``data.J``ᵀ (nv, 6);
+    per frame k = 0..3 ``oMf``'s Rᵀ (row 1 + k) and translation (5 + k), the parent joint's
+    ``oMi`` Rᵀ (9 + k), ``v`` (13 + k) and ``a`` (17 + k) as [linear; angular]; the frames'
+    placement translations in their joints (21, (4, 3)); each frame's supporting velocity
+    columns (22, (4, nv + 1): count, then the columns); outputs: the frame Jacobians (23,
+    (4, 6, nv), columns outside the support left as they are: zero), the classical
+    accelerations (24, (4, 6) [linear; angular]) and R_d Rᵀ (25, (4, 3, 3))):
+
+    * ``getFrameJacobian(.., LOCAL_WORLD_ALIGNED)``: each supporting column of data.J with
+      its linear part minus p × ω (p the frame's origin);
+    * ``getFrameClassicalAcceleration(.., LOCAL_WORLD_ALIGNED)``: R (a_lin + a_ang × p_j),
+      R a_ang, plus ω × v for the frame velocity R (v_lin + v_ang × p_j), R v_ang;
+    * ``R_d Rᵀ`` with ``ref_*`` = R_d (:func:`rotation_error_inputs`' products)."""
+    jt = _f2(tab, 0)
+    place = _f2(tab, 21)
+    support = _i2(tab, 22)
+    jac = _f3(tab, 23)
+    acc = _f2(tab, 24)
+    rr = _f3(tab, 25)
+    c = np.empty(3)
+    x = np.empty(3)
+    vl = np.empty(3)
+    va = np.empty(3)
+    for k in range(4):
+        p = _f1(tab, 5 + k)
+        out = jac[k]
+        for m in range(support[k, 0]):
+            j = support[k, 1 + m]
+            _pin_cross(p, jt[j, 3:], c)
+            for r in range(3):
+                out[r, j] = jt[j, r] - c[r]
+                out[3 + r, j] = jt[j, 3 + r]
+        rt = _f2(tab, 9 + k)
+        vj = _f1(tab, 13 + k)
+        aj = _f1(tab, 17 + k)
+        pl = place[k]
+        _pin_cross(vj[3:], pl, c)
+        for r in range(3):
+            x[r] = vj[r] + c[r]
+        _pin_rot_times(rt, x, vl)
+        _pin_rot_times(rt, vj[3:], va)
+        _pin_cross(aj[3:], pl, c)
+        for r in range(3):
+            x[r] = aj[r] + c[r]
+        a_k = acc[k]
+        _pin_rot_times(rt, x, a_k[:3])
+        _pin_rot_times(rt, aj[3:], a_k[3:])
+        _pin_cross(va, vl, c)
+        for r in range(3):
+            a_k[r] = a_k[r] + c[r]
+        ref = ref_p if k == 0 else (ref_c if k == 1 else (ref_l if k == 2 else ref_r))
+        _times_transpose(ref, _f2(tab, 1 + k).T, rr[k])
+
+
+@njit(**_JIT)
+def feet_com_table(tab: np.ndarray, com: np.ndarray, foot_pos: np.ndarray, foot_rot: np.ndarray,
+                   points: np.ndarray) -> None:
+    """:func:`feet_from_placements` of the two feet from the Data's memory, and the CoM
+    (``tab`` rows: left foot's ``oMf`` Rᵀ and translation, the right foot's, ``data.com[0]``,
+    the contact points in the feet's frames, their start and stop rows per foot)."""
+    offsets = _f2(tab, 5)
+    starts = _i1(tab, 6)
+    stops = _i1(tab, 7)
+    c = _f1(tab, 4)
+    for i in range(3):
+        com[i] = c[i]
+    for f in range(2):
+        rt = _f2(tab, 2 * f)
+        t = _f1(tab, 2 * f + 1)
+        for i in range(3):
+            foot_pos[f, i] = t[i]
+            for j in range(3):
+                foot_rot[f, i, j] = rt[j, i]
+        for k in range(starts[f], stops[f]):
+            for i in range(3):
+                a = 0.0
+                for j in range(3):
+                    a = _fma(offsets[k, j], rt[j, i], a)
+                points[k, i] = t[i] + a
+
+
+@njit(**_JIT)
+def observer_table(tab: np.ndarray) -> None:
+    """The harness's observer (vhip_wbc.sim.observer.Observer) from its Data's memory: rows 0-7
+    as :func:`feet_com_table`'s, then ``data.vcom[0]``, and the outputs com, com velocity, feet
+    positions (2, 3), rotations (2, 3, 3) and contact points (P, 3)."""
+    feet_com_table(tab, _f1(tab, 9), _f2(tab, 11), _f3(tab, 12), _f2(tab, 13))
+    vc = _f1(tab, 8)
+    out = _f1(tab, 10)
+    for i in range(3):
+        out[i] = vc[i]

@@ -344,6 +344,87 @@ class WholeBodyController:
         self._rr_all = np.zeros((4, 3, 3))  # R_d Rᵀ of the pelvis, chest, left and right foot
         self._rr = tuple(self._rr_all[k] for k in range(4))
         self._cost_arrays: kernels.ArrayTable | None = None  # built on the first solve (kernels' import)
+        # the frames' read-outs from the Data's own memory (kernels.frame_readout_table,
+        # kernels.feet_com_table): the Jacobian columns Pinocchio translates (the frame's chain
+        # of joints), the frames' placements in their joints, preallocated outputs; the tables
+        # are built on first use, after a bit-for-bit check against the binding's calls
+        # (_readout_matches_binding; None = not checked yet, False = the binding's calls)
+        self._frame_ids = (robot.pelvis_frame, robot.chest_frame, *self.feet)
+        self._chain = np.zeros((4, nv + 1), dtype=np.int64)
+        for k, fid in enumerate(self._frame_ids):
+            cols = self._chain_columns(fid)
+            self._chain[k, 0] = len(cols)
+            self._chain[k, 1 : 1 + len(cols)] = cols
+        self._placement_t = np.array([self.model.frames[f].placement.translation for f in self._frame_ids],
+                                     dtype=float).reshape(4, 3)
+        self._jac_all = np.zeros((4, 6, nv))  # pelvis, chest, left, right (LOCAL_WORLD_ALIGNED)
+        self._acc_all = np.zeros((4, 6))  # their classical accelerations [linear; angular]
+        self._jacs = tuple(self._jac_all[k] for k in range(4))
+        self._accs = (self._acc_all[0, 3:], self._acc_all[1, 3:], self._acc_all[2], self._acc_all[3])
+        self._readout: bool | None = None
+        self._frame_arrays: kernels.ArrayTable | None = None
+        self._feet_arrays: kernels.ArrayTable | None = None
+
+    def _chain_columns(self, fid: int) -> list[int]:
+        """Velocity columns of the joints from the root to frame ``fid``'s joint, sorted: the
+        columns ``getFrameJacobian`` fills (the others stay 0)."""
+        model = self.model
+        cols: list[int] = []
+        jid = model.frames[fid].parentJoint
+        while jid > 0:
+            joint = model.joints[jid]
+            cols.extend(range(joint.idx_v, joint.idx_v + joint.nv))
+            jid = model.parents[jid]
+        return sorted(cols)
+
+    def _frame_table_of(self, data: pin.Data, jac: np.ndarray, acc: np.ndarray, rr: np.ndarray,
+                        ) -> kernels.ArrayTable:
+        """kernels.frame_readout_table's table over ``data``'s buffers (views: ``data`` must
+        outlive it; it is never reallocated) and the outputs ``jac``, ``acc``, ``rr``."""
+        model = self.model
+        joints = [model.frames[f].parentJoint for f in self._frame_ids]
+        of, oi = data.oMf, data.oMi
+        return kernels.ArrayTable([
+            data.J.T, *(of[f].rotation.T for f in self._frame_ids), *(of[f].translation for f in self._frame_ids),
+            *(oi[j].rotation.T for j in joints), *(data.v[j].vector for j in joints),
+            *(data.a[j].vector for j in joints), self._placement_t, self._chain, jac, acc, rr])
+
+    def _readout_matches_binding(self) -> bool:
+        """Whether the compiled read-outs give the binding's numbers bit for bit (frame
+        Jacobians, classical accelerations, R_d Rᵀ) at a random state on a Data of its own, as
+        they do with the installed Pinocchio (Eigen's SSE2 products, no FMA); a model with
+        mimic joints or other than two feet keeps the binding's calls."""
+        model = self.model
+        if getattr(model, "nvExtended", model.nv) != model.nv or len(self.feet) != 2:
+            return False
+        rng = np.random.default_rng(0)
+        data = model.createData()
+        q = pin.integrate(model, pin.neutral(model), rng.normal(size=model.nv))
+        v = rng.normal(size=model.nv)
+        pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
+        pin.updateFramePlacements(model, data)
+        pin.computeJointJacobians(model, data)
+        pin.computeCentroidalMapTimeVariation(model, data, q, v)
+        jac, acc, rr = np.zeros((4, 6, model.nv)), np.zeros((4, 6)), np.zeros((4, 3, 3))
+        refs = [pin.exp3(rng.normal(size=3)) for _ in range(4)]
+        table = self._frame_table_of(data, jac, acc, rr)
+        kernels.frame_readout_table(table.table, *refs)
+        rr_ref = np.zeros((4, 3, 3))
+        rot = [data.oMf[f].rotation for f in self._frame_ids]
+        kernels.rotation_error_inputs(refs[0], rot[0], refs[1], rot[1], refs[2], refs[3], np.array(rot[2:]), rr_ref)
+        same = np.array_equal(rr, rr_ref)
+        for k, fid in enumerate(self._frame_ids):
+            same &= np.array_equal(jac[k], pin.getFrameJacobian(model, data, fid, LWA))
+            same &= np.array_equal(acc[k], pin.getFrameClassicalAcceleration(model, data, fid, LWA).vector)
+        return bool(same)
+
+    def _frame_readout(self) -> bool:
+        """True once the compiled read-outs are checked and their table built (first solve)."""
+        if self._readout is None:
+            self._readout = self._readout_matches_binding()
+            if self._readout:
+                self._frame_arrays = self._frame_table_of(self.data, self._jac_all, self._acc_all, self._rr_all)
+        return self._readout
 
     def _support_columns(self, fid: int, check: pin.Data) -> list[int]:
         """Velocity columns of the joints supporting frame ``fid`` (root to frame), checked on
@@ -509,11 +590,15 @@ class WholeBodyController:
         feet_pos = np.empty((2, 3))
         feet_rot = np.empty((2, 3, 3))
         pts = np.empty((self.n_points, 3))
-        of = data.oMf
-        left, right = self.feet
-        kernels.feet_from_placements(of[left].homogeneous, of[right].homogeneous, self._offsets, self._pt_start,
-                                     self._pt_stop, feet_pos, feet_rot, pts)  # p + O Rᵀ per foot
-        com = data.com[0].copy()
+        com = np.empty(3)
+        feet = self._feet_arrays
+        if feet is None:  # the feet's placements and the CoM in the Data's memory (first call)
+            of, left, right = data.oMf, *self.feet
+            feet = self._feet_arrays = kernels.ArrayTable([
+                of[left].rotation.T, of[left].translation, of[right].rotation.T, of[right].translation, data.com[0],
+                self._offsets, self._pt_start, self._pt_stop])
+        # p, R and p + O Rᵀ per foot (feet_from_placements' numbers) and the CoM, read in place
+        kernels.feet_com_table(feet.table, com, feet_pos, feet_rot, pts)
         # CoM velocity from the centroidal momentum, l = (A v)_lin = m ċ (Eq. 2-15);
         # data.hg is not filled by computeCentroidalMapTimeVariation's Python binding.
         vcom = (data.Ag[:3] @ v) / self.mass
@@ -543,19 +628,25 @@ class WholeBodyController:
         of = data.oMf
         pel, chest = robot.pelvis_frame, robot.chest_frame
         left, right = self.feet
-        Jp = pin.getFrameJacobian(model, data, pel, LWA)
-        Jc = pin.getFrameJacobian(model, data, chest, LWA)
-        Jl = pin.getFrameJacobian(model, data, left, LWA)
-        Jr = pin.getFrameJacobian(model, data, right, LWA)
-        drift_p = pin.getFrameClassicalAcceleration(model, data, pel, LWA).angular
-        drift_c = pin.getFrameClassicalAcceleration(model, data, chest, LWA).angular
-        acc_l = pin.getFrameClassicalAcceleration(model, data, left, LWA).vector  # [linear; angular]
-        acc_r = pin.getFrameClassicalAcceleration(model, data, right, LWA).vector
-        foot_rot = kin.foot_rot
-        # rotation_error(R_d, R) = log3(R_d Rᵀ) per frame, the four products in one compiled call
         rr = self._rr
-        kernels.rotation_error_inputs(self.pelvis_rot_ref, of[pel].rotation, self.chest_rot_ref, of[chest].rotation,
-                                      self.foot_rot_ref[0], self.foot_rot_ref[1], foot_rot, self._rr_all)
+        if self._frame_readout():  # the same numbers from the Data's memory, in one compiled call
+            kernels.frame_readout_table(self._frame_arrays.table, self.pelvis_rot_ref, self.chest_rot_ref,
+                                        self.foot_rot_ref[0], self.foot_rot_ref[1])
+            Jp, Jc, Jl, Jr = self._jacs
+            drift_p, drift_c, acc_l, acc_r = self._accs
+        else:
+            Jp = pin.getFrameJacobian(model, data, pel, LWA)
+            Jc = pin.getFrameJacobian(model, data, chest, LWA)
+            Jl = pin.getFrameJacobian(model, data, left, LWA)
+            Jr = pin.getFrameJacobian(model, data, right, LWA)
+            drift_p = pin.getFrameClassicalAcceleration(model, data, pel, LWA).angular
+            drift_c = pin.getFrameClassicalAcceleration(model, data, chest, LWA).angular
+            acc_l = pin.getFrameClassicalAcceleration(model, data, left, LWA).vector  # [linear; angular]
+            acc_r = pin.getFrameClassicalAcceleration(model, data, right, LWA).vector
+            # rotation_error(R_d, R) = log3(R_d Rᵀ) per frame, the four products in one compiled call
+            kernels.rotation_error_inputs(self.pelvis_rot_ref, of[pel].rotation, self.chest_rot_ref,
+                                          of[chest].rotation, self.foot_rot_ref[0], self.foot_rot_ref[1],
+                                          kin.foot_rot, self._rr_all)
         log3 = pin.log3
         err_p, err_c, err_l, err_r = log3(rr[0]), log3(rr[1]), log3(rr[2]), log3(rr[3])
         self._J_left, self._J_right = Jl, Jr

@@ -36,19 +36,33 @@ class Observer:
         self._starts = np.array([sl.start for sl in self.slices], dtype=np.int64)
         self._stops = np.array([sl.stop for sl in self.slices], dtype=np.int64)
         self._two_feet = n == 2
+        self._table: np.ndarray | None = None  # kernels.observer_table's, built on the first update
+
+    def _observer_table(self) -> np.ndarray:
+        """The Data's CoM, CoM velocity and feet placements (views of its fixed buffers; the
+        Data lives as long as the observer) and the observer's outputs, as one table."""
+        data, (left, right) = self.data, self.feet
+        of = data.oMf
+        self._arrays = kernels.ArrayTable([
+            of[left].rotation.T, of[left].translation, of[right].rotation.T, of[right].translation, data.com[0],
+            self._offsets, self._starts, self._stops, data.vcom[0], self.com_m, self.com_vel_mps, self.foot_pos_m,
+            self.foot_rot, self.contact_points_m])
+        return self._arrays.table
 
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         model, data = self.model, self.data
         pin.centerOfMass(model, data, q, v, False)  # also the joints' placements (forward pass)
+        if self._two_feet:  # compiled, read in place: the CoM, p, R and p + O Rᵀ per foot, numpy's numbers
+            left, right = self.feet
+            pin.updateFramePlacement(model, data, left)
+            pin.updateFramePlacement(model, data, right)
+            table = self._table
+            if table is None:
+                table = self._table = self._observer_table()
+            kernels.observer_table(table)
+            return
         self.com_m[:] = data.com[0]
         self.com_vel_mps[:] = data.vcom[0]
-        if self._two_feet:  # compiled: p, R and p + O Rᵀ per foot, numpy's numbers
-            left, right = self.feet
-            kernels.feet_from_placements(pin.updateFramePlacement(model, data, left).homogeneous,
-                                         pin.updateFramePlacement(model, data, right).homogeneous, self._offsets,
-                                         self._starts, self._stops, self.foot_pos_m, self.foot_rot,
-                                         self.contact_points_m)
-            return
         for i, fid in enumerate(self.feet):
             m = pin.updateFramePlacement(model, data, fid)
             p, r = m.translation, m.rotation
