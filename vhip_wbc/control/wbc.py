@@ -362,6 +362,15 @@ class WholeBodyController:
         self._jacs = tuple(self._jac_all[k] for k in range(4))
         self._accs = (self._acc_all[0, 3:], self._acc_all[1, 3:], self._acc_all[2], self._acc_all[3])
         self._readout: bool | None = None
+        # views of the Data's centroidal map and its time variation (fixed buffers: one binding
+        # accessor each, once, instead of every tick; the same memory, the same products)
+        self._Ag, self._dAg = self.data.Ag, self.data.dAg
+        self._Ag_lin = self._Ag[:3]
+        # the matrix-vector products below are np.dot calls: the same OpenBLAS gemv as the
+        # ufunc matmul (`@`) for these layouts (checked bit for bit; numpy's dispatch ≈ 0.3 µs
+        # cheaper), on views made once where the operand is a fixed array
+        self._JwT = self._Jw.T
+        self._jac_ang = (self._jac_all[0, 3:], self._jac_all[1, 3:])
         self._frame_arrays: kernels.ArrayTable | None = None
         self._feet_arrays: kernels.ArrayTable | None = None
 
@@ -601,7 +610,7 @@ class WholeBodyController:
         kernels.feet_com_table(feet.table, com, feet_pos, feet_rot, pts)
         # CoM velocity from the centroidal momentum, l = (A v)_lin = m ċ (Eq. 2-15);
         # data.hg is not filled by computeCentroidalMapTimeVariation's Python binding.
-        vcom = (data.Ag[:3] @ v) / self.mass
+        vcom = (self._Ag_lin @ v) / self.mass
         self.kin = Kinematics(com, vcom, pts, feet_pos, feet_rot)
         return self.kin
 
@@ -624,17 +633,18 @@ class WholeBodyController:
         #     moments about the CoM), the momentum objective on ρ (Q_lin ρ + m g = l̇_d), the
         #     pelvis/chest orientation rows, the stance or swing foot rows (Table A-1), the
         #     joint rows, the optional angular rows' ρ block, and H = Jᵀ W J + reg
-        dAgv = np.dot(data.dAg, v, out=self._dAgv)
-        of = data.oMf
-        pel, chest = robot.pelvis_frame, robot.chest_frame
-        left, right = self.feet
+        dAgv = np.dot(self._dAg, v, out=self._dAgv)
         rr = self._rr
         if self._frame_readout():  # the same numbers from the Data's memory, in one compiled call
             kernels.frame_readout_table(self._frame_arrays.table, self.pelvis_rot_ref, self.chest_rot_ref,
                                         self.foot_rot_ref[0], self.foot_rot_ref[1])
             Jp, Jc, Jl, Jr = self._jacs
             drift_p, drift_c, acc_l, acc_r = self._accs
+            om_p, om_c = self._jac_ang
         else:
+            of = data.oMf
+            pel, chest = robot.pelvis_frame, robot.chest_frame
+            left, right = self.feet
             Jp = pin.getFrameJacobian(model, data, pel, LWA)
             Jc = pin.getFrameJacobian(model, data, chest, LWA)
             Jl = pin.getFrameJacobian(model, data, left, LWA)
@@ -647,6 +657,7 @@ class WholeBodyController:
             kernels.rotation_error_inputs(self.pelvis_rot_ref, of[pel].rotation, self.chest_rot_ref,
                                           of[chest].rotation, self.foot_rot_ref[0], self.foot_rot_ref[1],
                                           kin.foot_rot, self._rr_all)
+            om_p, om_c = Jp[3:], Jc[3:]
         log3 = pin.log3
         err_p, err_c, err_l, err_r = log3(rr[0]), log3(rr[1]), log3(rr[2]), log3(rr[3])
         self._J_left, self._J_right = Jl, Jr
@@ -659,9 +670,9 @@ class WholeBodyController:
             else:
                 b[self.r_ang] = -p.momentum_angular_kd * (data.Ag[3:] @ v)
         kernels.qp_cost_table(self._cost_table, self._mg, self._r_ang0, ldot_desired_n, kin.contact_points_m,
-                              kin.com_m, data.Ag, kin.foot_pos_m, self.swing_active, Jp, Jc, Jl, Jr, Jp[3:] @ v,
-                              Jc[3:] @ v, drift_p, drift_c, Jl @ v, Jr @ v, acc_l, acc_r, err_p, err_c, err_l, err_r,
-                              q, v)
+                              kin.com_m, self._Ag, kin.foot_pos_m, self.swing_active, Jp, Jc, Jl, Jr,
+                              np.dot(om_p, v), np.dot(om_c, v), drift_p, drift_c, np.dot(Jl, v), np.dot(Jr, v), acc_l,
+                              acc_r, err_p, err_c, err_l, err_r, q, v)
         # --- optional (not thesis): joint limits as acceleration bounds
         if p.joint_limit_horizon_s > 0.0:
             qj, vj = q[7:], v[6:]
@@ -674,7 +685,7 @@ class WholeBodyController:
             self.u_box[6:nv] = hi
         # --- g = −Jᵀ W b − jerk / ρ-rate terms (the same BLAS product)
         H, g = self._H, self._g
-        jtb = np.matmul(self._Jw.T, b, out=self._jtb)
+        jtb = np.dot(self._JwT, b, out=self._jtb)
         kernels.finish_gradient(g, jtb, nv, self.jerk_w, self.qdd_prev, self.rho_rate_w, self.rho_prev)
         # contact switching: a foot out of contact gets ρ = 0
         bounds = tuple(self.contact_active.tolist())
@@ -710,11 +721,11 @@ class WholeBodyController:
                                                  self.point_foot, self._pt_start, self._pt_stop, qdd, rho, forces,
                                                  self._wrench)
         tau_rnea = pin.rnea(model, data, q, v, qdd)
-        jtw0 = np.matmul(self._J_left.T, self._wrench0, out=self._jtw0)
-        jtw1 = np.matmul(self._J_right.T, self._wrench1, out=self._jtw1)
+        jtw0 = np.dot(self._J_left.T, self._wrench0, out=self._jtw0)
+        jtw1 = np.dot(self._J_right.T, self._wrench1, out=self._jtw1)
         tau_d = np.empty(nv - 6)
         tau = np.empty(nv - 6)
-        achieved = data.Ag @ qdd
+        achieved = np.dot(self._Ag, qdd)
         base_residual, n_clamped = kernels.finish_torques_from(tau_rnea, jtw0, jtw1, self.damping, v, self.tau_limit,
                                                                tau_d, tau, achieved, dAgv)
         t3 = time.perf_counter()
