@@ -173,3 +173,47 @@ def test_observer_table_equals_binding(stood) -> None:
             np.testing.assert_array_equal(obs.foot_rot[i], m.rotation)
             expect = m.translation + obs.offsets[i] @ m.rotation.T
             np.testing.assert_allclose(obs.contact_points_m[obs.slices[i]], expect, rtol=0, atol=1e-15)
+
+
+def test_python_hypot_is_pythons() -> None:
+    """The compiled foot slip uses Python's math.hypot (correctly rounded), not libm's."""
+    import math
+
+    rng = np.random.default_rng(5)
+    xs = rng.normal(size=20000) * 10.0 ** rng.uniform(-8, 0, size=20000)
+    ys = np.where(rng.random(20000) < 0.3, xs * rng.uniform(0.999, 1.001, 20000),
+                  rng.normal(size=20000) * 10.0 ** rng.uniform(-8, 0, size=20000))
+    special = [(0.0, 0.0), (0.0, -3.0), (3.0, 4.0), (1e-310, 2e-310), (math.inf, math.nan), (math.nan, 1.0)]
+    for x, y in [*zip(xs.tolist(), ys.tolist(), strict=True), *special]:
+        got, want = kernels.python_hypot(x, y), math.hypot(x, y)
+        assert got == want or (math.isnan(got) and math.isnan(want)), (x, y)
+
+
+def test_fall_checks_table() -> None:
+    """Slip from the anchors (standing: the first position; walking: re-anchored when loaded
+    again), the fall codes in fall_reason's order, the at-rest test."""
+    import math
+
+    feet = np.array([[0.0, 0.1, 0.0], [0.0, -0.1, 0.0]])
+    anchor, has = np.zeros((2, 2)), np.zeros(2, dtype=np.int64)
+    loaded, slip = np.ones((4, 2), dtype=np.int64), np.zeros(4)
+    xpos = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    com, vcom = np.array([0.0, 0.0, 1.0]), np.array([0.001, 0.0, 0.0])
+    bounds = np.array([0.5, math.radians(15.0), 0.05, 0.01, 0.03, 0.005, 1.0])
+    state = np.zeros(2)
+    tab = kernels.ArrayTable([feet, anchor, has, loaded, slip, xpos, com, vcom, bounds, state])
+    assert kernels.fall_checks_table(tab.table, 0, False, False, 0.01, 0.1, 1) == (0, True)
+    feet[0, :2] += (0.03, 0.04)
+    assert kernels.fall_checks_table(tab.table, 1, False, False, 0.02, 0.01, 1) == (0, False)
+    assert slip[1] == math.hypot(0.03, 0.04) and state.tolist() == [slip[1], 0.02]
+    feet[1, 0] += 0.06
+    assert kernels.fall_checks_table(tab.table, 2, False, False, 0.0, 0.1, 1)[0] == 4  # foot_slipped
+    assert kernels.fall_checks_table(tab.table, 2, False, False, 0.3, 0.1, 1)[0] == 3  # foot_tipped
+    assert kernels.fall_checks_table(tab.table, 2, False, True, 0.3, 0.1, 1)[0] == 2  # body_contact
+    xpos[1, 2] = 0.4
+    assert kernels.fall_checks_table(tab.table, 2, False, True, 0.3, 0.1, 1)[0] == 1  # pelvis_low
+    xpos[1, 2] = 1.0
+    loaded[3] = (0, 1)  # walking: the left foot unloaded (no slip), the right re-anchored below
+    has[1] = 0
+    assert kernels.fall_checks_table(tab.table, 3, True, False, 0.0, 0.1, 1)[0] == 0
+    assert has.tolist() == [0, 1] and slip[3] == 0.0

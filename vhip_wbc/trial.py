@@ -50,7 +50,7 @@ from vhip_wbc.robot.model import RobotModel, load_robot
 from vhip_wbc.scenario import Scenario, apply_overrides, parse_scenario, read_scenario_mapping
 from vhip_wbc.sim.hardware import build_hardware
 from vhip_wbc.sim.observer import Observer
-from vhip_wbc.sim.outcome import FallCriteria, fall_cause, fall_events, fall_reason
+from vhip_wbc.sim.outcome import FALL_REASONS, FallCriteria, fall_cause, fall_events
 from vhip_wbc.sim.simulator import Simulator
 from vhip_wbc.validation import suggest
 
@@ -341,8 +341,6 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
     reason: str | None = None
     failure: dict[str, Any] | None = None
     steps_done = 0
-    anchor: list[tuple[float, float] | None] = [None] * n_feet
-    max_slip = max_rot = 0.0
     settled_since: float | None = None
     decided = False  # ended before its duration because the outcome was certain
     prof = {k: np.zeros(n_ticks) for k in ("state", "controller", "harness", "mj_step")} if profile else None
@@ -362,6 +360,17 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
         rec.polygon, rec.polygon_count, rec.polygon_margin, rec.cop_measured, rec.cop_margin, rec.body_contact,
         rec.mj_forces, rec.contact_points, rec.friction_ratio, rec.feet_loaded, rec.foot_tilt])
     row_table = row_arrays.table  # row_arrays keeps the arrays referenced
+    # the fall criteria's and the at-rest test's arrays (kernels.fall_checks_table): the slip
+    # anchors, the bounds, the running worst slip and tilt
+    anchor_xy = np.zeros((n_feet, 2))
+    anchored = np.zeros(n_feet, dtype=np.int64)
+    bounds = np.array([crit.pelvis_min_height_m, crit.foot_tilt_max_rad, crit.foot_slip_max_m, EARLY_STOP_SPEED_MPS,
+                       EARLY_STOP_MARGIN_M, EARLY_STOP_HEIGHT_M, trial.nominal_z_m], dtype=float)
+    worst = np.zeros(2)  # max slip, max tilt
+    fall_arrays = kernels.ArrayTable([obs.foot_pos_m, anchor_xy, anchored, rec.feet_loaded, rec.foot_slip, xpos_mj,
+                                      obs.com_m, obs.com_vel_mps, bounds, worst])
+    fall_table = fall_arrays.table
+    is_walking = walking is not None
     ctrl.reset(float(d.time), state)
     for tick in range(n_ticks):
         if tick == pause_tick and on_pause is not None:
@@ -393,7 +402,6 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
         t2 = clock() if prof else 0.0
         obs.update(q, v)
         body_contact, friction_ratio = sim.contacts_into(forces, points)
-        com, vcom = obs.com_m, obs.com_vel_mps
         # the harness's row (compiled, numpy's arithmetic): state, torques, CoM, ICP (Eq. 2-9),
         # loaded feet, measured CoP, support polygon of the loaded feet's points, margins, tilt
         margin, tilt = kernels.harness_row_table(i, t, tau, int(body_contact), friction_ratio, GRAVITY_MPS2,
@@ -405,27 +413,12 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
         if signals:
             rec.record_signals(i, signals)
         rec.n = i + 1
-        # --- fall criteria
-        slip = 0.0
-        foot_xy = obs.foot_pos_m[:, :2].tolist()
-        loaded = rec.feet_loaded[i].tolist() if walking is not None else None
-        for f in range(n_feet):
-            x, y = foot_xy[f]
-            if loaded is not None:  # walking: from where the foot was last loaded
-                if not loaded[f]:
-                    anchor[f] = None
-                    continue
-                if anchor[f] is None:
-                    anchor[f] = (x, y)
-            elif anchor[f] is None:  # standing: from where it started
-                anchor[f] = (x, y)
-            a = anchor[f]
-            slip = max(slip, math.hypot(x - a[0], y - a[1]))
-        rec.foot_slip[i] = slip
-        max_slip = max(max_slip, slip)
-        max_rot = max(max_rot, tilt)
-        reason = fall_reason(crit, float(xpos_mj[pelvis_body, 2]), body_contact, tilt, slip)
-        if reason is not None:
+        # --- fall criteria (compiled: each foot's slip from its anchor — standing: where it
+        #     started; walking: where it was last loaded —, the worst into foot_slip, then
+        #     vhip_wbc.sim.outcome.fall_reason's tests in its order) and the at-rest test's numbers
+        fall, rest = kernels.fall_checks_table(fall_table, i, is_walking, body_contact, tilt, margin, pelvis_body)
+        if fall:
+            reason = FALL_REASONS[fall]
             break
         # --- end conditions
         if walking is not None:
@@ -439,13 +432,9 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
                 break  # four steps after the pushed one: the outcome is decided
         elif sc.early_stop and perturbations:
             end = max(p.end_s for p in perturbations)
-            at_rest = (
-                t >= end + EARLY_STOP_AFTER_PUSH_S
-                and not signals.get("busy", 0)
-                and float(np.linalg.norm(vcom)) < EARLY_STOP_SPEED_MPS
-                and margin > EARLY_STOP_MARGIN_M
-                and abs(com[2] - trial.nominal_z_m) < EARLY_STOP_HEIGHT_M
-            )
+            # rest: CoM speed < EARLY_STOP_SPEED_MPS, ICP margin > EARLY_STOP_MARGIN_M, CoM
+            # height within EARLY_STOP_HEIGHT_M of nominal (fall_checks_table)
+            at_rest = t >= end + EARLY_STOP_AFTER_PUSH_S and not signals.get("busy", 0) and rest
             settled_since = (settled_since if settled_since is not None else t) if at_rest else None
             if settled_since is not None and t - settled_since >= EARLY_STOP_HOLD_S:
                 decided = True
@@ -461,6 +450,7 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
             reason, failure = "simulation_diverged", {"error": why, "t_s": t}
             break
     n = rec.n
+    max_slip, max_rot = worst.tolist()
     if reason is None and not decided and d.time < sc.duration_s - 0.5 * sc.physics_dt_s:
         reason = "simulation_diverged"  # the loop ran out of ticks before the duration
         failure = {"error": f"the simulation reached {d.time:.4f} s of {sc.duration_s:g} s", "t_s": float(d.time)}

@@ -1061,3 +1061,108 @@ def observer_table(tab: np.ndarray) -> None:
     out = _f1(tab, 10)
     for i in range(3):
         out[i] = vc[i]
+
+
+# --------------------------------------------------------------------------------------
+# the trial loop's fall criteria and at-rest test (vhip_wbc.trial.simulate), compiled
+
+
+@njit(**_JIT)
+def python_hypot(x: float, y: float) -> float:
+    """Python's ``math.hypot(x, y)`` (CPython's correctly rounded vector norm, not libm's
+    ``hypot``, which differs in the last bit for ≈ 0.2 % of inputs): both scaled by the power of
+    two of the larger, the squares summed from 1.0 with their rounding errors kept (exact
+    products through :func:`_fma`, fast two-sum), the square root, then one differential
+    correction with the residual."""
+    x = abs(x)
+    y = abs(y)
+    if math.isinf(x) or math.isinf(y):
+        return math.inf
+    if math.isnan(x) or math.isnan(y):
+        return math.nan
+    big = x if x > y else y
+    if big == 0.0:
+        return big
+    unscale = 1.0
+    e = math.frexp(big)[1]
+    if e < -1023:  # subnormal: made normal first
+        x /= 2.2250738585072014e-308
+        y /= 2.2250738585072014e-308
+        unscale = 2.2250738585072014e-308
+        e = math.frexp(big / 2.2250738585072014e-308)[1]
+    scale = math.ldexp(1.0, -e)
+    total = 1.0
+    err_mul = 0.0
+    err_sum = 0.0
+    for k in range(2):
+        a = (x if k == 0 else y) * scale
+        sq = a * a
+        err_mul += _fma(a, a, -sq)
+        s = total + sq
+        err_sum += (total - s) + sq
+        total = s
+    h = math.sqrt(total - 1.0 + (err_mul + err_sum))
+    sq = -h * h
+    err_mul += _fma(-h, h, -sq)
+    s = total + sq
+    err_sum += (total - s) + sq
+    total = s
+    h += (total - 1.0 + (err_mul + err_sum)) / (2.0 * h)
+    return unscale * (h / scale)
+
+
+@njit(**_JIT)
+def fall_checks_table(tab: np.ndarray, i: int, walking: bool, body_contact: bool, tilt: float, margin: float,
+                      pelvis_body: int) -> tuple[int, bool]:
+    """The loop's fall criteria of tick ``i`` and its at-rest test, as the Python code did them
+    (``tab`` rows: the observer's foot positions (F, 3), the slip anchors (F, 2) and whether
+    set (F,), the recorder's feet_loaded (n, F) and foot_slip (n,), MjData's xpos, the
+    observer's CoM and CoM velocity, the bounds [pelvis min height, tilt max, slip max, rest
+    speed, rest margin, rest height tolerance, nominal CoM height], the running
+    [max slip, max tilt]).
+
+    Slip: per foot the horizontal distance from its anchor (standing: where it started;
+    walking: where it was last loaded, none while unloaded; Python's ``math.hypot``,
+    :func:`python_hypot`), the worst into foot_slip[i]. Returns (0 or the first criterion
+    that holds: 1 pelvis_low, 2 body_contact, 3 foot_tipped, 4 foot_slipped; whether the
+    CoM speed (numpy's norm: the fused multiply-add chain) is below the rest speed, the ICP
+    margin above the rest margin and the CoM height within the tolerance)."""
+    feet = _f2(tab, 0)
+    anchor = _f2(tab, 1)
+    has = _i1(tab, 2)
+    loaded = _i2(tab, 3)
+    bounds = _f1(tab, 8)
+    state = _f1(tab, 9)
+    slip = 0.0
+    for f in range(feet.shape[0]):
+        x, y = feet[f, 0], feet[f, 1]
+        if walking:  # from where the foot was last loaded
+            if loaded[i, f] == 0:
+                has[f] = 0
+                continue
+            if has[f] == 0:
+                anchor[f, 0], anchor[f, 1], has[f] = x, y, 1
+        elif has[f] == 0:  # standing: from where it started
+            anchor[f, 0], anchor[f, 1], has[f] = x, y, 1
+        s = python_hypot(x - anchor[f, 0], y - anchor[f, 1])
+        if s > slip:
+            slip = s
+    _f1(tab, 4)[i] = slip
+    if slip > state[0]:
+        state[0] = slip
+    if tilt > state[1]:
+        state[1] = tilt
+    code = 0
+    if _f2(tab, 5)[pelvis_body, 2] < bounds[0]:
+        code = 1
+    elif body_contact:
+        code = 2
+    elif tilt > bounds[1]:
+        code = 3
+    elif slip > bounds[2]:
+        code = 4
+    com = _f1(tab, 6)
+    vc = _f1(tab, 7)
+    speed = math.sqrt(_fma(vc[2], vc[2], _fma(vc[1], vc[1], vc[0] * vc[0])))
+    rest = speed < bounds[3] and margin > bounds[4] and abs(com[2] - bounds[6]) < bounds[5]
+    return code, rest

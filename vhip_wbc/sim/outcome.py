@@ -63,6 +63,11 @@ def fall_reason(criteria: FallCriteria, pelvis_z_m: float, body_contact: bool, f
     return None
 
 
+#: :func:`fall_reason`'s criteria by the code the trial loop's compiled check returns
+#: (vhip_wbc.control.kernels.fall_checks_table: 0 = none, then in the order tested)
+FALL_REASONS = (None, "pelvis_low", "body_contact", "foot_tipped", "foot_slipped")
+
+
 #: onset thresholds of the events a fall is explained by (well below the fall criteria)
 EVENT_SLIP_M = 0.005
 EVENT_TILT_RAD = math.radians(2.0)
