@@ -1025,8 +1025,8 @@ def frame_readout_table(tab: np.ndarray, ref_p: np.ndarray, ref_c: np.ndarray, r
 
 
 @njit(**_JIT)
-def feet_com_table(tab: np.ndarray, com: np.ndarray, foot_pos: np.ndarray, foot_rot: np.ndarray,
-                   points: np.ndarray) -> None:
+def _feet_and_com(tab: np.ndarray, com: np.ndarray, foot_pos: np.ndarray, foot_rot: np.ndarray,
+                  points: np.ndarray) -> None:
     """:func:`feet_from_placements` of the two feet from the Data's memory, and the CoM
     (``tab`` rows: left foot's ``oMf`` Rᵀ and translation, the right foot's, ``data.com[0]``,
     the contact points in the feet's frames, their start and stop rows per foot)."""
@@ -1052,11 +1052,26 @@ def feet_com_table(tab: np.ndarray, com: np.ndarray, foot_pos: np.ndarray, foot_
 
 
 @njit(**_JIT)
+def kinematics_table(tab: np.ndarray, v: np.ndarray, mass: float, com: np.ndarray, vcom: np.ndarray,
+                     foot_pos: np.ndarray, foot_rot: np.ndarray, points: np.ndarray) -> None:
+    """The WBC's per-tick kinematics from its Data's memory: :func:`_feet_and_com` (rows 0-7)
+    and the CoM velocity (A v)_lin / m from ``data.Ag``ᵀ (row 8, (nv, 6)), numpy's strided
+    ``Ag[:3] @ v`` as its fused multiply-add chain over the columns in order."""
+    _feet_and_com(tab, com, foot_pos, foot_rot, points)
+    agt = _f2(tab, 8)
+    for i in range(3):
+        a = 0.0
+        for k in range(v.shape[0]):
+            a = _fma(agt[k, i], v[k], a)
+        vcom[i] = a / mass
+
+
+@njit(**_JIT)
 def observer_table(tab: np.ndarray) -> None:
     """The harness's observer (vhip_wbc.sim.observer.Observer) from its Data's memory: rows 0-7
-    as :func:`feet_com_table`'s, then ``data.vcom[0]``, and the outputs com, com velocity, feet
+    as :func:`_feet_and_com`'s, then ``data.vcom[0]``, and the outputs com, com velocity, feet
     positions (2, 3), rotations (2, 3, 3) and contact points (P, 3)."""
-    feet_com_table(tab, _f1(tab, 9), _f2(tab, 11), _f3(tab, 12), _f2(tab, 13))
+    _feet_and_com(tab, _f1(tab, 9), _f2(tab, 11), _f3(tab, 12), _f2(tab, 13))
     vc = _f1(tab, 8)
     out = _f1(tab, 10)
     for i in range(3):

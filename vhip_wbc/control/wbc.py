@@ -345,7 +345,7 @@ class WholeBodyController:
         self._rr = tuple(self._rr_all[k] for k in range(4))
         self._cost_arrays: kernels.ArrayTable | None = None  # built on the first solve (kernels' import)
         # the frames' read-outs from the Data's own memory (kernels.frame_readout_table,
-        # kernels.feet_com_table): the Jacobian columns Pinocchio translates (the frame's chain
+        # kernels.kinematics_table): the Jacobian columns Pinocchio translates (the frame's chain
         # of joints), the frames' placements in their joints, preallocated outputs; the tables
         # are built on first use, after a bit-for-bit check against the binding's calls
         # (_readout_matches_binding; None = not checked yet, False = the binding's calls)
@@ -365,7 +365,6 @@ class WholeBodyController:
         # views of the Data's centroidal map and its time variation (fixed buffers: one binding
         # accessor each, once, instead of every tick; the same memory, the same products)
         self._Ag, self._dAg = self.data.Ag, self.data.dAg
-        self._Ag_lin = self._Ag[:3]
         # the matrix-vector products below are np.dot calls: the same OpenBLAS gemv as the
         # ufunc matmul (`@`) for these layouts (checked bit for bit; numpy's dispatch ≈ 0.3 µs
         # cheaper), on views made once where the operand is a fixed array
@@ -600,17 +599,17 @@ class WholeBodyController:
         feet_rot = np.empty((2, 3, 3))
         pts = np.empty((self.n_points, 3))
         com = np.empty(3)
+        vcom = np.empty(3)
         feet = self._feet_arrays
-        if feet is None:  # the feet's placements and the CoM in the Data's memory (first call)
+        if feet is None:  # the feet's placements, the CoM and A in the Data's memory (first call)
             of, left, right = data.oMf, *self.feet
             feet = self._feet_arrays = kernels.ArrayTable([
                 of[left].rotation.T, of[left].translation, of[right].rotation.T, of[right].translation, data.com[0],
-                self._offsets, self._pt_start, self._pt_stop])
-        # p, R and p + O Rᵀ per foot (feet_from_placements' numbers) and the CoM, read in place
-        kernels.feet_com_table(feet.table, com, feet_pos, feet_rot, pts)
-        # CoM velocity from the centroidal momentum, l = (A v)_lin = m ċ (Eq. 2-15);
-        # data.hg is not filled by computeCentroidalMapTimeVariation's Python binding.
-        vcom = (self._Ag_lin @ v) / self.mass
+                self._offsets, self._pt_start, self._pt_stop, self._Ag.T])
+        # p, R and p + O Rᵀ per foot (feet_from_placements' numbers), the CoM, and its velocity
+        # from the centroidal momentum, l = (A v)_lin = m ċ (Eq. 2-15; data.hg is not filled by
+        # computeCentroidalMapTimeVariation's Python binding), read in place
+        kernels.kinematics_table(feet.table, v, self.mass, com, vcom, feet_pos, feet_rot, pts)
         self.kin = Kinematics(com, vcom, pts, feet_pos, feet_rot)
         return self.kin
 
