@@ -371,6 +371,8 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
                                       obs.com_m, obs.com_vel_mps, bounds, worst])
     fall_table = fall_arrays.table
     is_walking = walking is not None
+    state_arrays = kernels.ArrayTable([qpos_mj, qvel_mj, qpos_index, dof_index, q, v])  # the state conversion's
+    state_table = state_arrays.table
     ctrl.reset(float(d.time), state)
     for tick in range(n_ticks):
         if tick == pause_tick and on_pause is not None:
@@ -382,7 +384,7 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
             steps_needed = walking.steps_needed(pushed_step) if walking is not None else 0
         t = float(d.time)
         t0 = clock() if prof else 0.0
-        kernels.mj_state_to_pin(qpos_mj, qvel_mj, qpos_index, dof_index, q, v)  # = robot.q_pin / v_pin
+        kernels.mj_state_to_pin_table(state_table)  # q, v = robot.q_pin / v_pin of MjData's qpos, qvel
         if sensor is not None:
             sensor.measure(t, q, v, state.q, state.v)
         t1 = clock() if prof else 0.0
@@ -431,7 +433,7 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
                 decided = True
                 break  # four steps after the pushed one: the outcome is decided
         elif sc.early_stop and perturbations:
-            end = max(p.end_s for p in perturbations)
+            end = perturbations[0].end_s if len(perturbations) == 1 else max(p.end_s for p in perturbations)
             # rest: CoM speed < EARLY_STOP_SPEED_MPS, ICP margin > EARLY_STOP_MARGIN_M, CoM
             # height within EARLY_STOP_HEIGHT_M of nominal (fall_checks_table)
             at_rest = t >= end + EARLY_STOP_AFTER_PUSH_S and not signals.get("busy", 0) and rest

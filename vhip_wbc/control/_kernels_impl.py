@@ -1181,3 +1181,10 @@ def fall_checks_table(tab: np.ndarray, i: int, walking: bool, body_contact: bool
     speed = math.sqrt(_fma(vc[2], vc[2], _fma(vc[1], vc[1], vc[0] * vc[0])))
     rest = speed < bounds[3] and margin > bounds[4] and abs(com[2] - bounds[6]) < bounds[5]
     return code, rest
+
+
+@njit(**_JIT)
+def mj_state_to_pin_table(tab: np.ndarray) -> None:
+    """:func:`mj_state_to_pin` with the trial's fixed arrays from ``tab`` (rows: qpos, qvel,
+    qpos_index, dof_index, q, v)."""
+    mj_state_to_pin(_f1(tab, 0), _f1(tab, 1), _i1(tab, 2), _i1(tab, 3), _f1(tab, 4), _f1(tab, 5))

@@ -52,6 +52,10 @@ class Simulator:
         self.data = mujoco.MjData(self.model)
         self.substeps = int(round(control_dt_s / physics_dt_s))
         self.ctrl_index = np.asarray(robot.ctrl_index, dtype=int)
+        # the torques go into d.ctrl in order when the actuators are the joints in order
+        self._ctrl_all = np.array_equal(self.ctrl_index, np.arange(self.model.nu))
+        self._ctrl_of: mujoco.MjData | None = None
+        self._ctrl: np.ndarray | None = None
         foot_geoms = np.concatenate(robot.mj_foot_geom_ids)
         ground = np.asarray(robot.mj_ground_geom_ids, dtype=int)
         if geom_id is not None:
@@ -88,7 +92,12 @@ class Simulator:
         m, d = self.model, self.data
         actuator = self.actuator
         if actuator is None:
-            d.ctrl[self.ctrl_index] = tau_nm
+            if d is not self._ctrl_of:  # d.ctrl: a view of MjData's fixed buffer, read once per MjData
+                self._ctrl_of, self._ctrl = d, d.ctrl
+            if self._ctrl_all:
+                self._ctrl[:] = tau_nm
+            else:
+                self._ctrl[self.ctrl_index] = tau_nm
         perturbations = self.perturbations
         for _ in range(self.substeps):
             if actuator is not None:
