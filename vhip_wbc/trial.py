@@ -373,6 +373,9 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
     is_walking = walking is not None
     state_arrays = kernels.ArrayTable([qpos_mj, qvel_mj, qpos_index, dof_index, q, v])  # the state conversion's
     state_table = state_arrays.table
+    watched = np.ascontiguousarray(_DIVERGENCE_WARNINGS, dtype=np.int64)
+    diverge_arrays = kernels.ArrayTable([watched, qpos_mj, qvel_mj])  # the divergence check's
+    diverge_table = diverge_arrays.table
     ctrl.reset(float(d.time), state)
     for tick in range(n_ticks):
         if tick == pause_tick and on_pause is not None:
@@ -447,8 +450,8 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
             t4 = clock()
             prof["state"][i], prof["controller"][i] = t1 - t0, t2 - t1
             prof["harness"][i], prof["mj_step"][i] = t3 - t2, t4 - t3
-        why = _diverged(d, t, warnings, qpos_mj, qvel_mj)
-        if why is not None:
+        if kernels.divergence_code_table(warnings, diverge_table, d.time, t) != 0:  # the message: _diverged
+            why = _diverged(d, t, warnings, qpos_mj, qvel_mj)
             reason, failure = "simulation_diverged", {"error": why, "t_s": t}
             break
     n = rec.n

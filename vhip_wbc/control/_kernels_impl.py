@@ -1188,3 +1188,10 @@ def mj_state_to_pin_table(tab: np.ndarray) -> None:
     """:func:`mj_state_to_pin` with the trial's fixed arrays from ``tab`` (rows: qpos, qvel,
     qpos_index, dof_index, q, v)."""
     mj_state_to_pin(_f1(tab, 0), _f1(tab, 1), _i1(tab, 2), _i1(tab, 3), _f1(tab, 4), _f1(tab, 5))
+
+
+@njit(**_JIT)
+def divergence_code_table(warning_number: np.ndarray, tab: np.ndarray, time_s: float, t_before_s: float) -> int:
+    """:func:`divergence_code` with the fixed arrays from ``tab`` (rows: the watched warnings,
+    qpos, qvel)."""
+    return divergence_code(warning_number, _i1(tab, 0), time_s, t_before_s, _f1(tab, 1), _f1(tab, 2))

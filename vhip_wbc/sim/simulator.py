@@ -99,6 +99,9 @@ class Simulator:
             else:
                 self._ctrl[self.ctrl_index] = tau_nm
         perturbations = self.perturbations
+        if actuator is None and not perturbations:  # nothing acts between the physics steps
+            mujoco.mj_step(m, d, self.substeps)  # MuJoCo's own loop of mj_step calls
+            return
         for _ in range(self.substeps):
             if actuator is not None:
                 actuator.apply(m, d, tau_nm, self.ctrl_index)
