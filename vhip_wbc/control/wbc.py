@@ -703,15 +703,17 @@ class WholeBodyController:
         if not self._initialized:
             qp.init(H, g, self.A_eq, self.b_eq, C, lc, uc, self.l_box, self.u_box)
             self._initialized = True
+            # the solution's view (proxsuite's buffer, sized by init, overwritten by every solve)
+            self._qp_res = qp.results
+            self._qp_info, self._qp_x = self._qp_res.info, self._qp_res.x
         else:
             qp.update(H, g, self.A_eq, self.b_eq, C, lc, uc, self.l_box, self.u_box)
         qp.solve()
         t2 = time.perf_counter()
-        res = qp.results
-        info = res.info
+        info = self._qp_info
         status = int(info.status.value)
         solved = status == 0  # PROXQP_SOLVED
-        x = res.x
+        x = self._qp_x
         qdd = np.empty(nv)
         rho = np.empty(self.n_rho)
         # --- inverse dynamics, Eq. (2-19): τ = M q̈ + h − Σ J_footᵀ W_foot
