@@ -184,3 +184,119 @@ def test_decode_contacts_into_one_signature_for_one_contact() -> None:
     np.testing.assert_allclose(forces[0], [100.0, 0.8 * (10.0 - 20.0), 0.8 * (30.0 - 40.0)], rtol=0, atol=1e-12)
     np.testing.assert_array_equal(points[0], pos[0])
     assert worst == pytest.approx(np.hypot(8.0, 8.0) / (0.8 * 100.0))
+
+
+@pytest.mark.parametrize("robot", ["valkyrie_scale", "atlas_scale"])
+def test_frame_readout_equals_binding(robot: str) -> None:
+    """The QP build's frame read-outs from the Data's memory (frame Jacobians, classical
+    accelerations, R_d Rᵀ) against Pinocchio's binding at random states: to rounding always,
+    bit for bit where the controller's construction check chose them (this installation)."""
+    trial = assemble(bench_scenario(robot, 0.01))
+    wbc = trial.controller.wbc
+    model, data = wbc.model, wbc.data
+    exact = wbc._readout_matches_binding()
+    jac, acc, rr = np.zeros((4, 6, wbc.nv)), np.zeros((4, 6)), np.zeros((4, 3, 3))
+    table = wbc._frame_table_of(data, jac, acc, rr)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q = pin.integrate(model, pin.neutral(model), rng.normal(size=model.nv))
+        v = rng.normal(size=model.nv)
+        wbc.update_kinematics(q, v)
+        refs = [pin.exp3(rng.normal(size=3)) for _ in range(4)]
+        kernels.frame_readout_table(table.table, *refs)
+        rots = [data.oMf[f].rotation for f in wbc._frame_ids]
+        for k, fid in enumerate(wbc._frame_ids):
+            j_ref = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+            a_ref = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED).vector
+            r_ref = refs[k] @ rots[k].T
+            np.testing.assert_allclose(jac[k], j_ref, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(acc[k], a_ref, rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(rr[k], r_ref, rtol=0, atol=1e-15)
+            if exact:
+                np.testing.assert_array_equal(jac[k], j_ref)
+                np.testing.assert_array_equal(acc[k], a_ref)
+
+
+def test_observer_table_equals_binding(stood) -> None:
+    """The observer's CoM, CoM velocity and feet read in place equal the binding's values."""
+    from vhip_wbc.sim.observer import Observer
+
+    obs = Observer(stood.robot)
+    rng = np.random.default_rng(4)
+    model, data = obs.model, obs.data
+    for _ in range(5):
+        q = pin.integrate(model, pin.neutral(model), rng.normal(size=model.nv))
+        v = rng.normal(size=model.nv)
+        obs.update(q, v)
+        np.testing.assert_array_equal(obs.com_m, data.com[0])
+        np.testing.assert_array_equal(obs.com_vel_mps, data.vcom[0])
+        for i, fid in enumerate(obs.feet):
+            m = data.oMf[fid]
+            np.testing.assert_array_equal(obs.foot_pos_m[i], m.translation)
+            np.testing.assert_array_equal(obs.foot_rot[i], m.rotation)
+            expect = m.translation + obs.offsets[i] @ m.rotation.T
+            np.testing.assert_allclose(obs.contact_points_m[obs.slices[i]], expect, rtol=0, atol=1e-15)
+
+
+def test_python_hypot_is_pythons() -> None:
+    """The compiled foot slip uses Python's math.hypot (correctly rounded), not libm's."""
+    import math
+
+    rng = np.random.default_rng(5)
+    xs = rng.normal(size=20000) * 10.0 ** rng.uniform(-8, 0, size=20000)
+    ys = np.where(rng.random(20000) < 0.3, xs * rng.uniform(0.999, 1.001, 20000),
+                  rng.normal(size=20000) * 10.0 ** rng.uniform(-8, 0, size=20000))
+    special = [(0.0, 0.0), (0.0, -3.0), (3.0, 4.0), (1e-310, 2e-310), (math.inf, math.nan), (math.nan, 1.0)]
+    for x, y in [*zip(xs.tolist(), ys.tolist(), strict=True), *special]:
+        got, want = kernels.python_hypot(x, y), math.hypot(x, y)
+        assert got == want or (math.isnan(got) and math.isnan(want)), (x, y)
+
+
+def test_fall_checks_table() -> None:
+    """Slip from the anchors (standing: the first position; walking: re-anchored when loaded
+    again), the fall codes in fall_reason's order, the at-rest test."""
+    import math
+
+    feet = np.array([[0.0, 0.1, 0.0], [0.0, -0.1, 0.0]])
+    anchor, has = np.zeros((2, 2)), np.zeros(2, dtype=np.int64)
+    loaded, slip = np.ones((4, 2), dtype=np.int64), np.zeros(4)
+    xpos = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    com, vcom = np.array([0.0, 0.0, 1.0]), np.array([0.001, 0.0, 0.0])
+    bounds = np.array([0.5, math.radians(15.0), 0.05, 0.01, 0.03, 0.005, 1.0])
+    state = np.zeros(2)
+    tab = kernels.ArrayTable([feet, anchor, has, loaded, slip, xpos, com, vcom, bounds, state])
+    assert kernels.fall_checks_table(tab.table, 0, False, False, 0.01, 0.1, 1) == (0, True)
+    feet[0, :2] += (0.03, 0.04)
+    assert kernels.fall_checks_table(tab.table, 1, False, False, 0.02, 0.01, 1) == (0, False)
+    assert slip[1] == math.hypot(0.03, 0.04) and state.tolist() == [slip[1], 0.02]
+    feet[1, 0] += 0.06
+    assert kernels.fall_checks_table(tab.table, 2, False, False, 0.0, 0.1, 1)[0] == 4  # foot_slipped
+    assert kernels.fall_checks_table(tab.table, 2, False, False, 0.3, 0.1, 1)[0] == 3  # foot_tipped
+    assert kernels.fall_checks_table(tab.table, 2, False, True, 0.3, 0.1, 1)[0] == 2  # body_contact
+    xpos[1, 2] = 0.4
+    assert kernels.fall_checks_table(tab.table, 2, False, True, 0.3, 0.1, 1)[0] == 1  # pelvis_low
+    xpos[1, 2] = 1.0
+    loaded[3] = (0, 1)  # walking: the left foot unloaded (no slip), the right re-anchored below
+    has[1] = 0
+    assert kernels.fall_checks_table(tab.table, 3, True, False, 0.0, 0.1, 1)[0] == 0
+    assert has.tolist() == [0, 1] and slip[3] == 0.0
+
+
+def test_pinocchio_data_views_are_live(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The compiled read-outs keep eigenpy's arrays of a Data's members across ticks: they must
+    be live views (the installed binding), and a binding that copied them must be refused."""
+    from vhip_wbc.control import data_views
+    from vhip_wbc.exceptions import VhipWbcError
+
+    data_views.data_views_are_live.cache_clear()
+    assert data_views.data_views_are_live()
+    members = data_views._members
+    monkeypatch.setattr(data_views, "_members", lambda model, data: [m.copy() for m in members(model, data)])
+    data_views.data_views_are_live.cache_clear()
+    try:
+        assert not data_views.data_views_are_live()
+        with pytest.raises(VhipWbcError, match="copies, not views"):
+            data_views.require_live_data_views()
+    finally:
+        monkeypatch.undo()
+        data_views.data_views_are_live.cache_clear()

@@ -757,7 +757,7 @@ def contact_summary(forces: np.ndarray, points: np.ndarray, starts: np.ndarray, 
 # the trial loop's per-tick harness work (state conversion, floor contacts, recorder row)
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def mj_state_to_pin(qpos: np.ndarray, qvel: np.ndarray, qpos_index: np.ndarray, dof_index: np.ndarray,
                     q: np.ndarray, v: np.ndarray) -> None:
     """MuJoCo (qpos, qvel) → Pinocchio (q, v) in place: what ``RobotModel.q_pin`` and
@@ -921,7 +921,7 @@ def harness_row(i: int, t: float, qpos: np.ndarray, qvel: np.ndarray, tau: np.nd
     return harness_row_table(i, t, tau, body_contact, friction_ratio, gravity, loaded_n, tab.table)
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def divergence_code(warning_number: np.ndarray, watched: np.ndarray, time_s: float, t_before_s: float,
                     qpos: np.ndarray, qvel: np.ndarray) -> int:
     """0 if the step is sound; else 1 + the index in ``watched`` of the first MuJoCo warning
@@ -980,3 +980,263 @@ def icp_command_delta(points: np.ndarray, com: np.ndarray, vcom: np.ndarray, ref
     a0 = cop[0] - com[0]
     a1 = cop[1] - com[1]
     return saturated, n, _fma(a1, e1, _fma(a0, e0, 0.0))
+
+
+# --------------------------------------------------------------------------------------
+# Pinocchio's frame read-outs from its Data's own memory (sixth session). eigenpy's views of
+# ``data.J``, ``data.oMf[i]``, ``data.oMi[i]``, ``data.v[i]``, ``data.a[i]``, ``data.com[0]``
+# point into the Data's fixed buffers (allocated with it, never moved): their transposes (C
+# order) go into an ArrayTable once, and the kernels below read them directly instead of one
+# binding call per quantity per tick. The arithmetic is Pinocchio's own (frames.hxx,
+# jacobian.hxx, compiled with Eigen's SSE2 packets and no fused multiply-add), operation by
+# operation; the controller checks the bits against the binding at construction
+# (vhip_wbc.control.wbc.WholeBodyController) and keeps the binding calls where they differ.
+
+
+@njit(**_INLINE)
+def _pin_cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    """out = a × b as Eigen's ``cross`` (each component a_i b_j − a_j b_i, two products)."""
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+
+
+@njit(**_INLINE)
+def _pin_rot_times(rt: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
+    """out = R x for ``rt`` = Rᵀ (C order: Eigen's column-major R), as Eigen's fixed 3×3 product
+    with SSE2 packets: rows 0 and 1 as a packet over the columns in order, row 2 by the scalar
+    reduction's halving (x0 + (x1 + x2))."""
+    for i in range(2):
+        out[i] = (rt[0, i] * x[0] + rt[1, i] * x[1]) + rt[2, i] * x[2]
+    out[2] = rt[0, 2] * x[0] + (rt[1, 2] * x[1] + rt[2, 2] * x[2])
+
+
+@njit(**_JIT)
+def frame_readout_table(tab: np.ndarray, ref_p: np.ndarray, ref_c: np.ndarray, ref_l: np.ndarray,
+                        ref_r: np.ndarray) -> None:
+    """The QP build's Pinocchio read-outs of the pelvis, chest, left and right foot frames, in
+    that order, from the Data's memory (``tab``, :class:`ArrayTable` rows: ``data.J``ᵀ (nv, 6);
+    per frame k = 0..3 ``oMf``'s Rᵀ (row 1 + k) and translation (5 + k), the parent joint's
+    ``oMi`` Rᵀ (9 + k), ``v`` (13 + k) and ``a`` (17 + k) as [linear; angular]; the frames'
+    placement translations in their joints (21, (4, 3)); each frame's supporting velocity
+    columns (22, (4, nv + 1): count, then the columns); outputs: the frame Jacobians (23,
+    (4, 6, nv), columns outside the support left as they are: zero), the classical
+    accelerations (24, (4, 6) [linear; angular]) and R_d Rᵀ (25, (4, 3, 3))):
+
+    * ``getFrameJacobian(.., LOCAL_WORLD_ALIGNED)``: each supporting column of data.J with
+      its linear part minus p × ω (p the frame's origin);
+    * ``getFrameClassicalAcceleration(.., LOCAL_WORLD_ALIGNED)``: R (a_lin + a_ang × p_j),
+      R a_ang, plus ω × v for the frame velocity R (v_lin + v_ang × p_j), R v_ang;
+    * ``R_d Rᵀ`` with ``ref_*`` = R_d (:func:`rotation_error_inputs`' products)."""
+    jt = _f2(tab, 0)
+    place = _f2(tab, 21)
+    support = _i2(tab, 22)
+    jac = _f3(tab, 23)
+    acc = _f2(tab, 24)
+    rr = _f3(tab, 25)
+    c = np.empty(3)
+    x = np.empty(3)
+    vl = np.empty(3)
+    va = np.empty(3)
+    for k in range(4):
+        p = _f1(tab, 5 + k)
+        out = jac[k]
+        for m in range(support[k, 0]):
+            j = support[k, 1 + m]
+            _pin_cross(p, jt[j, 3:], c)
+            for r in range(3):
+                out[r, j] = jt[j, r] - c[r]
+                out[3 + r, j] = jt[j, 3 + r]
+        rt = _f2(tab, 9 + k)
+        vj = _f1(tab, 13 + k)
+        aj = _f1(tab, 17 + k)
+        pl = place[k]
+        _pin_cross(vj[3:], pl, c)
+        for r in range(3):
+            x[r] = vj[r] + c[r]
+        _pin_rot_times(rt, x, vl)
+        _pin_rot_times(rt, vj[3:], va)
+        _pin_cross(aj[3:], pl, c)
+        for r in range(3):
+            x[r] = aj[r] + c[r]
+        a_k = acc[k]
+        _pin_rot_times(rt, x, a_k[:3])
+        _pin_rot_times(rt, aj[3:], a_k[3:])
+        _pin_cross(va, vl, c)
+        for r in range(3):
+            a_k[r] = a_k[r] + c[r]
+        ref = ref_p if k == 0 else (ref_c if k == 1 else (ref_l if k == 2 else ref_r))
+        _times_transpose(ref, _f2(tab, 1 + k).T, rr[k])
+
+
+@njit(**_INLINE)
+def _feet_and_com(tab: np.ndarray, com: np.ndarray, foot_pos: np.ndarray, foot_rot: np.ndarray,
+                  points: np.ndarray) -> None:
+    """:func:`feet_from_placements` of the two feet from the Data's memory, and the CoM
+    (``tab`` rows: left foot's ``oMf`` Rᵀ and translation, the right foot's, ``data.com[0]``,
+    the contact points in the feet's frames, their start and stop rows per foot)."""
+    offsets = _f2(tab, 5)
+    starts = _i1(tab, 6)
+    stops = _i1(tab, 7)
+    c = _f1(tab, 4)
+    for i in range(3):
+        com[i] = c[i]
+    for f in range(2):
+        rt = _f2(tab, 2 * f)
+        t = _f1(tab, 2 * f + 1)
+        for i in range(3):
+            foot_pos[f, i] = t[i]
+            for j in range(3):
+                foot_rot[f, i, j] = rt[j, i]
+        for k in range(starts[f], stops[f]):
+            for i in range(3):
+                a = 0.0
+                for j in range(3):
+                    a = _fma(offsets[k, j], rt[j, i], a)
+                points[k, i] = t[i] + a
+
+
+@njit(**_JIT)
+def kinematics_table(tab: np.ndarray, v: np.ndarray, mass: float, com: np.ndarray, vcom: np.ndarray,
+                     foot_pos: np.ndarray, foot_rot: np.ndarray, points: np.ndarray) -> None:
+    """The WBC's per-tick kinematics from its Data's memory: :func:`_feet_and_com` (rows 0-7)
+    and the CoM velocity (A v)_lin / m from ``data.Ag``ᵀ (row 8, (nv, 6)), numpy's strided
+    ``Ag[:3] @ v`` as its fused multiply-add chain over the columns in order."""
+    _feet_and_com(tab, com, foot_pos, foot_rot, points)
+    agt = _f2(tab, 8)
+    for i in range(3):
+        a = 0.0
+        for k in range(v.shape[0]):
+            a = _fma(agt[k, i], v[k], a)
+        vcom[i] = a / mass
+
+
+@njit(**_JIT)
+def observer_table(tab: np.ndarray) -> None:
+    """The harness's observer (vhip_wbc.sim.observer.Observer) from its Data's memory: rows 0-7
+    as :func:`_feet_and_com`'s, then ``data.vcom[0]``, and the outputs com, com velocity, feet
+    positions (2, 3), rotations (2, 3, 3) and contact points (P, 3)."""
+    _feet_and_com(tab, _f1(tab, 9), _f2(tab, 11), _f3(tab, 12), _f2(tab, 13))
+    vc = _f1(tab, 8)
+    out = _f1(tab, 10)
+    for i in range(3):
+        out[i] = vc[i]
+
+
+# --------------------------------------------------------------------------------------
+# the trial loop's fall criteria and at-rest test (vhip_wbc.trial.simulate), compiled
+
+
+@njit(**_INLINE)
+def python_hypot(x: float, y: float) -> float:
+    """Python's ``math.hypot(x, y)`` (CPython's correctly rounded vector norm, not libm's
+    ``hypot``, which differs in the last bit for ≈ 0.2 % of inputs): both scaled by the power of
+    two of the larger, the squares summed from 1.0 with their rounding errors kept (exact
+    products through :func:`_fma`, fast two-sum), the square root, then one differential
+    correction with the residual."""
+    x = abs(x)
+    y = abs(y)
+    if math.isinf(x) or math.isinf(y):
+        return math.inf
+    if math.isnan(x) or math.isnan(y):
+        return math.nan
+    big = x if x > y else y
+    if big == 0.0:
+        return big
+    unscale = 1.0
+    e = math.frexp(big)[1]
+    if e < -1023:  # subnormal: made normal first
+        x /= 2.2250738585072014e-308
+        y /= 2.2250738585072014e-308
+        unscale = 2.2250738585072014e-308
+        e = math.frexp(big / 2.2250738585072014e-308)[1]
+    scale = math.ldexp(1.0, -e)
+    total = 1.0
+    err_mul = 0.0
+    err_sum = 0.0
+    for k in range(2):
+        a = (x if k == 0 else y) * scale
+        sq = a * a
+        err_mul += _fma(a, a, -sq)
+        s = total + sq
+        err_sum += (total - s) + sq
+        total = s
+    h = math.sqrt(total - 1.0 + (err_mul + err_sum))
+    sq = -h * h
+    err_mul += _fma(-h, h, -sq)
+    s = total + sq
+    err_sum += (total - s) + sq
+    total = s
+    h += (total - 1.0 + (err_mul + err_sum)) / (2.0 * h)
+    return unscale * (h / scale)
+
+
+@njit(**_JIT)
+def fall_checks_table(tab: np.ndarray, i: int, walking: bool, body_contact: bool, tilt: float, margin: float,
+                      pelvis_body: int) -> tuple[int, bool]:
+    """The loop's fall criteria of tick ``i`` and its at-rest test, as the Python code did them
+    (``tab`` rows: the observer's foot positions (F, 3), the slip anchors (F, 2) and whether
+    set (F,), the recorder's feet_loaded (n, F) and foot_slip (n,), MjData's xpos, the
+    observer's CoM and CoM velocity, the bounds [pelvis min height, tilt max, slip max, rest
+    speed, rest margin, rest height tolerance, nominal CoM height], the running
+    [max slip, max tilt]).
+
+    Slip: per foot the horizontal distance from its anchor (standing: where it started;
+    walking: where it was last loaded, none while unloaded; Python's ``math.hypot``,
+    :func:`python_hypot`), the worst into foot_slip[i]. Returns (0 or the first criterion
+    that holds: 1 pelvis_low, 2 body_contact, 3 foot_tipped, 4 foot_slipped; whether the
+    CoM speed (numpy's norm: the fused multiply-add chain) is below the rest speed, the ICP
+    margin above the rest margin and the CoM height within the tolerance)."""
+    feet = _f2(tab, 0)
+    anchor = _f2(tab, 1)
+    has = _i1(tab, 2)
+    loaded = _i2(tab, 3)
+    bounds = _f1(tab, 8)
+    state = _f1(tab, 9)
+    slip = 0.0
+    for f in range(feet.shape[0]):
+        x, y = feet[f, 0], feet[f, 1]
+        if walking:  # from where the foot was last loaded
+            if loaded[i, f] == 0:
+                has[f] = 0
+                continue
+            if has[f] == 0:
+                anchor[f, 0], anchor[f, 1], has[f] = x, y, 1
+        elif has[f] == 0:  # standing: from where it started
+            anchor[f, 0], anchor[f, 1], has[f] = x, y, 1
+        s = python_hypot(x - anchor[f, 0], y - anchor[f, 1])
+        if s > slip:
+            slip = s
+    _f1(tab, 4)[i] = slip
+    if slip > state[0]:
+        state[0] = slip
+    if tilt > state[1]:
+        state[1] = tilt
+    code = 0
+    if _f2(tab, 5)[pelvis_body, 2] < bounds[0]:
+        code = 1
+    elif body_contact:
+        code = 2
+    elif tilt > bounds[1]:
+        code = 3
+    elif slip > bounds[2]:
+        code = 4
+    com = _f1(tab, 6)
+    vc = _f1(tab, 7)
+    speed = math.sqrt(_fma(vc[2], vc[2], _fma(vc[1], vc[1], vc[0] * vc[0])))
+    rest = speed < bounds[3] and margin > bounds[4] and abs(com[2] - bounds[6]) < bounds[5]
+    return code, rest
+
+
+@njit(**_JIT)
+def mj_state_to_pin_table(tab: np.ndarray) -> None:
+    """:func:`mj_state_to_pin` with the trial's fixed arrays from ``tab`` (rows: qpos, qvel,
+    qpos_index, dof_index, q, v)."""
+    mj_state_to_pin(_f1(tab, 0), _f1(tab, 1), _i1(tab, 2), _i1(tab, 3), _f1(tab, 4), _f1(tab, 5))
+
+
+@njit(**_JIT)
+def divergence_code_table(warning_number: np.ndarray, tab: np.ndarray, time_s: float, t_before_s: float) -> int:
+    """:func:`divergence_code` with the fixed arrays from ``tab`` (rows: the watched warnings,
+    qpos, qvel)."""
+    return divergence_code(warning_number, _i1(tab, 0), time_s, t_before_s, _f1(tab, 1), _f1(tab, 2))

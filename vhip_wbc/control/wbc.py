@@ -37,6 +37,7 @@ import proxsuite
 
 from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.control import kernels
+from vhip_wbc.control.data_views import require_live_data_views
 from vhip_wbc.robot.model import RobotModel
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -155,6 +156,7 @@ class WholeBodyController:
     """Builds and solves the QP of Eq. (2-17) every control tick, then Eq. (2-19)."""
 
     def __init__(self, robot: RobotModel, params: WbcParams, dt_s: float):
+        require_live_data_views()  # the compiled read-outs keep views of self.data's buffers
         self.robot = robot
         self.p = params
         self.dt = dt_s
@@ -344,6 +346,95 @@ class WholeBodyController:
         self._rr_all = np.zeros((4, 3, 3))  # R_d Rᵀ of the pelvis, chest, left and right foot
         self._rr = tuple(self._rr_all[k] for k in range(4))
         self._cost_arrays: kernels.ArrayTable | None = None  # built on the first solve (kernels' import)
+        # the frames' read-outs from the Data's own memory (kernels.frame_readout_table,
+        # kernels.kinematics_table): the Jacobian columns Pinocchio translates (the frame's chain
+        # of joints), the frames' placements in their joints, preallocated outputs; the tables
+        # are built on first use, after a bit-for-bit check against the binding's calls
+        # (_readout_matches_binding; None = not checked yet, False = the binding's calls)
+        self._frame_ids = (robot.pelvis_frame, robot.chest_frame, *self.feet)
+        self._chain = np.zeros((4, nv + 1), dtype=np.int64)
+        for k, fid in enumerate(self._frame_ids):
+            cols = self._chain_columns(fid)
+            self._chain[k, 0] = len(cols)
+            self._chain[k, 1 : 1 + len(cols)] = cols
+        self._placement_t = np.array([self.model.frames[f].placement.translation for f in self._frame_ids],
+                                     dtype=float).reshape(4, 3)
+        self._jac_all = np.zeros((4, 6, nv))  # pelvis, chest, left, right (LOCAL_WORLD_ALIGNED)
+        self._acc_all = np.zeros((4, 6))  # their classical accelerations [linear; angular]
+        self._jacs = tuple(self._jac_all[k] for k in range(4))
+        self._accs = (self._acc_all[0, 3:], self._acc_all[1, 3:], self._acc_all[2], self._acc_all[3])
+        self._readout: bool | None = None
+        # views of the Data's centroidal map and its time variation (fixed buffers: one binding
+        # accessor each, once, instead of every tick; the same memory, the same products)
+        self._Ag, self._dAg = self.data.Ag, self.data.dAg
+        # the matrix-vector products below are np.dot calls: the same OpenBLAS gemv as the
+        # ufunc matmul (`@`) for these layouts (checked bit for bit; numpy's dispatch ≈ 0.3 µs
+        # cheaper), on views made once where the operand is a fixed array
+        self._JwT = self._Jw.T
+        self._jac_ang = (self._jac_all[0, 3:], self._jac_all[1, 3:])
+        self._frame_arrays: kernels.ArrayTable | None = None
+        self._feet_arrays: kernels.ArrayTable | None = None
+
+    def _chain_columns(self, fid: int) -> list[int]:
+        """Velocity columns of the joints from the root to frame ``fid``'s joint, sorted: the
+        columns ``getFrameJacobian`` fills (the others stay 0)."""
+        model = self.model
+        cols: list[int] = []
+        jid = model.frames[fid].parentJoint
+        while jid > 0:
+            joint = model.joints[jid]
+            cols.extend(range(joint.idx_v, joint.idx_v + joint.nv))
+            jid = model.parents[jid]
+        return sorted(cols)
+
+    def _frame_table_of(self, data: pin.Data, jac: np.ndarray, acc: np.ndarray, rr: np.ndarray,
+                        ) -> kernels.ArrayTable:
+        """kernels.frame_readout_table's table over ``data``'s buffers (views: ``data`` must
+        outlive it; it is never reallocated) and the outputs ``jac``, ``acc``, ``rr``."""
+        model = self.model
+        joints = [model.frames[f].parentJoint for f in self._frame_ids]
+        of, oi = data.oMf, data.oMi
+        return kernels.ArrayTable([
+            data.J.T, *(of[f].rotation.T for f in self._frame_ids), *(of[f].translation for f in self._frame_ids),
+            *(oi[j].rotation.T for j in joints), *(data.v[j].vector for j in joints),
+            *(data.a[j].vector for j in joints), self._placement_t, self._chain, jac, acc, rr])
+
+    def _readout_matches_binding(self) -> bool:
+        """Whether the compiled read-outs give the binding's numbers bit for bit (frame
+        Jacobians, classical accelerations, R_d Rᵀ) at a random state on a Data of its own, as
+        they do with the installed Pinocchio (Eigen's SSE2 products, no FMA); a model with
+        mimic joints or other than two feet keeps the binding's calls."""
+        model = self.model
+        if getattr(model, "nvExtended", model.nv) != model.nv or len(self.feet) != 2:
+            return False
+        rng = np.random.default_rng(0)
+        data = model.createData()
+        q = pin.integrate(model, pin.neutral(model), rng.normal(size=model.nv))
+        v = rng.normal(size=model.nv)
+        pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
+        pin.updateFramePlacements(model, data)
+        pin.computeJointJacobians(model, data)
+        pin.computeCentroidalMapTimeVariation(model, data, q, v)
+        jac, acc, rr = np.zeros((4, 6, model.nv)), np.zeros((4, 6)), np.zeros((4, 3, 3))
+        refs = [pin.exp3(rng.normal(size=3)) for _ in range(4)]
+        table = self._frame_table_of(data, jac, acc, rr)
+        kernels.frame_readout_table(table.table, *refs)
+        rr_ref = np.zeros((4, 3, 3))
+        rot = [data.oMf[f].rotation for f in self._frame_ids]
+        kernels.rotation_error_inputs(refs[0], rot[0], refs[1], rot[1], refs[2], refs[3], np.array(rot[2:]), rr_ref)
+        same = np.array_equal(rr, rr_ref)
+        for k, fid in enumerate(self._frame_ids):
+            same &= np.array_equal(jac[k], pin.getFrameJacobian(model, data, fid, LWA))
+            same &= np.array_equal(acc[k], pin.getFrameClassicalAcceleration(model, data, fid, LWA).vector)
+        return bool(same)
+
+    def _frame_readout(self) -> bool:
+        """True once the compiled read-outs are checked and their table built (first solve)."""
+        if self._readout is None:
+            self._readout = self._readout_matches_binding()
+            if self._readout:
+                self._frame_arrays = self._frame_table_of(self.data, self._jac_all, self._acc_all, self._rr_all)
+        return self._readout
 
     def _support_columns(self, fid: int, check: pin.Data) -> list[int]:
         """Velocity columns of the joints supporting frame ``fid`` (root to frame), checked on
@@ -509,14 +600,18 @@ class WholeBodyController:
         feet_pos = np.empty((2, 3))
         feet_rot = np.empty((2, 3, 3))
         pts = np.empty((self.n_points, 3))
-        of = data.oMf
-        left, right = self.feet
-        kernels.feet_from_placements(of[left].homogeneous, of[right].homogeneous, self._offsets, self._pt_start,
-                                     self._pt_stop, feet_pos, feet_rot, pts)  # p + O Rᵀ per foot
-        com = data.com[0].copy()
-        # CoM velocity from the centroidal momentum, l = (A v)_lin = m ċ (Eq. 2-15);
-        # data.hg is not filled by computeCentroidalMapTimeVariation's Python binding.
-        vcom = (data.Ag[:3] @ v) / self.mass
+        com = np.empty(3)
+        vcom = np.empty(3)
+        feet = self._feet_arrays
+        if feet is None:  # the feet's placements, the CoM and A in the Data's memory (first call)
+            of, left, right = data.oMf, *self.feet
+            feet = self._feet_arrays = kernels.ArrayTable([
+                of[left].rotation.T, of[left].translation, of[right].rotation.T, of[right].translation, data.com[0],
+                self._offsets, self._pt_start, self._pt_stop, self._Ag.T])
+        # p, R and p + O Rᵀ per foot (feet_from_placements' numbers), the CoM, and its velocity
+        # from the centroidal momentum, l = (A v)_lin = m ċ (Eq. 2-15; data.hg is not filled by
+        # computeCentroidalMapTimeVariation's Python binding), read in place
+        kernels.kinematics_table(feet.table, v, self.mass, com, vcom, feet_pos, feet_rot, pts)
         self.kin = Kinematics(com, vcom, pts, feet_pos, feet_rot)
         return self.kin
 
@@ -539,23 +634,31 @@ class WholeBodyController:
         #     moments about the CoM), the momentum objective on ρ (Q_lin ρ + m g = l̇_d), the
         #     pelvis/chest orientation rows, the stance or swing foot rows (Table A-1), the
         #     joint rows, the optional angular rows' ρ block, and H = Jᵀ W J + reg
-        dAgv = np.dot(data.dAg, v, out=self._dAgv)
-        of = data.oMf
-        pel, chest = robot.pelvis_frame, robot.chest_frame
-        left, right = self.feet
-        Jp = pin.getFrameJacobian(model, data, pel, LWA)
-        Jc = pin.getFrameJacobian(model, data, chest, LWA)
-        Jl = pin.getFrameJacobian(model, data, left, LWA)
-        Jr = pin.getFrameJacobian(model, data, right, LWA)
-        drift_p = pin.getFrameClassicalAcceleration(model, data, pel, LWA).angular
-        drift_c = pin.getFrameClassicalAcceleration(model, data, chest, LWA).angular
-        acc_l = pin.getFrameClassicalAcceleration(model, data, left, LWA).vector  # [linear; angular]
-        acc_r = pin.getFrameClassicalAcceleration(model, data, right, LWA).vector
-        foot_rot = kin.foot_rot
-        # rotation_error(R_d, R) = log3(R_d Rᵀ) per frame, the four products in one compiled call
+        dAgv = np.dot(self._dAg, v, out=self._dAgv)
         rr = self._rr
-        kernels.rotation_error_inputs(self.pelvis_rot_ref, of[pel].rotation, self.chest_rot_ref, of[chest].rotation,
-                                      self.foot_rot_ref[0], self.foot_rot_ref[1], foot_rot, self._rr_all)
+        if self._frame_readout():  # the same numbers from the Data's memory, in one compiled call
+            kernels.frame_readout_table(self._frame_arrays.table, self.pelvis_rot_ref, self.chest_rot_ref,
+                                        self.foot_rot_ref[0], self.foot_rot_ref[1])
+            Jp, Jc, Jl, Jr = self._jacs
+            drift_p, drift_c, acc_l, acc_r = self._accs
+            om_p, om_c = self._jac_ang
+        else:
+            of = data.oMf
+            pel, chest = robot.pelvis_frame, robot.chest_frame
+            left, right = self.feet
+            Jp = pin.getFrameJacobian(model, data, pel, LWA)
+            Jc = pin.getFrameJacobian(model, data, chest, LWA)
+            Jl = pin.getFrameJacobian(model, data, left, LWA)
+            Jr = pin.getFrameJacobian(model, data, right, LWA)
+            drift_p = pin.getFrameClassicalAcceleration(model, data, pel, LWA).angular
+            drift_c = pin.getFrameClassicalAcceleration(model, data, chest, LWA).angular
+            acc_l = pin.getFrameClassicalAcceleration(model, data, left, LWA).vector  # [linear; angular]
+            acc_r = pin.getFrameClassicalAcceleration(model, data, right, LWA).vector
+            # rotation_error(R_d, R) = log3(R_d Rᵀ) per frame, the four products in one compiled call
+            kernels.rotation_error_inputs(self.pelvis_rot_ref, of[pel].rotation, self.chest_rot_ref,
+                                          of[chest].rotation, self.foot_rot_ref[0], self.foot_rot_ref[1],
+                                          kin.foot_rot, self._rr_all)
+            om_p, om_c = Jp[3:], Jc[3:]
         log3 = pin.log3
         err_p, err_c, err_l, err_r = log3(rr[0]), log3(rr[1]), log3(rr[2]), log3(rr[3])
         self._J_left, self._J_right = Jl, Jr
@@ -568,9 +671,9 @@ class WholeBodyController:
             else:
                 b[self.r_ang] = -p.momentum_angular_kd * (data.Ag[3:] @ v)
         kernels.qp_cost_table(self._cost_table, self._mg, self._r_ang0, ldot_desired_n, kin.contact_points_m,
-                              kin.com_m, data.Ag, kin.foot_pos_m, self.swing_active, Jp, Jc, Jl, Jr, Jp[3:] @ v,
-                              Jc[3:] @ v, drift_p, drift_c, Jl @ v, Jr @ v, acc_l, acc_r, err_p, err_c, err_l, err_r,
-                              q, v)
+                              kin.com_m, self._Ag, kin.foot_pos_m, self.swing_active, Jp, Jc, Jl, Jr,
+                              np.dot(om_p, v), np.dot(om_c, v), drift_p, drift_c, np.dot(Jl, v), np.dot(Jr, v), acc_l,
+                              acc_r, err_p, err_c, err_l, err_r, q, v)
         # --- optional (not thesis): joint limits as acceleration bounds
         if p.joint_limit_horizon_s > 0.0:
             qj, vj = q[7:], v[6:]
@@ -583,7 +686,7 @@ class WholeBodyController:
             self.u_box[6:nv] = hi
         # --- g = −Jᵀ W b − jerk / ρ-rate terms (the same BLAS product)
         H, g = self._H, self._g
-        jtb = np.matmul(self._Jw.T, b, out=self._jtb)
+        jtb = np.dot(self._JwT, b, out=self._jtb)
         kernels.finish_gradient(g, jtb, nv, self.jerk_w, self.qdd_prev, self.rho_rate_w, self.rho_prev)
         # contact switching: a foot out of contact gets ρ = 0
         bounds = tuple(self.contact_active.tolist())
@@ -602,15 +705,17 @@ class WholeBodyController:
         if not self._initialized:
             qp.init(H, g, self.A_eq, self.b_eq, C, lc, uc, self.l_box, self.u_box)
             self._initialized = True
+            # the solution's view (proxsuite's buffer, sized by init, overwritten by every solve)
+            self._qp_res = qp.results
+            self._qp_info, self._qp_x = self._qp_res.info, self._qp_res.x
         else:
             qp.update(H, g, self.A_eq, self.b_eq, C, lc, uc, self.l_box, self.u_box)
         qp.solve()
         t2 = time.perf_counter()
-        res = qp.results
-        info = res.info
+        info = self._qp_info
         status = int(info.status.value)
         solved = status == 0  # PROXQP_SOLVED
-        x = res.x
+        x = self._qp_x
         qdd = np.empty(nv)
         rho = np.empty(self.n_rho)
         # --- inverse dynamics, Eq. (2-19): τ = M q̈ + h − Σ J_footᵀ W_foot
@@ -619,11 +724,11 @@ class WholeBodyController:
                                                  self.point_foot, self._pt_start, self._pt_stop, qdd, rho, forces,
                                                  self._wrench)
         tau_rnea = pin.rnea(model, data, q, v, qdd)
-        jtw0 = np.matmul(self._J_left.T, self._wrench0, out=self._jtw0)
-        jtw1 = np.matmul(self._J_right.T, self._wrench1, out=self._jtw1)
+        jtw0 = np.dot(self._J_left.T, self._wrench0, out=self._jtw0)
+        jtw1 = np.dot(self._J_right.T, self._wrench1, out=self._jtw1)
         tau_d = np.empty(nv - 6)
         tau = np.empty(nv - 6)
-        achieved = data.Ag @ qdd
+        achieved = np.dot(self._Ag, qdd)
         base_residual, n_clamped = kernels.finish_torques_from(tau_rnea, jtw0, jtw1, self.damping, v, self.tau_limit,
                                                                tau_d, tau, achieved, dAgv)
         t3 = time.perf_counter()
