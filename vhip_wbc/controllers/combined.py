@@ -386,6 +386,10 @@ def combined(robot: RobotModel, params: CombinedParams, dt_s: float) -> Combined
     if params.walking is not None:
         raise ParameterError("combined is a standing controller (motion: standing)",
                              field="controller.type")
+    if params.trigger_momentum_weight > 0.0:
+        raise ParameterError("vertical_motion's predictive-trigger key; combined has its own "
+                             "angular-momentum rows (angular_momentum, angular_momentum_weight)",
+                             field="controller.trigger_momentum_weight")
     return CombinedController(robot, params, dt_s)
 
 

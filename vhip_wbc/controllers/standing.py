@@ -80,8 +80,16 @@ class StandingController:
         self.source = source
         self.dt_s = dt_s
         self.mass = robot.total_mass_kg
+        # the predictive trigger's momentum hold (trigger_momentum_weight) needs the optional
+        # angular-momentum rows; off, the QP is the thesis's (Table A-1), bit for bit
+        self.hold_momentum = (vertical_motion and params.trigger == "predictive"
+                              and params.trigger_momentum_weight > 0.0 and wbc_params is None)
         self.wbc = WholeBodyController(
-            robot, wbc_params or WbcParams(friction_mu=robot.description.friction_mu), dt_s)
+            robot, wbc_params or WbcParams(friction_mu=robot.description.friction_mu,
+                                           angular_momentum_task=self.hold_momentum), dt_s)
+        self._kdot_zero = np.zeros(3)
+        self._hold_w = np.array([params.trigger_momentum_weight, params.trigger_momentum_weight, 0.0])
+        self._no_w = np.zeros(3)
         self.z0_m = robot.description.z0_m
         self.trigger: PredictiveTrigger | None = None
         self.f_ext_xy_n = np.zeros(2)
@@ -197,6 +205,10 @@ class StandingController:
         cx, cy = c[:2].tolist()
         dx, dy = cop_d.tolist()
         horizontal_momentum_rate_into(ldot, cx, cy, dx, dy, c_z, self.mass, ldot_z, GRAVITY_MPS2)
+        holding = False
+        if self.hold_momentum:
+            holding = height.phase != HeightPhase.IDLE
+            self._hold_momentum(holding)
         t2 = time.perf_counter() if profile else 0.0
         sol = self.wbc.solve(ldot, measure=profile)
         self.solution = sol  # the last QP solution, for tests and diagnostics
@@ -213,6 +225,8 @@ class StandingController:
             "height/z_ref": height.z_ref_m,
             "busy": int(height.phase != HeightPhase.IDLE),
         })
+        if self.hold_momentum:
+            signals["trigger/momentum_hold"] = int(holding)
         if decision is not None:
             signals["trigger/margin"] = float(min(decision.margin_m, 1.0))
             signals["trigger/fire"] = int(decision.fire)
@@ -223,6 +237,18 @@ class StandingController:
             for name, value in sol.timings_s.items():
                 signals[f"profile/{name}"] = value
         return ControllerOutput(sol.tau_nm, signals)
+
+    def _hold_momentum(self, on: bool) -> None:
+        """``trigger_momentum_weight``: during a height episode (the law away from IDLE) ask
+        k̇_xy = 0 about the CoM, i.e. the CMP on the CoP, the VHIP's assumption (Eq. 2-6, 5-6),
+        with the chest, spine and arm posture weights × ``trigger_posture_scale``; otherwise
+        Table A-1 (no momentum row, every weight nominal)."""
+        if on:
+            s = self.params.trigger_posture_scale
+            self.wbc.set_angular_momentum_task(self._kdot_zero, self._hold_w, scale_chest=s,
+                                               scale_spine=s, scale_posture=s)
+        else:
+            self.wbc.set_angular_momentum_task(self._kdot_zero, self._no_w)
 
     def summary(self) -> dict[str, Any]:
         law = self.height_law
