@@ -21,7 +21,9 @@ Columns (every ``--every`` s in the window; world x is the push's direction for 
 Summary: the VHIP capture test on the measured state at the first bang (vhip_wbc.pendulum:
 x_cp of the LIP, the force-constrained bang-bang and the height bound Eq. 3-17 against the
 CoM's distance behind the polygon's front edge), the ICP-weighted CMP−CoP offset (as in
-capture_trace.py) and the peaks.
+capture_trace.py: ∫ ω e^{−ω(t − t0)} (cmp_x − cop_x) dt over the window, the constant offset
+with the same effect on ξ), the same weighting of the measured CoP's distance behind the
+front edge (``cop_deficit``), and the peaks.
 
     PYTHONPATH=$PWD python experiments/combined/vm_rise_trace.py --set push.normalized_impulse=0.365625
 """
@@ -121,6 +123,7 @@ def main() -> None:
     delta = np.nan_to_num(cmp_x - cop[:, 0])
     w = omega0 * np.exp(-omega0 * (t - a.t0)) * win
     out["icp_weighted_cmp_offset_mm"] = round(float((w * delta).sum() * dt * 1e3), 1)
+    out["icp_weighted_cop_deficit_mm"] = round(float((w * np.nan_to_num(cop[:, 0] - edge)).sum() * dt * 1e3), 1)
     out["k_y_range_nms"] = [round(float(k[win, 1].min()), 1), round(float(k[win, 1].max()), 1)]
     out["fr_max"] = round(float(fr[win].max()), 3)
     out["frq_max"] = round(float(np.nanmax(frq[win])), 3)
