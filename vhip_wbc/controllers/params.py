@@ -84,6 +84,11 @@ class ThesisParams:
     ICP feels it); the ICP left the polygon by 10 mm at 0.3656 m/s.
     trigger_posture_scale: factor on those posture weights during the episode (0: the tasks
     are removed and the trunk keeps the push's momentum; 1: Table A-1's weights).
+    trigger_momentum_limit_horizon_s: with the hold on, the QP's joint-limit acceleration
+    bounds over this horizon [s] (``WbcParams.joint_limit_horizon_s``, as ``combined``'s
+    0.15; 0 = none, the thesis's QP): the trunk freed of its posture tasks is braked before
+    its range stop (without them it coasts into spine_pitch's stop, k̇_y −600 N m in one
+    tick at 1.56 s from behind at 0.3844 m/s, and the ICP leaves the polygon).
     profile: emit per-phase wall times as ``profile/*`` signals
     (the benchmark's breakdown). ``walking`` is filled by the harness for
     ``motion: walking``.
@@ -113,6 +118,7 @@ class ThesisParams:
     trigger_window_s: float | None = field(default=0.15, metadata={"lo": 0.0, "lo_open": True})
     trigger_momentum_weight: float = field(default=0.0, metadata={"lo": 0.0, "hi": 1e3})
     trigger_posture_scale: float = field(default=0.0, metadata={"lo": 0.0, "hi": 1.0})
+    trigger_momentum_limit_horizon_s: float = field(default=0.15, metadata={"lo": 0.0, "hi": 1.0})
     profile: bool = False
     walking: WalkingSpec | None = field(default=None, metadata={"injected": True})
 

@@ -81,12 +81,15 @@ class StandingController:
         self.dt_s = dt_s
         self.mass = robot.total_mass_kg
         # the predictive trigger's momentum hold (trigger_momentum_weight) needs the optional
-        # angular-momentum rows; off, the QP is the thesis's (Table A-1), bit for bit
+        # angular-momentum rows and brakes the freed trunk by the joint-limit q̈ bounds; off,
+        # the QP is the thesis's (Table A-1), bit for bit
         self.hold_momentum = (vertical_motion and params.trigger == "predictive"
                               and params.trigger_momentum_weight > 0.0 and wbc_params is None)
         self.wbc = WholeBodyController(
             robot, wbc_params or WbcParams(friction_mu=robot.description.friction_mu,
-                                           angular_momentum_task=self.hold_momentum), dt_s)
+                                           angular_momentum_task=self.hold_momentum,
+                                           joint_limit_horizon_s=params.trigger_momentum_limit_horizon_s
+                                           if self.hold_momentum else 0.0), dt_s)
         self._kdot_zero = np.zeros(3)
         self._hold_w = np.array([params.trigger_momentum_weight, params.trigger_momentum_weight, 0.0])
         self._no_w = np.zeros(3)
