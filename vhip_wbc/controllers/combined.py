@@ -151,6 +151,9 @@ class CombinedParams(ThesisParams):
     relax_return_s: float = field(default=0.2, metadata=_NONNEG)
     height_relax_scale: float = field(default=0.2, metadata={"lo": 0.0, "hi": 1.0})
     range_stop_support: bool = True
+    #: vertical_motion's predictive-trigger momentum hold; combined has its own angular
+    #: momentum rows (``angular_momentum``), so it is off here and refused if set
+    trigger_momentum_weight: float = field(default=0.0, metadata={"lo": 0.0})
 
 
 class CombinedController(StandingController):

@@ -72,12 +72,14 @@ class ThesisParams:
     or rolling), and a late bang only adds horizontal force demand to a foot at its
     friction limit (issue 15: at 60°/80° the bang fired 0.14 s after the push's end and
     turned recoveries of `default` into foot_slipped).
-    trigger_momentum_weight: predictive only, standing ``vertical_motion`` (0 = off, the
-    thesis's QP): while the bang-bang law is away from IDLE (a height episode the predictive
-    trigger started: the bangs, the hold at z_max and the return), the QP asks k̇_xy = 0
-    about the CoM with this weight (rows written on ρ, ``WbcParams.angular_momentum_task``)
-    and scales the chest, spine and arm posture weights by ``trigger_posture_scale``: the
-    VHIP's CMP = CoP, which the trigger's capture test and Eq. (5-6) assume, made true. Cause
+    trigger_momentum_weight: predictive only, standing ``vertical_motion`` (1.0; 0 = off:
+    the thesis's QP throughout, the fifth session's predictive trigger): while the bang-bang
+    law is away from IDLE (a height episode the predictive trigger started: the bangs, the
+    hold at z_max and the return), the QP asks k̇_xy = 0 about the CoM with this weight
+    (rows written on ρ, ``WbcParams.angular_momentum_task``) and scales the chest, spine and
+    arm posture weights by ``trigger_posture_scale``: section 5-1's stated assumption
+    (k̇_y = 0, the CMP on the CoP), which the trigger's capture test and Eq. (5-6) make too,
+    made true. Cause
     (issue 15, valkyrie_scale from behind): the push at the chest leaves ~10 N m s of pitch
     momentum in the trunk, and Table A-1's posture tasks pay it back through the ground
     during the rise, the CMP 20-50 mm behind the CoP on the toe edge (−19 mm weighted as the
@@ -116,7 +118,7 @@ class ThesisParams:
     push_onset_n: float = field(default=30.0, metadata={"lo": 0.0, "lo_open": True})
     trigger_strength: str = field(default="full", metadata={"choices": ("weakest", "full")})
     trigger_window_s: float | None = field(default=0.15, metadata={"lo": 0.0, "lo_open": True})
-    trigger_momentum_weight: float = field(default=0.0, metadata={"lo": 0.0, "hi": 1e3})
+    trigger_momentum_weight: float = field(default=1.0, metadata={"lo": 0.0, "hi": 1e3})
     trigger_posture_scale: float = field(default=0.0, metadata={"lo": 0.0, "hi": 1.0})
     trigger_momentum_limit_horizon_s: float = field(default=0.15, metadata={"lo": 0.0, "hi": 1.0})
     profile: bool = False
