@@ -3,7 +3,8 @@ independent oracles.
 
 A constructed state: valkyrie_scale in its nominal standing posture, the trunk pitching
 forward at 1 rad/s about spine_pitch (what a push at the chest leaves), the height law put in
-BANG_UP (a height episode), the CoM ahead of its reference so the desired CoP is off centre.
+BANG_UP (a height episode), the CoM 3 cm ahead of its reference so that the desired CoP is
+saturated on the toe edge (the hold acts only then; 1 cm: inside, no hold).
 Table A-1's chest/spine PD then asks the trunk back, and with no momentum row the QP pays that
 through the ground: the centroidal angular momentum rate about the CoM is not zero and the
 CMP c − z f_xy / f_z of the planned contact forces is not at their CoP. With the hold, the QP
@@ -38,7 +39,7 @@ def robot():
     return load_robot("valkyrie_scale")
 
 
-def _plan(robot, weight: float, ticks: int = 3):
+def _plan(robot, weight: float, ticks: int = 3, ahead_m: float = 0.03):
     params = ThesisParams(trigger="predictive", trigger_momentum_weight=weight)
     ctrl = StandingController(robot, params, DT, vertical_motion=True)
     q0 = robot.q_pin(robot.standing_state()[0])
@@ -46,7 +47,7 @@ def _plan(robot, weight: float, ticks: int = 3):
     z = float(pin.centerOfMass(model, model.createData(), q0)[2])
     ctrl.reset(0.0, RobotState(q0, np.zeros(robot.nv), q0, z))
     q = q0.copy()
-    q[0] += 0.03  # the CoM 3 cm ahead of its reference: r_cop,d towards the toes
+    q[0] += ahead_m  # the CoM ahead of its reference: r_cop,d on the toe edge at 3 cm
     v = np.zeros(robot.nv)
     v[6 + list(robot.joint_names).index("spine_pitch")] = 1.0  # the trunk pitching forward
     for k in range(ticks):
@@ -88,6 +89,14 @@ def test_with_the_hold_the_cmp_is_the_cop(robot):
     asked = out.signals["momentum/ldot_desired"][0]
     assert out.signals["momentum/ldot_achieved"][0] / asked > 0.8
     assert off[1].signals["momentum/ldot_achieved"][0] / asked < 0.65
+
+
+def test_in_an_episode_with_the_cop_inside_the_polygon_the_hold_is_off(robot):
+    ctrl, out, kdot, kdot_ne, cmp_xy, cop_xy, c = _plan(robot, 1.0, ahead_m=0.01)
+    assert not out.signals["cop/saturated"] and out.signals["trigger/momentum_hold"] == 0
+    assert ctrl.height_law.phase != HeightPhase.IDLE
+    off = _plan(robot, 0.0, ahead_m=0.01)
+    np.testing.assert_allclose(kdot, off[2], atol=1e-3)  # the thesis's plan (k̇_y ≈ −70 N m)
 
 
 def test_outside_a_height_episode_the_hold_is_off_and_the_plan_is_the_thesis_qp(robot):

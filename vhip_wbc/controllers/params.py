@@ -75,7 +75,9 @@ class ThesisParams:
     trigger_momentum_weight: predictive only, standing ``vertical_motion`` (1.0; 0 = off:
     the thesis's QP throughout, the fifth session's predictive trigger): while the bang-bang
     law is away from IDLE (a height episode the predictive trigger started: the bangs, the
-    hold at z_max and the return), the QP asks k̇_xy = 0 about the CoM with this weight
+    hold at z_max and the return) and the desired CoP is saturated on the polygon's edge
+    (Eq. 2-12 clamped: the reach the capture test uses), the QP asks k̇_xy = 0 about the CoM
+    with this weight
     (rows written on ρ, ``WbcParams.angular_momentum_task``) and scales the chest, spine and
     arm posture weights by ``trigger_posture_scale``: section 5-1's stated assumption
     (k̇_y = 0, the CMP on the CoP), which the trigger's capture test and Eq. (5-6) make too,

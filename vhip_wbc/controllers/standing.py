@@ -210,7 +210,7 @@ class StandingController:
         horizontal_momentum_rate_into(ldot, cx, cy, dx, dy, c_z, self.mass, ldot_z, GRAVITY_MPS2)
         holding = False
         if self.hold_momentum:
-            holding = height.phase != HeightPhase.IDLE
+            holding = height.phase != HeightPhase.IDLE and bool(saturated)
             self._hold_momentum(holding)
         t2 = time.perf_counter() if profile else 0.0
         sol = self.wbc.solve(ldot, measure=profile)
@@ -242,10 +242,11 @@ class StandingController:
         return ControllerOutput(sol.tau_nm, signals)
 
     def _hold_momentum(self, on: bool) -> None:
-        """``trigger_momentum_weight``: during a height episode (the law away from IDLE) ask
-        k̇_xy = 0 about the CoM, i.e. the CMP on the CoP, the VHIP's assumption (Eq. 2-6, 5-6),
-        with the chest, spine and arm posture weights × ``trigger_posture_scale``; otherwise
-        Table A-1 (no momentum row, every weight nominal)."""
+        """``trigger_momentum_weight``: during a height episode (the law away from IDLE) and
+        while r_cop,d is saturated on the polygon's edge (the reach the capture test uses), ask
+        k̇_xy = 0 about the CoM, i.e. the CMP on the CoP, section 5-1's assumption (Eq. 2-6,
+        5-6), with the chest, spine and arm posture weights × ``trigger_posture_scale``;
+        otherwise Table A-1 (no momentum row, every weight nominal)."""
         if on:
             s = self.params.trigger_posture_scale
             self.wbc.set_angular_momentum_task(self._kdot_zero, self._hold_w, scale_chest=s,
