@@ -75,9 +75,9 @@ class ThesisParams:
     trigger_momentum_weight: predictive only, standing ``vertical_motion`` (1.0; 0 = off:
     the thesis's QP throughout, the fifth session's predictive trigger): while the bang-bang
     law is away from IDLE (a height episode the predictive trigger started: the bangs, the
-    hold at z_max and the return) and the desired CoP is saturated on the polygon's edge
-    (Eq. 2-12 clamped: the reach the capture test uses), the QP asks k̇_xy = 0 about the CoM
-    with this weight
+    hold at z_max and the return), from the first tick the desired CoP is saturated on the
+    polygon's edge (Eq. 2-12 clamped: the reach the capture test uses) to the first tick it
+    is not (once per episode), the QP asks k̇_xy = 0 about the CoM with this weight
     (rows written on ρ, ``WbcParams.angular_momentum_task``) and scales the chest, spine and
     arm posture weights by ``trigger_posture_scale``: section 5-1's stated assumption
     (k̇_y = 0, the CMP on the CoP), which the trigger's capture test and Eq. (5-6) make too,
@@ -88,6 +88,9 @@ class ThesisParams:
     ICP feels it); the ICP left the polygon by 10 mm at 0.3656 m/s.
     trigger_posture_scale: factor on those posture weights during the episode (0: the tasks
     are removed and the trunk keeps the push's momentum; 1: Table A-1's weights).
+    trigger_momentum_return_s: after the hold, the momentum row and the posture weights go
+    back to Table A-1 linearly over this time [s] (0 = at once: the trunk's PD, back at full
+    weight on a 38° error, planned k̇_y −305 N m in one tick).
     trigger_momentum_limit_horizon_s: with the hold on, the QP's joint-limit acceleration
     bounds over this horizon [s] (``WbcParams.joint_limit_horizon_s``, as ``combined``'s
     0.15; 0 = none, the thesis's QP): the trunk freed of its posture tasks is braked before
@@ -123,6 +126,7 @@ class ThesisParams:
     trigger_momentum_weight: float = field(default=1.0, metadata={"lo": 0.0, "hi": 1e3})
     trigger_posture_scale: float = field(default=0.0, metadata={"lo": 0.0, "hi": 1.0})
     trigger_momentum_limit_horizon_s: float = field(default=0.15, metadata={"lo": 0.0, "hi": 1.0})
+    trigger_momentum_return_s: float = field(default=0.2, metadata={"lo": 0.0, "hi": 2.0})
     profile: bool = False
     walking: WalkingSpec | None = field(default=None, metadata={"injected": True})
 

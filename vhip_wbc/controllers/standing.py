@@ -91,8 +91,9 @@ class StandingController:
                                            joint_limit_horizon_s=params.trigger_momentum_limit_horizon_s
                                            if self.hold_momentum else 0.0), dt_s)
         self._kdot_zero = np.zeros(3)
-        self._hold_w = np.array([params.trigger_momentum_weight, params.trigger_momentum_weight, 0.0])
-        self._no_w = np.zeros(3)
+        self._hold_w = np.empty(3)
+        self._hold_state = 0  # 0 armed, 1 holding, 2 released for the rest of the episode
+        self._hold_level = 0.0  # 1 = the full hold, 0 = Table A-1
         self.z0_m = robot.description.z0_m
         self.trigger: PredictiveTrigger | None = None
         self.f_ext_xy_n = np.zeros(2)
@@ -176,6 +177,8 @@ class StandingController:
         self._vcom_prev = None
         self._push_onset_s = None
         self._last_onset_s = None
+        self._hold_state = 0
+        self._hold_level = 0.0
 
     def step(self, t_s: float, state: RobotState) -> ControllerOutput:
         profile = self.params.profile
@@ -208,10 +211,8 @@ class StandingController:
         cx, cy = c[:2].tolist()
         dx, dy = cop_d.tolist()
         horizontal_momentum_rate_into(ldot, cx, cy, dx, dy, c_z, self.mass, ldot_z, GRAVITY_MPS2)
-        holding = False
         if self.hold_momentum:
-            holding = height.phase != HeightPhase.IDLE and bool(saturated)
-            self._hold_momentum(holding)
+            self._hold_momentum(height.phase != HeightPhase.IDLE, bool(saturated))
         t2 = time.perf_counter() if profile else 0.0
         sol = self.wbc.solve(ldot, measure=profile)
         self.solution = sol  # the last QP solution, for tests and diagnostics
@@ -229,7 +230,7 @@ class StandingController:
             "busy": int(height.phase != HeightPhase.IDLE),
         })
         if self.hold_momentum:
-            signals["trigger/momentum_hold"] = int(holding)
+            signals["trigger/momentum_hold"] = self._hold_level
         if decision is not None:
             signals["trigger/margin"] = float(min(decision.margin_m, 1.0))
             signals["trigger/fire"] = int(decision.fire)
@@ -241,18 +242,32 @@ class StandingController:
                 signals[f"profile/{name}"] = value
         return ControllerOutput(sol.tau_nm, signals)
 
-    def _hold_momentum(self, on: bool) -> None:
-        """``trigger_momentum_weight``: during a height episode (the law away from IDLE) and
-        while r_cop,d is saturated on the polygon's edge (the reach the capture test uses), ask
-        k̇_xy = 0 about the CoM, i.e. the CMP on the CoP, section 5-1's assumption (Eq. 2-6,
-        5-6), with the chest, spine and arm posture weights × ``trigger_posture_scale``;
-        otherwise Table A-1 (no momentum row, every weight nominal)."""
-        if on:
-            s = self.params.trigger_posture_scale
-            self.wbc.set_angular_momentum_task(self._kdot_zero, self._hold_w, scale_chest=s,
-                                               scale_spine=s, scale_posture=s)
-        else:
-            self.wbc.set_angular_momentum_task(self._kdot_zero, self._no_w)
+    def _hold_momentum(self, episode: bool, saturated: bool) -> None:
+        """``trigger_momentum_weight``: in a height episode (the law away from IDLE), from the
+        first tick r_cop,d is saturated on the polygon's edge (the reach the capture test uses)
+        to the first tick it is not, ask k̇_xy = 0 about the CoM, i.e. the CMP on the CoP,
+        section 5-1's assumption (Eq. 2-6, 5-6), with the chest, spine and arm posture weights
+        × ``trigger_posture_scale``; then back to Table A-1 linearly over
+        ``trigger_momentum_return_s`` (once per episode: a CoP grazing the edge would toggle
+        the trunk's tasks between nothing and full weight every few ticks)."""
+        p = self.params
+        if not episode:
+            self._hold_state = 0
+        elif self._hold_state == 0 and saturated:
+            self._hold_state = 1
+        elif self._hold_state == 1 and not saturated:
+            self._hold_state = 2
+        if self._hold_state == 1:
+            self._hold_level = 1.0
+        elif self._hold_level > 0.0:
+            r = p.trigger_momentum_return_s
+            self._hold_level = max(0.0, self._hold_level - self.dt_s / r) if r > 0.0 else 0.0
+        b = self._hold_level
+        self._hold_w[:2] = p.trigger_momentum_weight * b
+        self._hold_w[2] = 0.0
+        sc = 1.0 - b * (1.0 - p.trigger_posture_scale)
+        self.wbc.set_angular_momentum_task(self._kdot_zero, self._hold_w, scale_chest=sc,
+                                           scale_spine=sc, scale_posture=sc)
 
     def summary(self) -> dict[str, Any]:
         law = self.height_law
