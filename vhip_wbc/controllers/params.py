@@ -85,7 +85,11 @@ class ThesisParams:
     (issue 15, valkyrie_scale from behind): the push at the chest leaves ~10 N m s of pitch
     momentum in the trunk, and Table A-1's posture tasks pay it back through the ground
     during the rise, the CMP 20-50 mm behind the CoP on the toe edge (−19 mm weighted as the
-    ICP feels it); the ICP left the polygon by 10 mm at 0.3656 m/s.
+    ICP feels it); the ICP left the polygon by 10 mm at 0.3656 m/s. Measured (valkyrie_scale
+    from behind, res 0.005 m/s, experiments/combined/README.md): 0.3937 m/s with the hold
+    against 0.3563 without it and 0.3375 for ``default``; the hold with almost no height
+    (z_max_m 1.001) 0.355: neither alone gives more than +6 %, and by the VHIP point mass
+    most of the gain is the CMP lag the hold removes, the height adding its +4-6 %.
     trigger_posture_scale: factor on those posture weights during the episode (0: the tasks
     are removed and the trunk keeps the push's momentum; 1: Table A-1's weights).
     trigger_momentum_return_s: after the hold, the momentum row and the posture weights go
