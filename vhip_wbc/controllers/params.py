@@ -72,6 +72,34 @@ class ThesisParams:
     or rolling), and a late bang only adds horizontal force demand to a foot at its
     friction limit (issue 15: at 60°/80° the bang fired 0.14 s after the push's end and
     turned recoveries of `default` into foot_slipped).
+    trigger_momentum_weight: predictive only, standing ``vertical_motion`` (1.0; 0 = off:
+    the thesis's QP throughout, the fifth session's predictive trigger): while the bang-bang
+    law is away from IDLE (a height episode the predictive trigger started: the bangs, the
+    hold at z_max and the return), from the first tick the desired CoP is saturated on the
+    polygon's edge (Eq. 2-12 clamped: the reach the capture test uses) to the first tick it
+    is not (once per episode), the QP asks k̇_xy = 0 about the CoM with this weight
+    (rows written on ρ, ``WbcParams.angular_momentum_task``) and scales the chest, spine and
+    arm posture weights by ``trigger_posture_scale``: section 5-1's stated assumption
+    (k̇_y = 0, the CMP on the CoP), which the trigger's capture test and Eq. (5-6) make too,
+    made true. Cause
+    (issue 15, valkyrie_scale from behind): the push at the chest leaves ~10 N m s of pitch
+    momentum in the trunk, and Table A-1's posture tasks pay it back through the ground
+    during the rise, the CMP 20-50 mm behind the CoP on the toe edge (−19 mm weighted as the
+    ICP feels it); the ICP left the polygon by 10 mm at 0.3656 m/s. Measured (valkyrie_scale
+    from behind, res 0.005 m/s, experiments/combined/README.md): 0.3937 m/s with the hold
+    against 0.3563 without it and 0.3375 for ``default``; the hold with almost no height
+    (z_max_m 1.001) 0.355: neither alone gives more than +6 %, and by the VHIP point mass
+    most of the gain is the CMP lag the hold removes, the height adding its +4-6 %.
+    trigger_posture_scale: factor on those posture weights during the episode (0: the tasks
+    are removed and the trunk keeps the push's momentum; 1: Table A-1's weights).
+    trigger_momentum_return_s: after the hold, the momentum row and the posture weights go
+    back to Table A-1 linearly over this time [s] (0 = at once: the trunk's PD, back at full
+    weight on a 38° error, planned k̇_y −305 N m in one tick).
+    trigger_momentum_limit_horizon_s: with the hold on, the QP's joint-limit acceleration
+    bounds over this horizon [s] (``WbcParams.joint_limit_horizon_s``, as ``combined``'s
+    0.15; 0 = none, the thesis's QP): the trunk freed of its posture tasks is braked before
+    its range stop (without them it coasts into spine_pitch's stop, k̇_y −600 N m in one
+    tick at 1.56 s from behind at 0.3844 m/s, and the ICP leaves the polygon).
     profile: emit per-phase wall times as ``profile/*`` signals
     (the benchmark's breakdown). ``walking`` is filled by the harness for
     ``motion: walking``.
@@ -99,6 +127,10 @@ class ThesisParams:
     push_onset_n: float = field(default=30.0, metadata={"lo": 0.0, "lo_open": True})
     trigger_strength: str = field(default="full", metadata={"choices": ("weakest", "full")})
     trigger_window_s: float | None = field(default=0.15, metadata={"lo": 0.0, "lo_open": True})
+    trigger_momentum_weight: float = field(default=1.0, metadata={"lo": 0.0, "hi": 1e3})
+    trigger_posture_scale: float = field(default=0.0, metadata={"lo": 0.0, "hi": 1.0})
+    trigger_momentum_limit_horizon_s: float = field(default=0.15, metadata={"lo": 0.0, "hi": 1.0})
+    trigger_momentum_return_s: float = field(default=0.2, metadata={"lo": 0.0, "hi": 2.0})
     profile: bool = False
     walking: WalkingSpec | None = field(default=None, metadata={"injected": True})
 
