@@ -1,7 +1,8 @@
 """Table of the 8-direction polars of every controller on atlas_scale, Talos and G1
 (experiments/combined/results/s4_robots8; issue 15 item 4), plus any re-run of one
 controller in results/s5_robots8/<robot>_<controller> (a row of its own, "(fifth session)") and
-results/s6_robots8 ("(sixth session)"):
+results/s6_robots8 ("(sixth session)") and results/s7_robots8 ("(seventh session)"; a folder
+named <robot>_pred holds the predictive trigger's `vertical_motion`):
     python experiments/combined/robots8_table.py
 """
 import json
@@ -9,7 +10,8 @@ import statistics as st
 from pathlib import Path
 
 O = Path(__file__).resolve().parent / "results" / "s4_robots8"
-LATER = ((O.parent / "s5_robots8", "fifth session"), (O.parent / "s6_robots8", "sixth session"))
+LATER = ((O.parent / "s5_robots8", "fifth session"), (O.parent / "s6_robots8", "sixth session"),
+         (O.parent / "s7_robots8", "seventh session"))
 rows = []
 print("| robot | controller | 0° | 45° | 90° | 135° | 180° | 225° | 270° | 315° | mean | vs default |")
 print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
@@ -25,7 +27,9 @@ for robot in ("atlas_scale", "talos", "g1"):
     for folder, label in LATER:
         for f in sorted(folder.glob(f"{robot}_*/results.json")):
             for r in json.loads(f.read_text())["results"]:
-                best.setdefault(f"{r['controller']} ({label})", {})[r["direction_deg"]] = r["max_normalized_impulse"]
+                pred = " predictive," if f.parent.name.endswith("_pred") else ""
+                best.setdefault(f"{r['controller']} ({pred} {label})".replace("( ", "("), {})[
+                    r["direction_deg"]] = r["max_normalized_impulse"]
     base = st.mean(best["default"].values()) if "default" in best else None
     for c, by in best.items():
         vals = [by.get(float(d)) for d in range(0, 360, 45)]

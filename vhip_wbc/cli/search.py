@@ -113,8 +113,9 @@ def add_search_arguments(p: argparse.ArgumentParser, *, scenario: bool) -> None:
         p.add_argument("--verify-lower", action="store_true",
                        help="also try --min-impulse instead of assuming it recovers")
         p.add_argument("--rechecks", type=int, default=2, metavar="K",
-                       help="extra trials per pair below the answer to detect non-monotone "
-                            "outcomes (default %(default)s; 0 = none)")
+                       help="extra trials per pair at answer*j/(K+1), j = 1..K, to detect "
+                            "non-monotone outcomes; points not above --min-impulse are skipped "
+                            "(default %(default)s; 0 = none)")
         p.add_argument("--resume", action="store_true",
                        help="continue the search recorded in --out; finished trials are not "
                             "re-run (the search arguments must be the same)")
