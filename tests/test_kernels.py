@@ -54,7 +54,8 @@ def test_frame_supports_are_the_nonzero_columns(stood) -> None:
         assert not np.delete(jac, cols, axis=1).any()
 
 
-def test_feet_from_placements(stood) -> None:
+def test_feet_read_from_the_data(stood) -> None:
+    """The WBC's feet and contact points, read in place, equal the binding's placements."""
     wbc = stood.controller.wbc
     kin = wbc.update_kinematics(stood.state.q, stood.state.v)
     for i, fid in enumerate(wbc.feet):

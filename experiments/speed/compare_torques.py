@@ -57,8 +57,11 @@ FILES = {"walking_push_front_vertical": "scenarios/walking_push_front_vertical.y
          "atlas_rear_vertical": "scenarios/atlas_rear_vertical.yaml"}
 
 CHILD = """
-import json, sys
+import json, os, sys
 import numpy as np
+import vhip_wbc
+# the package must come from the checkout asked for (PYTHONPATH), never from the current folder
+assert os.path.realpath(vhip_wbc.__file__).startswith(os.path.realpath(sys.argv[4]) + os.sep), vhip_wbc.__file__
 from vhip_wbc.scenario import parse_scenario, read_scenario_mapping
 from vhip_wbc.trial import assemble, simulate
 cases = json.loads(sys.argv[1]); out = sys.argv[2]; arrays = {}; results = {}
@@ -89,7 +92,10 @@ ROOT = Path(__file__).resolve().parents[2]
 def run(pythonpath: str, robot: str, out: str) -> tuple[dict, dict]:
     env = dict(os.environ, PYTHONPATH=pythonpath)
     cases = {**CASES, **{k: str(ROOT / v) for k, v in FILES.items()}}
-    subprocess.run([sys.executable, "-c", CHILD, json.dumps(cases), out, robot], env=env, check=True)
+    # -P: no current folder on sys.path (run from a checkout, ``-c`` would import that checkout's
+    # package whatever PYTHONPATH says); the child checks where vhip_wbc came from
+    subprocess.run([sys.executable, "-P", "-c", CHILD, json.dumps(cases), out, robot, pythonpath], env=env,
+                   check=True)
     arrays = dict(np.load(out + ".npz"))
     return arrays, json.loads(Path(out + ".json").read_text())
 

@@ -355,37 +355,6 @@ def decode_contacts(geom: np.ndarray, efc_address: np.ndarray, dist: np.ndarray,
 # contact points of the feet (harness observer and the controller's kinematics)
 
 
-@njit(**_JIT)
-def foot_points(translation: np.ndarray, rotation: np.ndarray, offsets: np.ndarray, out: np.ndarray,
-                row0: int) -> None:
-    """out[row0 + k] = p + R o_k for the foot's contact points ``offsets`` (k, 3)."""
-    for k in range(offsets.shape[0]):
-        for i in range(3):
-            out[row0 + k, i] = translation[i] + (
-                offsets[k, 0] * rotation[i, 0] + offsets[k, 1] * rotation[i, 1] + offsets[k, 2] * rotation[i, 2])
-
-
-@njit(**_JIT)
-def feet_from_placements(h0: np.ndarray, h1: np.ndarray, offsets: np.ndarray, starts: np.ndarray,
-                         stops: np.ndarray, foot_pos: np.ndarray, foot_rot: np.ndarray, points: np.ndarray) -> None:
-    """Two feet's placements (4×4 homogeneous, world) into ``foot_pos`` (2, 3), ``foot_rot``
-    (2, 3, 3) and their contact points ``points[starts[f]:stops[f]] = p + O Rᵀ`` (``offsets``
-    the points in the foot frame, stacked foot by foot): numpy's ``p + offsets @ R.T``, the
-    product as OpenBLAS's fused multiply-add chain (:func:`_fma`)."""
-    for f in range(2):
-        h = h0 if f == 0 else h1
-        for i in range(3):
-            foot_pos[f, i] = h[i, 3]
-            for j in range(3):
-                foot_rot[f, i, j] = h[i, j]
-        for k in range(starts[f], stops[f]):
-            for i in range(3):
-                acc = 0.0
-                for j in range(3):
-                    acc = _fma(offsets[k, j], h[i, j], acc)
-                points[k, i] = h[i, 3] + acc
-
-
 # --------------------------------------------------------------------------------------
 # the whole-body QP (Eq. 2-17) and the inverse dynamics glue (Eq. 2-19)
 
@@ -1072,7 +1041,9 @@ def frame_readout_table(tab: np.ndarray, ref_p: np.ndarray, ref_c: np.ndarray, r
 @njit(**_INLINE)
 def _feet_and_com(tab: np.ndarray, com: np.ndarray, foot_pos: np.ndarray, foot_rot: np.ndarray,
                   points: np.ndarray) -> None:
-    """:func:`feet_from_placements` of the two feet from the Data's memory, and the CoM
+    """The two feet's positions ``foot_pos`` (2, 3), rotations ``foot_rot`` (2, 3, 3) and contact
+    points ``points[starts[f]:stops[f]] = p + O Rᵀ`` (numpy's ``p + offsets @ R.T``, the product
+    as OpenBLAS's fused multiply-add chain, :func:`_fma`) from the Data's memory, and the CoM
     (``tab`` rows: left foot's ``oMf`` Rᵀ and translation, the right foot's, ``data.com[0]``,
     the contact points in the feet's frames, their start and stop rows per foot)."""
     offsets = _f2(tab, 5)

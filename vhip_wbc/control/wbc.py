@@ -440,15 +440,8 @@ class WholeBodyController:
         """Velocity columns of the joints supporting frame ``fid`` (root to frame), checked on
         ``check`` (joint Jacobians and frames computed): the frame's Jacobian is exactly 0
         outside them (else every column is returned)."""
-        model = self.model
-        cols: list[int] = []
-        jid = model.frames[fid].parentJoint
-        while jid > 0:
-            joint = model.joints[jid]
-            cols.extend(range(joint.idx_v, joint.idx_v + joint.nv))
-            jid = model.parents[jid]
-        cols.sort()
-        outside = np.delete(pin.getFrameJacobian(model, check, fid, LWA), cols, axis=1)
+        cols = self._chain_columns(fid)
+        outside = np.delete(pin.getFrameJacobian(self.model, check, fid, LWA), cols, axis=1)
         return cols if not outside.any() else list(range(self.nv))
 
     @property
@@ -608,7 +601,7 @@ class WholeBodyController:
             feet = self._feet_arrays = kernels.ArrayTable([
                 of[left].rotation.T, of[left].translation, of[right].rotation.T, of[right].translation, data.com[0],
                 self._offsets, self._pt_start, self._pt_stop, self._Ag.T])
-        # p, R and p + O Rᵀ per foot (feet_from_placements' numbers), the CoM, and its velocity
+        # p, R and p + O Rᵀ per foot (numpy's numbers), the CoM, and its velocity
         # from the centroidal momentum, l = (A v)_lin = m ċ (Eq. 2-15; data.hg is not filled by
         # computeCentroidalMapTimeVariation's Python binding), read in place
         kernels.kinematics_table(feet.table, v, self.mass, com, vcom, feet_pos, feet_rot, pts)
