@@ -95,38 +95,40 @@ def _die_with_parent() -> None:
         os._exit(0)
 
 
-def _plain(mapping: dict, source: str, out_dir: Path | None, log: bool, log_name: str | None) -> dict:
+def _plain(mapping: dict, source: str, out_dir: Path | None, log: bool, log_name: str | None,
+           defer_log: bool = False) -> dict:
     from vhip_wbc.trial import run_scenario_mapping
 
     _STATS["plain"] += 1
-    return run_scenario_mapping(mapping, source=source, out_dir=out_dir, log=log, log_name=log_name)
+    return run_scenario_mapping(mapping, source=source, out_dir=out_dir, log=log, log_name=log_name,
+                                defer_log=defer_log)
 
 
 def run_mapping(mapping: dict, *, source: str = "<mapping>", out_dir: Path | None = None,
-                log: bool = False, log_name: str | None = None) -> dict:
+                log: bool = False, log_name: str | None = None, defer_log: bool = False) -> dict:
     """:func:`vhip_wbc.trial.run_scenario_mapping` from a shared prefix where it can:
     the same result dict, bit for bit (``wall_s`` aside)."""
     key = prefix_key(mapping)
     if key is None or key in _PLAIN or not hasattr(os, "fork"):
-        return _plain(mapping, source, out_dir, log, log_name)
+        return _plain(mapping, source, out_dir, log, log_name, defer_log)
     parked = _PARKED.get(key)
     if parked is None:
         parked = _park(key, mapping, source)
     else:
         _PARKED.move_to_end(key)
     try:
-        parked.conn.send((mapping, source, None if out_dir is None else str(out_dir), log, log_name))
+        parked.conn.send((mapping, source, None if out_dir is None else str(out_dir), log, log_name, defer_log))
         kind, payload = parked.conn.recv()
     except (EOFError, OSError):  # the parked process died: run this one plainly
         _release(key)
-        return _plain(mapping, source, out_dir, log, log_name)
+        return _plain(mapping, source, out_dir, log, log_name, defer_log)
     if kind == "ok":
         _STATS["shared"] += 1
         return payload
     if kind == "no_pause":  # the trial ends before its push
         _PLAIN.add(key)
         _release(key)
-    return _plain(mapping, source, out_dir, log, log_name)  # "error": the plain run says it
+    return _plain(mapping, source, out_dir, log, log_name, defer_log)  # "error": the plain run says it
 
 
 def _park(key: str, mapping: dict, source: str) -> _Parked:
@@ -181,7 +183,7 @@ def _parked_main(conn: Connection, mapping: dict, source: str) -> None:
 
     def install(msg: tuple) -> None:
         """Put the child's own trial in: its scenario and its (not yet acting) push."""
-        m, src, out, log, log_name = msg
+        m, src, out, log, log_name, defer_log = msg
         sc = parse_scenario(m, source=src)
         if prefix_key(m) != key or pause_tick(sc) != tick:
             raise RuntimeError("not this prefix's trial")
@@ -191,7 +193,7 @@ def _parked_main(conn: Connection, mapping: dict, source: str) -> None:
             raise RuntimeError("a perturbation that extends the model cannot share a prefix")
         trial.scenario, trial.perturbations = sc, (push,)
         trial.sim.perturbations = (push,)
-        job.update(out_dir=None if out is None else Path(out), log=log, log_name=log_name)
+        job.update(out_dir=None if out is None else Path(out), log=log, log_name=log_name, defer_log=defer_log)
 
     def on_pause() -> None:
         nonlocal child

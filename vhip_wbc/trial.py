@@ -559,27 +559,37 @@ def _result_fields(trial: Trial, rec: Recorder, reason: str, recovered: bool, fa
 
 
 def run_trial(scenario: Scenario, *, out_dir: Path | None = None, log: bool = False,
-              log_name: str | None = None) -> TrialResult:
+              log_name: str | None = None, defer_log: bool = False) -> TrialResult:
     """Simulate ``scenario``; with ``log`` write its MCAP into ``out_dir`` (default ``runs/``)."""
     wall0 = time.perf_counter()
     run = simulate(assemble(scenario))
-    return finish_run(run, out_dir=out_dir, log=log, log_name=log_name,
+    return finish_run(run, out_dir=out_dir, log=log, log_name=log_name, defer_log=defer_log,
                       wall_before_s=time.perf_counter() - wall0 - run.result["wall_s"])
 
 
 def finish_run(run: TrialRun, *, out_dir: Path | None = None, log: bool = False,
-               log_name: str | None = None, wall_before_s: float = 0.0) -> TrialResult:
+               log_name: str | None = None, wall_before_s: float = 0.0,
+               defer_log: bool = False) -> TrialResult:
     """The :class:`TrialResult` of a simulated trial, its MCAP written with ``log``
-    (``wall_before_s``: wall time spent before :func:`simulate`, e.g. assembling)."""
+    (``wall_before_s``: wall time spent before :func:`simulate`, e.g. assembling).
+
+    ``defer_log``: only the log's arrays are written, beside ``result.mcap``
+    (:func:`vhip_wbc.recording.mcap_log.complete_pending_log` writes that MCAP, the same
+    messages, when it is wanted: the search, which keeps few of its trials' logs)."""
     wall0 = time.perf_counter() - run.result["wall_s"] - wall_before_s
     result, scenario = run.result, run.trial.scenario
     if log:
-        from vhip_wbc.recording.trial_log import trial_log_path, write_trial_recording
+        from vhip_wbc.recording.trial_log import (
+            trial_log_path,
+            write_pending_trial_recording,
+            write_trial_recording,
+        )
 
         path = trial_log_path(out_dir, scenario, log_name)
         result["mcap"] = str(path)
         result["wall_s"] = time.perf_counter() - wall0
-        write_trial_recording(path, scenario, run.trial.robot, run.recorder, result)
+        write = write_pending_trial_recording if defer_log else write_trial_recording
+        write(path, scenario, run.trial.robot, run.recorder, result)
     result["wall_s"] = time.perf_counter() - wall0
     return TrialResult(**result)
 
@@ -613,11 +623,11 @@ def validate_scenario(scenario: Scenario) -> None:
 
 def run_scenario_mapping(
     mapping: dict, *, source: str = "<mapping>", out_dir: Path | None = None, log: bool = False,
-    log_name: str | None = None,
+    log_name: str | None = None, defer_log: bool = False,
 ) -> dict:
     """Validate and run one trial from a mapping; the JSON-able result dict."""
     scenario = parse_scenario(mapping, source=source)
-    return run_trial(scenario, out_dir=out_dir, log=log, log_name=log_name).to_dict()
+    return run_trial(scenario, out_dir=out_dir, log=log, log_name=log_name, defer_log=defer_log).to_dict()
 
 
 __all__ = [

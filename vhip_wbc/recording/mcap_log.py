@@ -43,6 +43,7 @@ import json
 import os
 import struct
 import zlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -91,10 +92,15 @@ from vhip_wbc.recording.schemas import (
 __all__ = [
     "BODY_POSES_TOPIC",
     "METADATA_NAME",
+    "PENDING_SUFFIX",
     "RESERVED_TOPICS",
     "TrialLog",
+    "complete_pending_log",
+    "pending_log_path",
+    "read_pending_log",
     "read_trial_log",
     "trial_metadata",
+    "write_pending_log",
     "write_trial_log",
 ]
 
@@ -243,7 +249,15 @@ def write_trial_log(path: Path, log: TrialLog, *, model: Any | None = None) -> P
     metadata. Raises ValueError for an inconsistent log (wrong row counts, bad names or
     dtypes); nothing is left on disk then, nor on any other failure.
     """
-    path = Path(path)
+    return _write_log(Path(path), log, lambda: _drawable(_geometry_for(log, model)))
+
+
+def _drawable(geo: RobotGeometry | None) -> RobotGeometry | None:
+    return None if geo is None or geo.n_geoms == 0 else geo  # n_geoms 0: a test model
+
+
+def _write_log(path: Path, log: TrialLog, geometry: Callable[[], RobotGeometry | None]) -> Path:
+    """:func:`write_trial_log` with the geometry to store and draw given by ``geometry()``."""
     time_s = _check_log(log)
     n = len(time_s)
     time_ns = np.round(time_s * 1e9).astype(np.int64)
@@ -291,9 +305,7 @@ def write_trial_log(path: Path, log: TrialLog, *, model: Any | None = None) -> P
                                 {"vhip_wbc.bodies": json.dumps(bodies)}, rows))
 
     attachments = dict(log.attachments)
-    geo = _geometry_for(log, model)
-    if geo is not None and geo.n_geoms == 0:
-        geo = None  # nothing to draw (a test model)
+    geo = geometry()
     encoded.extend(_foxglove_channels(log, geo, time_ns))
     if geo is not None:
         attachments[GEOMETRY_ATTACHMENT] = _geometry_bytes(geo)
@@ -322,6 +334,99 @@ def write_trial_log(path: Path, log: TrialLog, *, model: Any | None = None) -> P
             stream.flush()
             os.fsync(stream.fileno())
     return path
+
+
+#: suffix of a deferred log's arrays (:func:`write_pending_log`), beside the log's own name
+PENDING_SUFFIX = ".pending.npz"
+_PENDING_GEOMETRY: dict[str, RobotGeometry] = {}
+
+
+def pending_log_path(path: Path) -> Path:
+    """Where :func:`write_pending_log` puts the arrays of the log ``path``."""
+    path = Path(path)
+    return path.with_name(path.name + PENDING_SUFFIX)
+
+
+def write_pending_log(path: Path, log: TrialLog, *, model: Any | None = None) -> Path:
+    """Store what :func:`write_trial_log` ``(path, log, model=model)`` would write, as plain
+    arrays (an uncompressed ``.npz``, no pickle) at :func:`pending_log_path` ``(path)``,
+    atomically and fsynced; :func:`complete_pending_log` writes the MCAP from it later,
+    message for message the same (its geometry attachment byte for byte).
+
+    A deferred log costs ~25 ms instead of ~120 ms for a 1600-tick trial: a search writes
+    every trial's log this way and completes only the few it keeps (the boundary).
+    """
+    from vhip_wbc.outputs import temp_path
+
+    path = Path(path)
+    _check_log(log)
+    geo = _drawable(_geometry_for(log, model))
+    manifest = {
+        "channels": [[topic, list(fields)] for topic, fields in log.channels.items()],
+        "bodies": list(log.body_poses),
+        "metadata": dict(log.metadata),
+        "attachments": list(log.attachments),
+        "geometry": geo is not None,
+    }
+    arrays: dict[str, np.ndarray] = {
+        "manifest": np.frombuffer(json.dumps(manifest).encode(), dtype=np.uint8),
+        "time_s": np.asarray(log.time_s),
+    }
+    for i, fields in enumerate(log.channels.values()):
+        for j, value in enumerate(fields.values()):
+            arrays[f"c{i}_{j}"] = np.asarray(value)
+    for k, (p, q) in enumerate(log.body_poses.values()):
+        arrays[f"p{k}"], arrays[f"q{k}"] = np.asarray(p), np.asarray(q)
+    for k, data in enumerate(log.attachments.values()):
+        arrays[f"a{k}"] = np.frombuffer(bytes(data), dtype=np.uint8)
+    if geo is not None:
+        arrays["geometry"] = np.frombuffer(_geometry_bytes(geo), dtype=np.uint8)
+    with temp_path(pending_log_path(path)) as tmp, open(tmp, "wb") as stream:
+        np.savez(stream, **arrays)
+        stream.flush()
+        os.fsync(stream.fileno())
+    return path
+
+
+def read_pending_log(pending: Path) -> tuple[TrialLog, RobotGeometry | None]:
+    """The log and geometry stored by :func:`write_pending_log` (LogFileError if unreadable)."""
+    try:
+        with np.load(pending, allow_pickle=False) as z:
+            manifest = json.loads(z["manifest"].tobytes().decode())
+            channels = {topic: {name: z[f"c{i}_{j}"] for j, name in enumerate(names)}
+                        for i, (topic, names) in enumerate(manifest["channels"])}
+            body_poses = {name: (z[f"p{k}"], z[f"q{k}"]) for k, name in enumerate(manifest["bodies"])}
+            attachments = {name: z[f"a{k}"].tobytes() for k, name in enumerate(manifest["attachments"])}
+            geo_bytes = z["geometry"].tobytes() if manifest["geometry"] else None
+            time_s = z["time_s"]
+    except Exception as exc:  # noqa: BLE001 - truncated, foreign, missing key: not ours to read
+        raise LogFileError(f"unreadable pending log ({_why(exc)})", source=str(pending)) from None
+    geo = None
+    if geo_bytes is not None:
+        key = hashlib.sha256(geo_bytes).hexdigest()
+        if key not in _PENDING_GEOMETRY:
+            _PENDING_GEOMETRY.clear()
+            _PENDING_GEOMETRY[key] = RobotGeometry.from_bytes(geo_bytes)
+        geo = _PENDING_GEOMETRY[key]
+        _GEOMETRY_BYTES.clear()  # the attachment: the writer's own bytes
+        _GEOMETRY_BYTES[geo.digest()] = geo_bytes
+    log = TrialLog(time_s=time_s, channels=channels, body_poses=body_poses,
+                   metadata=dict(manifest["metadata"]), attachments=attachments)
+    return log, geo
+
+
+def complete_pending_log(path: Path) -> bool:
+    """Write the MCAP ``path`` from its pending arrays (:func:`write_pending_log`) if it
+    is not there yet, then remove them; True if ``path`` exists afterwards."""
+    path = Path(path)
+    pending = pending_log_path(path)
+    if not pending.exists():
+        return path.exists()
+    if not path.exists():
+        log, geo = read_pending_log(pending)
+        _write_log(path, log, lambda: geo)
+    pending.unlink(missing_ok=True)
+    return True
 
 
 def temporary_path(path: Path) -> Path:

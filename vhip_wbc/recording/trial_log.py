@@ -49,7 +49,13 @@ import yaml
 
 from vhip_wbc.control.support_polygon import convex_hull
 from vhip_wbc.exceptions import LogFileError
-from vhip_wbc.recording.mcap_log import TrialLog, read_trial_log, trial_metadata, write_trial_log
+from vhip_wbc.recording.mcap_log import (
+    TrialLog,
+    read_trial_log,
+    trial_metadata,
+    write_pending_log,
+    write_trial_log,
+)
 
 __all__ = [
     "DEFAULT_RUNS_DIR",
@@ -60,6 +66,7 @@ __all__ = [
     "recording_to_log",
     "trial_info",
     "trial_log_path",
+    "write_pending_trial_recording",
     "write_trial_recording",
 ]
 
@@ -237,6 +244,15 @@ def write_trial_recording(path: Path, scenario: Any, robot: Any, rec: Any,
                           result: dict[str, Any]) -> Path:
     """Write one trial's MCAP log atomically; returns ``path``."""
     return write_trial_log(Path(path), recording_to_log(scenario, robot, rec, result), model=robot.mj_model)
+
+
+def write_pending_trial_recording(path: Path, scenario: Any, robot: Any, rec: Any,
+                                  result: dict[str, Any]) -> Path:
+    """:func:`write_trial_recording` deferred: the log's arrays go to
+    :func:`~vhip_wbc.recording.mcap_log.pending_log_path` ``(path)`` and
+    :func:`~vhip_wbc.recording.mcap_log.complete_pending_log` ``(path)`` writes the same
+    MCAP later, in any process (the search completes only the logs it keeps)."""
+    return write_pending_log(Path(path), recording_to_log(scenario, robot, rec, result), model=robot.mj_model)
 
 
 # --------------------------------------------------------------------------------------

@@ -92,6 +92,9 @@ class TrialTask:
     #: run through :mod:`vhip_wbc.shared_prefix` (the default trial function only): trials
     #: that differ only in their push fork from one simulated unpushed prefix
     share_prefix: bool = False
+    #: the default trial function only: write the log's arrays, not its MCAP, which the
+    #: search completes if it keeps the log (vhip_wbc.recording.mcap_log.complete_pending_log)
+    defer_log: bool = False
 
 
 def absolute_task(task: TrialTask) -> TrialTask:
@@ -109,7 +112,13 @@ def run_task(task: TrialTask) -> dict:
     if task.share_prefix and task.trial_fn == DEFAULT_TRIAL_FN:
         from vhip_wbc.shared_prefix import run_mapping
 
-        return run_mapping(task.mapping, source=task.source, out_dir=out_dir, log=task.log)
+        return run_mapping(task.mapping, source=task.source, out_dir=out_dir, log=task.log,
+                           defer_log=task.defer_log)
+    if task.defer_log and task.trial_fn == DEFAULT_TRIAL_FN:
+        from vhip_wbc.trial import run_scenario_mapping
+
+        return run_scenario_mapping(task.mapping, source=task.source, out_dir=out_dir, log=task.log,
+                                    defer_log=True)
     fn = resolve_callable(task.trial_fn)
     return dict(fn(task.mapping, source=task.source, out_dir=out_dir, log=task.log))
 

@@ -7,6 +7,14 @@ Boundary logs (issue 6 item 3): with ``boundary_logs`` every trial writes its MC
 recovery below ``lo`` or a fall above ``hi``), and when the pair is done the last
 recovered and the first failed trial move to ``OUT/boundary/<controller>/d<deg>/`` (and
 any failed re-check, the evidence of a non-monotone outcome, beside them).
+
+With the default trial function the trials write their logs deferred
+(:func:`~vhip_wbc.recording.mcap_log.write_pending_log`: the log's arrays, ~25 ms, beside
+the log's name) and this process writes the MCAP of a log it keeps
+(:func:`~vhip_wbc.recording.mcap_log.complete_pending_log`: the same messages) when the
+pair is done, when the search is interrupted, and on ``--resume``; most trials' logs
+are deleted unwritten. ``OUT/trials`` then holds, for a trial on the current bracket,
+its ``.mcap`` or its arrays (``.mcap.pending.npz``, completed by ``--resume``).
 """
 
 from __future__ import annotations
@@ -23,7 +31,7 @@ from pathlib import Path
 from vhip_wbc.outputs import remove_empty_dirs, remove_stale_temps
 from vhip_wbc.outputs import write_atomic as _write_atomic
 from vhip_wbc.search.bisection import Bisection, BisectionOutcome, impulse_key
-from vhip_wbc.search.executors import Executor, TrialTask
+from vhip_wbc.search.executors import DEFAULT_TRIAL_FN, Executor, TrialTask
 from vhip_wbc.search.spec import SearchSpec, trial_mapping
 from vhip_wbc.search.store import (
     TrialRecord,
@@ -42,6 +50,19 @@ SPEC_FILE = "search.json"
 Pair = tuple[float, str]
 #: a warm start's neighbour is at most this far (deg) and two direction steps away
 MAX_GUESS_ANGLE_DEG = 15.0
+
+
+def complete_pending_log(path: Path) -> bool:
+    """:func:`vhip_wbc.recording.mcap_log.complete_pending_log` (imported when first needed)."""
+    from vhip_wbc.recording.mcap_log import complete_pending_log as complete
+
+    return complete(path)
+
+
+def pending_log_path(path: Path) -> Path:
+    from vhip_wbc.recording.mcap_log import pending_log_path as pending
+
+    return pending(path)
 
 
 def write_atomic(path: Path, text: str) -> None:
@@ -236,7 +257,11 @@ def run_search(
                 stale = stale or impulse not in _boundary_impulses(b.outcome())
             if stale:
                 path.unlink(missing_ok=True)
+                pending_log_path(path).unlink(missing_ok=True)
                 del state.logs[impulse]
+        if b.done and boundary_logs:  # the logs kept: written now, while other pairs run
+            for path in state.logs.values():
+                complete_pending_log(path)
 
     def finish_logs(state: _PairState) -> dict:
         assert state.bisection is not None
@@ -250,7 +275,7 @@ def run_search(
         for impulse, role in roles:
             src = state.logs.get(impulse)
             dest = dest_dir / f"{role}_i{impulse:.6f}.mcap"
-            if src is not None and src.exists():
+            if src is not None and complete_pending_log(src):
                 dest_dir.mkdir(parents=True, exist_ok=True)
                 os.replace(src, dest)
             if dest.exists():
@@ -271,6 +296,16 @@ def run_search(
         assert state.bisection is not None
         state.bisection.record(impulse, record.recovered)
         tidy(state)
+
+    def complete_kept_logs() -> None:
+        """Interrupted: write the MCAP of every deferred log still on a bracket (best effort:
+        one that fails keeps its arrays, which ``--resume`` completes)."""
+        for state in states.values():
+            for path in list(state.logs.values()):
+                try:
+                    complete_pending_log(path)
+                except Exception:  # noqa: BLE001 - never hide the interruption itself
+                    pass
 
     def remaining() -> int:
         return sum(plain_estimate if s.bisection is None else s.bisection.expected_remaining()
@@ -316,6 +351,7 @@ def run_search(
                         out_dir=str(trial_dir) if boundary_logs else None,
                         log=boundary_logs,
                         share_prefix=share_prefix,
+                        defer_log=boundary_logs and spec.trial_fn == DEFAULT_TRIAL_FN,
                     )
                     executor.submit((pair, impulse), task)
                     state.in_flight.add(impulse)
@@ -343,6 +379,7 @@ def run_search(
         executor.close(cancel=True)  # running trials stopped (pool workers terminated)
         store.close()
         remove_stale_temps(out_dir / "trials")  # what the stopped trials were writing
+        complete_kept_logs()  # the finished trials' logs on the bracket, as MCAP files
         raise
     executor.close()
     store.close()
