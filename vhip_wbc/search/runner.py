@@ -298,14 +298,18 @@ def run_search(
         tidy(state)
 
     def complete_kept_logs() -> None:
-        """Interrupted: write the MCAP of every deferred log still on a bracket (best effort:
-        one that fails keeps its arrays, which ``--resume`` completes)."""
-        for state in states.values():
-            for path in list(state.logs.values()):
-                try:
-                    complete_pending_log(path)
-                except Exception:  # noqa: BLE001 - never hide the interruption itself
-                    pass
+        """Interrupted: write the MCAP of every deferred log still there (the finished trials'
+        on a bracket, and any not yet fed to its bisection: what a search that wrote every
+        MCAP directly would leave); best effort: one that fails keeps its arrays, which
+        ``--resume`` completes."""
+        from vhip_wbc.recording.mcap_log import PENDING_SUFFIX
+
+        trials = out_dir / "trials"
+        for pending in sorted(trials.rglob(f"*{PENDING_SUFFIX}")) if trials.is_dir() else []:
+            try:
+                complete_pending_log(pending.with_name(pending.name[: -len(PENDING_SUFFIX)]))
+            except Exception:  # noqa: BLE001 - never hide the interruption itself
+                pass
 
     def remaining() -> int:
         return sum(plain_estimate if s.bisection is None else s.bisection.expected_remaining()
