@@ -25,6 +25,7 @@ import shutil
 import sys
 import time
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -63,6 +64,34 @@ def pending_log_path(path: Path) -> Path:
     from vhip_wbc.recording.mcap_log import pending_log_path as pending
 
     return pending(path)
+
+
+class _BackgroundLogs:
+    """Completes the kept deferred logs on one thread of this process, so that the
+    scheduler goes on feeding the workers meanwhile (~120 ms a log, ~2 s for the quick
+    start's 16: done in the loop it left both workers idle at every finished pair)."""
+
+    def __init__(self) -> None:
+        self._pool: ThreadPoolExecutor | None = None
+        self._futures: list[Future] = []
+
+    def submit(self, path: Path) -> None:
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vhip_wbc-logs")
+        self._futures.append(self._pool.submit(complete_pending_log, path))
+
+    def drain(self, *, raise_errors: bool = True) -> None:
+        """Wait for every submitted log; the first failure is raised with ``raise_errors``."""
+        futures, self._futures = self._futures, []
+        error: BaseException | None = None
+        for f in futures:
+            exc = f.exception()
+            error = error or exc
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
+        if error is not None and raise_errors:
+            raise error
 
 
 def write_atomic(path: Path, text: str) -> None:
@@ -245,6 +274,7 @@ def run_search(
     in_flight = 0
     store = TrialStore(out_dir / TRIALS_FILE)
     store.open_for_append()
+    background = _BackgroundLogs()
 
     def tidy(state: _PairState) -> None:
         b = state.bisection
@@ -261,7 +291,7 @@ def run_search(
                 del state.logs[impulse]
         if b.done and boundary_logs:  # the logs kept: written now, while other pairs run
             for path in state.logs.values():
-                complete_pending_log(path)
+                background.submit(path)
 
     def finish_logs(state: _PairState) -> dict:
         assert state.bisection is not None
@@ -382,11 +412,13 @@ def run_search(
     except BaseException:
         executor.close(cancel=True)  # running trials stopped (pool workers terminated)
         store.close()
+        background.drain(raise_errors=False)
         remove_stale_temps(out_dir / "trials")  # what the stopped trials were writing
         complete_kept_logs()  # the finished trials' logs on the bracket, as MCAP files
         raise
     executor.close()
     store.close()
+    background.drain()
     results = []
     for pair in pairs:
         state = states[pair]
