@@ -20,7 +20,7 @@ from vhip_wbc.recording.mcap_log import (
 from vhip_wbc.recording.trial_log import write_pending_trial_recording, write_trial_recording
 from vhip_wbc.scenario import load_scenario, parse_scenario
 from vhip_wbc.search.bisection import Bracket
-from vhip_wbc.search.executors import SerialExecutor
+from vhip_wbc.search.executors import SerialExecutor, make_executor
 from vhip_wbc.search.runner import run_search
 from vhip_wbc.search.session import SearchRequest, prepare
 from vhip_wbc.search.spec import trial_mapping
@@ -55,9 +55,10 @@ def _request(out: Path, **kw) -> SearchRequest:
                          bracket=bracket, out_dir=out, **kw)
 
 
-def _search(out: Path, *, resume: bool = False, on_trial=None):
+def _search(out: Path, *, resume: bool = False, on_trial=None, executor=None):
     prep = prepare(_request(out, resume=resume))
-    return run_search(prep.spec, prep.base_mapping, out, SerialExecutor(), source=str(SCENARIO),
+    executor = executor or SerialExecutor()
+    return run_search(prep.spec, prep.base_mapping, out, executor, source=str(SCENARIO),
                       boundary_logs=True, on_trial=on_trial, share_prefix=False), prep
 
 
@@ -80,8 +81,11 @@ def _assert_same_log(a: Path, b: Path) -> None:
     assert ra == rb
 
 
-def test_kept_boundary_log_equals_a_plain_logged_trial(tmp_path):
-    report, prep = _search(tmp_path / "s")
+@pytest.mark.parametrize("workers", [1, 2])
+def test_kept_boundary_log_equals_a_plain_logged_trial(tmp_path, workers):
+    """1 worker: the trials run in this process, which writes each kept log at once; 2:
+    a process pool, and this process writes the kept logs on a background thread."""
+    report, prep = _search(tmp_path / "s", executor=make_executor("local", workers))
     out = tmp_path / "s"
     pair = report.pairs[0]
     assert pair.outcome.status == "converged"

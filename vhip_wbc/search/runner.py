@@ -32,7 +32,7 @@ from pathlib import Path
 from vhip_wbc.outputs import remove_empty_dirs, remove_stale_temps
 from vhip_wbc.outputs import write_atomic as _write_atomic
 from vhip_wbc.search.bisection import Bisection, BisectionOutcome, impulse_key
-from vhip_wbc.search.executors import DEFAULT_TRIAL_FN, Executor, TrialTask
+from vhip_wbc.search.executors import DEFAULT_TRIAL_FN, Executor, SerialExecutor, TrialTask
 from vhip_wbc.search.spec import SearchSpec, trial_mapping
 from vhip_wbc.search.store import (
     TrialRecord,
@@ -69,13 +69,21 @@ def pending_log_path(path: Path) -> Path:
 class _BackgroundLogs:
     """Completes the kept deferred logs on one thread of this process, so that the
     scheduler goes on feeding the workers meanwhile (~120 ms a log, ~2 s for the quick
-    start's 16: done in the loop it left both workers idle at every finished pair)."""
+    start's 16: done in the loop it left both workers idle at every finished pair).
 
-    def __init__(self) -> None:
+    ``threaded`` False: completes each log at once (an executor that runs the trials in
+    this process: they fork for a shared prefix, which a running thread makes unsafe).
+    """
+
+    def __init__(self, threaded: bool) -> None:
+        self.threaded = threaded
         self._pool: ThreadPoolExecutor | None = None
         self._futures: list[Future] = []
 
     def submit(self, path: Path) -> None:
+        if not self.threaded:
+            complete_pending_log(path)
+            return
         if self._pool is None:
             self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vhip_wbc-logs")
         self._futures.append(self._pool.submit(complete_pending_log, path))
@@ -274,7 +282,7 @@ def run_search(
     in_flight = 0
     store = TrialStore(out_dir / TRIALS_FILE)
     store.open_for_append()
-    background = _BackgroundLogs()
+    background = _BackgroundLogs(threaded=not isinstance(executor, SerialExecutor))
 
     def tidy(state: _PairState) -> None:
         b = state.bisection
