@@ -84,7 +84,7 @@ def _assert_same_log(a: Path, b: Path) -> None:
 @pytest.mark.parametrize("workers", [1, 2])
 def test_kept_boundary_log_equals_a_plain_logged_trial(tmp_path, workers):
     """1 worker: the trials run in this process, which writes each kept log at once; 2:
-    a process pool, and this process writes the kept logs on a background thread."""
+    a process pool, and a helper process writes the kept logs."""
     report, prep = _search(tmp_path / "s", executor=make_executor("local", workers))
     out = tmp_path / "s"
     pair = report.pairs[0]

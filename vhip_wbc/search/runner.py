@@ -25,7 +25,7 @@ import shutil
 import sys
 import time
 from collections.abc import Callable
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -67,36 +67,47 @@ def pending_log_path(path: Path) -> Path:
 
 
 class _BackgroundLogs:
-    """Completes the kept deferred logs on one thread of this process, so that the
-    scheduler goes on feeding the workers meanwhile (~120 ms a log, ~2 s for the quick
-    start's 16: done in the loop it left both workers idle at every finished pair).
+    """Completes the kept deferred logs in one helper process (a fork of the local pool's
+    preloaded fork server), so that the scheduler goes on feeding the workers meanwhile
+    (~100 ms a log, ~1.5 s for the quick start's 16: done in the scheduler's loop they
+    left both workers idle at every finished pair; on a thread of this process they hold
+    the GIL the scheduler and the pool's threads need).
 
-    ``threaded`` False: completes each log at once (an executor that runs the trials in
-    this process: they fork for a shared prefix, which a running thread makes unsafe).
+    ``background`` False: completes each log at once (an executor that runs the trials
+    in this process: they take this process's time anyway).
     """
 
-    def __init__(self, threaded: bool) -> None:
-        self.threaded = threaded
-        self._pool: ThreadPoolExecutor | None = None
+    def __init__(self, background: bool) -> None:
+        self.background = background
+        self._pool: ProcessPoolExecutor | None = None
         self._futures: list[Future] = []
 
     def submit(self, path: Path) -> None:
-        if not self.threaded:
+        if not self.background:
             complete_pending_log(path)
             return
         if self._pool is None:
-            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vhip_wbc-logs")
-        self._futures.append(self._pool.submit(complete_pending_log, path))
+            from vhip_wbc.search.executors import _start_fork_server, pool_context
+
+            ctx = pool_context()
+            if ctx.get_start_method() == "forkserver":
+                _start_fork_server()
+            self._pool = ProcessPoolExecutor(max_workers=1, mp_context=ctx)
+        self._futures.append(self._pool.submit(complete_pending_log, Path(path).absolute()))
 
     def drain(self, *, raise_errors: bool = True) -> None:
-        """Wait for every submitted log; the first failure is raised with ``raise_errors``."""
+        """Wait for every submitted log; the first failure is raised with ``raise_errors``
+        (without, a log left unwritten keeps its arrays: the caller completes them)."""
         futures, self._futures = self._futures, []
         error: BaseException | None = None
         for f in futures:
-            exc = f.exception()
+            try:
+                exc = f.exception()
+            except BaseException as e:  # noqa: BLE001 - cancelled, interrupted while waiting
+                exc = e
             error = error or exc
         if self._pool is not None:
-            self._pool.shutdown(wait=True)
+            self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
         if error is not None and raise_errors:
             raise error
@@ -282,7 +293,7 @@ def run_search(
     in_flight = 0
     store = TrialStore(out_dir / TRIALS_FILE)
     store.open_for_append()
-    background = _BackgroundLogs(threaded=not isinstance(executor, SerialExecutor))
+    background = _BackgroundLogs(not isinstance(executor, SerialExecutor))
 
     def tidy(state: _PairState) -> None:
         b = state.bisection
