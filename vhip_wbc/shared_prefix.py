@@ -179,6 +179,7 @@ def _parked_main(conn: Connection, mapping: dict, source: str) -> None:
     tick = pause_tick(scenario)
     key = prefix_key(mapping)
     job: dict[str, Any] = {}  # the child's finish_run arguments
+    warmed: list[bool] = []  # the log writer's caches filled (warm_geometry)
     child = False
 
     def install(msg: tuple) -> None:
@@ -202,6 +203,12 @@ def _parked_main(conn: Connection, mapping: dict, source: str) -> None:
                 msg = conn.recv()
             except (EOFError, OSError):
                 os._exit(0)
+            if msg[3] and not warmed:  # a logged trial: its geometry attachment, once for all children
+                warmed.append(True)
+                with contextlib.suppress(Exception):
+                    from vhip_wbc.recording.mcap_log import warm_geometry
+
+                    warm_geometry(trial.robot.mj_model)
             pid = os.fork()
             if pid == 0:  # the trial's child: continue the loop with its own push
                 child = True

@@ -100,6 +100,7 @@ __all__ = [
     "read_pending_log",
     "read_trial_log",
     "trial_metadata",
+    "warm_geometry",
     "write_pending_log",
     "write_trial_log",
 ]
@@ -334,6 +335,14 @@ def _write_log(path: Path, log: TrialLog, geometry: Callable[[], RobotGeometry |
             stream.flush()
             os.fsync(stream.fileno())
     return path
+
+
+def warm_geometry(model: Any) -> None:
+    """Compute and cache the geometry attachment of ``model`` in this process (a process
+    that forks one child per logged trial does it once, not every child)."""
+    geo = _drawable(RobotGeometry.from_model(model))
+    if geo is not None:
+        _geometry_bytes(geo)
 
 
 #: suffix of a deferred log's arrays (:func:`write_pending_log`), beside the log's own name

@@ -2,7 +2,7 @@
 
 :class:`vhip_wbc.search.executors.LocalPoolExecutor` starts its workers from a
 ``multiprocessing`` *forkserver* that imports this module first: the trial modules
-(MuJoCo, Pinocchio, proxsuite, numba) and one 2-tick trial of the default robot, which
+(MuJoCo, Pinocchio, proxsuite, numba; the log writer) and one 2-tick trial of the default robot, which
 loads the compiled kernels from numba's cache (or compiles them into it, once). Every worker
 is then a fork of that process and starts with all of it in memory, instead of paying the
 imports and the cache load itself (≈ 1-2 s of CPU per spawned worker on this machine,
@@ -24,6 +24,7 @@ WARM_UP = {"robot": "valkyrie_scale", "motion": "standing", "controller": {"type
 
 def warm_up() -> None:
     """Import the trial modules and run :data:`WARM_UP` (loads numba's kernels)."""
+    import vhip_wbc.recording.trial_log  # noqa: F401 - the log writer: ~60 ms to import in every trial's fork
     import vhip_wbc.shared_prefix  # noqa: F401
     from vhip_wbc.trial import run_scenario_mapping
 
