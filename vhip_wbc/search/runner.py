@@ -7,6 +7,14 @@ Boundary logs (issue 6 item 3): with ``boundary_logs`` every trial writes its MC
 recovery below ``lo`` or a fall above ``hi``), and when the pair is done the last
 recovered and the first failed trial move to ``OUT/boundary/<controller>/d<deg>/`` (and
 any failed re-check, the evidence of a non-monotone outcome, beside them).
+
+With the default trial function the trials write their logs deferred
+(:func:`~vhip_wbc.recording.mcap_log.write_pending_log`: the log's arrays, ~25 ms, beside
+the log's name) and this process writes the MCAP of a log it keeps
+(:func:`~vhip_wbc.recording.mcap_log.complete_pending_log`: the same messages) when the
+pair is done, when the search is interrupted, and on ``--resume``; most trials' logs
+are deleted unwritten. ``OUT/trials`` then holds, for a trial on the current bracket,
+its ``.mcap`` or its arrays (``.mcap.pending.npz``, completed by ``--resume``).
 """
 
 from __future__ import annotations
@@ -17,13 +25,14 @@ import shutil
 import sys
 import time
 from collections.abc import Callable
+from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 from vhip_wbc.outputs import remove_empty_dirs, remove_stale_temps
 from vhip_wbc.outputs import write_atomic as _write_atomic
 from vhip_wbc.search.bisection import Bisection, BisectionOutcome, impulse_key
-from vhip_wbc.search.executors import Executor, TrialTask
+from vhip_wbc.search.executors import DEFAULT_TRIAL_FN, Executor, SerialExecutor, TrialTask
 from vhip_wbc.search.spec import SearchSpec, trial_mapping
 from vhip_wbc.search.store import (
     TrialRecord,
@@ -42,6 +51,66 @@ SPEC_FILE = "search.json"
 Pair = tuple[float, str]
 #: a warm start's neighbour is at most this far (deg) and two direction steps away
 MAX_GUESS_ANGLE_DEG = 15.0
+
+
+def complete_pending_log(path: Path) -> bool:
+    """:func:`vhip_wbc.recording.mcap_log.complete_pending_log` (imported when first needed)."""
+    from vhip_wbc.recording.mcap_log import complete_pending_log as complete
+
+    return complete(path)
+
+
+def pending_log_path(path: Path) -> Path:
+    from vhip_wbc.recording.mcap_log import pending_log_path as pending
+
+    return pending(path)
+
+
+class _BackgroundLogs:
+    """Completes the kept deferred logs in one helper process (a fork of the local pool's
+    preloaded fork server), so that the scheduler goes on feeding the workers meanwhile
+    (~100 ms a log, ~1.5 s for the quick start's 16: done in the scheduler's loop they
+    left both workers idle at every finished pair; on a thread of this process they hold
+    the GIL the scheduler and the pool's threads need).
+
+    ``background`` False: completes each log at once (an executor that runs the trials
+    in this process: they take this process's time anyway).
+    """
+
+    def __init__(self, background: bool) -> None:
+        self.background = background
+        self._pool: ProcessPoolExecutor | None = None
+        self._futures: list[Future] = []
+
+    def submit(self, path: Path) -> None:
+        if not self.background:
+            complete_pending_log(path)
+            return
+        if self._pool is None:
+            from vhip_wbc.search.executors import _start_fork_server, pool_context
+
+            ctx = pool_context()
+            if ctx.get_start_method() == "forkserver":
+                _start_fork_server()
+            self._pool = ProcessPoolExecutor(max_workers=1, mp_context=ctx)
+        self._futures.append(self._pool.submit(complete_pending_log, Path(path).absolute()))
+
+    def drain(self, *, raise_errors: bool = True) -> None:
+        """Wait for every submitted log; the first failure is raised with ``raise_errors``
+        (without, a log left unwritten keeps its arrays: the caller completes them)."""
+        futures, self._futures = self._futures, []
+        error: BaseException | None = None
+        for f in futures:
+            try:
+                exc = f.exception()
+            except BaseException as e:  # noqa: BLE001 - cancelled, interrupted while waiting
+                exc = e
+            error = error or exc
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+        if error is not None and raise_errors:
+            raise error
 
 
 def write_atomic(path: Path, text: str) -> None:
@@ -224,6 +293,7 @@ def run_search(
     in_flight = 0
     store = TrialStore(out_dir / TRIALS_FILE)
     store.open_for_append()
+    background = _BackgroundLogs(not isinstance(executor, SerialExecutor))
 
     def tidy(state: _PairState) -> None:
         b = state.bisection
@@ -236,7 +306,11 @@ def run_search(
                 stale = stale or impulse not in _boundary_impulses(b.outcome())
             if stale:
                 path.unlink(missing_ok=True)
+                pending_log_path(path).unlink(missing_ok=True)
                 del state.logs[impulse]
+        if b.done and boundary_logs:  # the logs kept: written now, while other pairs run
+            for path in state.logs.values():
+                background.submit(path)
 
     def finish_logs(state: _PairState) -> dict:
         assert state.bisection is not None
@@ -250,7 +324,7 @@ def run_search(
         for impulse, role in roles:
             src = state.logs.get(impulse)
             dest = dest_dir / f"{role}_i{impulse:.6f}.mcap"
-            if src is not None and src.exists():
+            if src is not None and complete_pending_log(src):
                 dest_dir.mkdir(parents=True, exist_ok=True)
                 os.replace(src, dest)
             if dest.exists():
@@ -271,6 +345,20 @@ def run_search(
         assert state.bisection is not None
         state.bisection.record(impulse, record.recovered)
         tidy(state)
+
+    def complete_kept_logs() -> None:
+        """Interrupted: write the MCAP of every deferred log still there (the finished trials'
+        on a bracket, and any not yet fed to its bisection: what a search that wrote every
+        MCAP directly would leave); best effort: one that fails keeps its arrays, which
+        ``--resume`` completes."""
+        from vhip_wbc.recording.mcap_log import PENDING_SUFFIX
+
+        trials = out_dir / "trials"
+        for pending in sorted(trials.rglob(f"*{PENDING_SUFFIX}")) if trials.is_dir() else []:
+            try:
+                complete_pending_log(pending.with_name(pending.name[: -len(PENDING_SUFFIX)]))
+            except Exception:  # noqa: BLE001 - never hide the interruption itself
+                pass
 
     def remaining() -> int:
         return sum(plain_estimate if s.bisection is None else s.bisection.expected_remaining()
@@ -316,6 +404,7 @@ def run_search(
                         out_dir=str(trial_dir) if boundary_logs else None,
                         log=boundary_logs,
                         share_prefix=share_prefix,
+                        defer_log=boundary_logs and spec.trial_fn == DEFAULT_TRIAL_FN,
                     )
                     executor.submit((pair, impulse), task)
                     state.in_flight.add(impulse)
@@ -342,10 +431,13 @@ def run_search(
     except BaseException:
         executor.close(cancel=True)  # running trials stopped (pool workers terminated)
         store.close()
+        background.drain(raise_errors=False)
         remove_stale_temps(out_dir / "trials")  # what the stopped trials were writing
+        complete_kept_logs()  # the finished trials' logs on the bracket, as MCAP files
         raise
     executor.close()
     store.close()
+    background.drain()
     results = []
     for pair in pairs:
         state = states[pair]
