@@ -255,7 +255,7 @@ def test_python_hypot_is_pythons() -> None:
 
 def test_fall_checks_table() -> None:
     """Slip from the anchors (standing: the first position; walking: re-anchored when loaded
-    again), the fall codes in fall_reason's order, the at-rest test."""
+    again), the fall codes in kernels.fall_code's order, the at-rest test."""
     import math
 
     feet = np.array([[0.0, 0.1, 0.0], [0.0, -0.1, 0.0]])

@@ -277,14 +277,10 @@ def _failure(exc: BaseException, t_s: float) -> dict[str, Any]:
     return out
 
 
-def _diverged(d: mujoco.MjData, t_before: float, warnings: np.ndarray | None = None,
-              qpos: np.ndarray | None = None, qvel: np.ndarray | None = None) -> str | None:
-    """Why the simulation is meaningless after this step, or None (``warnings``, ``qpos``,
-    ``qvel``: the views ``d.warning.number``, ``d.qpos``, ``d.qvel``, read once per trial)."""
-    if warnings is None:
-        warnings = d.warning.number
-    code = kernels.divergence_code(warnings, _DIVERGENCE_WARNINGS, d.time, t_before,
-                                   d.qpos if qpos is None else qpos, d.qvel if qvel is None else qvel)
+def _diverged(d: mujoco.MjData, t_before: float) -> str | None:
+    """Why the simulation is meaningless after this step, or None (the loop runs the same
+    test table-fed every tick, kernels.divergence_code_table, and calls this for the message)."""
+    code = kernels.divergence_code(d.warning.number, _DIVERGENCE_WARNINGS, d.time, t_before, d.qpos, d.qvel)
     if code == 0:
         return None
     if code > 0:
@@ -420,7 +416,7 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
         rec.n = i + 1
         # --- fall criteria (compiled: each foot's slip from its anchor — standing: where it
         #     started; walking: where it was last loaded —, the worst into foot_slip, then
-        #     vhip_wbc.sim.outcome.fall_reason's tests in its order) and the at-rest test's numbers
+        #     kernels.fall_code's tests in its order) and the at-rest test's numbers
         fall, rest = kernels.fall_checks_table(fall_table, i, is_walking, body_contact, tilt, margin, pelvis_body)
         if fall:
             reason = FALL_REASONS[fall]
@@ -451,7 +447,7 @@ def simulate(trial: Trial, *, profile: bool = False, pause_tick: int | None = No
             prof["state"][i], prof["controller"][i] = t1 - t0, t2 - t1
             prof["harness"][i], prof["mj_step"][i] = t3 - t2, t4 - t3
         if kernels.divergence_code_table(warnings, diverge_table, d.time, t) != 0:  # the message: _diverged
-            why = _diverged(d, t, warnings, qpos_mj, qvel_mj)
+            why = _diverged(d, t)
             reason, failure = "simulation_diverged", {"error": why, "t_s": t}
             break
     n = rec.n

@@ -1142,6 +1142,24 @@ def python_hypot(x: float, y: float) -> float:
     return unscale * (h / scale)
 
 
+@njit(**_INLINE)
+def fall_code(pelvis_z_m: float, body_contact: bool, tilt_rad: float, slip_m: float, pelvis_min_m: float,
+              tilt_max_rad: float, slip_max_m: float) -> int:
+    """The first fall criterion that holds, in this order: 1 pelvis_low (pelvis below
+    ``pelvis_min_m``), 2 body_contact, 3 foot_tipped (worst foot's tilt above
+    ``tilt_max_rad``), 4 foot_slipped (worst slip above ``slip_max_m``); 0 if none
+    (vhip_wbc.sim.outcome.FALL_REASONS names them)."""
+    if pelvis_z_m < pelvis_min_m:
+        return 1
+    if body_contact:
+        return 2
+    if tilt_rad > tilt_max_rad:
+        return 3
+    if slip_m > slip_max_m:
+        return 4
+    return 0
+
+
 @njit(**_JIT)
 def fall_checks_table(tab: np.ndarray, i: int, walking: bool, body_contact: bool, tilt: float, margin: float,
                       pelvis_body: int) -> tuple[int, bool]:
@@ -1183,15 +1201,7 @@ def fall_checks_table(tab: np.ndarray, i: int, walking: bool, body_contact: bool
         state[0] = slip
     if tilt > state[1]:
         state[1] = tilt
-    code = 0
-    if _f2(tab, 5)[pelvis_body, 2] < bounds[0]:
-        code = 1
-    elif body_contact:
-        code = 2
-    elif tilt > bounds[1]:
-        code = 3
-    elif slip > bounds[2]:
-        code = 4
+    code = fall_code(_f2(tab, 5)[pelvis_body, 2], body_contact, tilt, slip, bounds[0], bounds[1], bounds[2])
     com = _f1(tab, 6)
     vc = _f1(tab, 7)
     speed = math.sqrt(_fma(vc[2], vc[2], _fma(vc[1], vc[1], vc[0] * vc[0])))

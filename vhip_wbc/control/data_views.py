@@ -27,7 +27,9 @@ def _members(model: pin.Model, data: pin.Data) -> list[np.ndarray]:
             data.oMi[joint].translation, data.v[joint].vector, data.a[joint].vector, data.com[0], data.vcom[0]]
 
 
-def _compute(model: pin.Model, data: pin.Data, seed: int) -> None:
+def compute_random_state(model: pin.Model, data: pin.Data, seed: int) -> None:
+    """Fill ``data`` at a random state (q, v, q̈ from ``seed``): the passes the tick runs
+    (frames, joint Jacobians, centroidal map and its time variation, CoM and its velocity)."""
     rng = np.random.default_rng(seed)
     q = pin.integrate(model, pin.neutral(model), rng.normal(size=model.nv))
     v, a = rng.normal(size=model.nv), rng.normal(size=model.nv)
@@ -44,10 +46,10 @@ def data_views_are_live() -> bool:
     afterwards (and they changed), for every member the compiled read-outs use."""
     model = pin.buildSampleModelHumanoid()
     data = model.createData()
-    _compute(model, data, 1)
+    compute_random_state(model, data, 1)
     kept = _members(model, data)
     before = [k.copy() for k in kept]
-    _compute(model, data, 2)
+    compute_random_state(model, data, 2)
     fresh = _members(model, data)
     return all(np.array_equal(k, f) and not np.array_equal(k, b) for k, f, b in zip(kept, fresh, before, strict=True))
 

@@ -37,7 +37,7 @@ import proxsuite
 
 from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.control import kernels
-from vhip_wbc.control.data_views import require_live_data_views
+from vhip_wbc.control.data_views import compute_random_state, require_live_data_views
 from vhip_wbc.robot.model import RobotModel
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -332,15 +332,6 @@ class WholeBodyController:
         # the columns of the pelvis', chest's and feet's supporting joints (their frame
         # Jacobians are exactly 0 elsewhere: the QP build skips those terms of H), and the
         # constant ρ block's state (kernels.qp_cost)
-        self._support = np.zeros((4, nv + 1), dtype=np.int64)
-        check = self.model.createData()  # Jacobians at a random configuration, for the check
-        pin.computeJointJacobians(self.model, check, pin.randomConfiguration(
-            self.model, -np.ones(self.model.nq), np.ones(self.model.nq)))
-        pin.updateFramePlacements(self.model, check)
-        for k, fid in enumerate((robot.pelvis_frame, robot.chest_frame, *self.feet)):
-            cols = self._support_columns(fid, check)
-            self._support[k, 0] = len(cols)
-            self._support[k, 1 : 1 + len(cols)] = cols
         self._rho_diag = np.zeros(self.n_rho)
         self._h_state = np.zeros(1, dtype=np.int64)  # 1 once the constant ρ block is written
         self._rr_all = np.zeros((4, 3, 3))  # R_d Rᵀ of the pelvis, chest, left and right foot
@@ -352,11 +343,21 @@ class WholeBodyController:
         # are built on first use, after a bit-for-bit check against the binding's calls
         # (_readout_matches_binding; None = not checked yet, False = the binding's calls)
         self._frame_ids = (robot.pelvis_frame, robot.chest_frame, *self.feet)
+        # per frame (rows: count, then the columns) its chain's columns, and the QP build's
+        # support: the chain, checked at a random configuration to be where the frame's
+        # Jacobian is non-zero (else every column)
         self._chain = np.zeros((4, nv + 1), dtype=np.int64)
+        self._support = np.zeros((4, nv + 1), dtype=np.int64)
+        check = self.model.createData()
+        pin.computeJointJacobians(self.model, check, pin.randomConfiguration(
+            self.model, -np.ones(self.model.nq), np.ones(self.model.nq)))
+        pin.updateFramePlacements(self.model, check)
         for k, fid in enumerate(self._frame_ids):
-            cols = self._chain_columns(fid)
-            self._chain[k, 0] = len(cols)
-            self._chain[k, 1 : 1 + len(cols)] = cols
+            chain = self._chain_columns(fid)
+            outside = np.delete(pin.getFrameJacobian(self.model, check, fid, LWA), chain, axis=1)
+            for table, cols in ((self._chain, chain), (self._support, list(range(nv)) if outside.any() else chain)):
+                table[k, 0] = len(cols)
+                table[k, 1 : 1 + len(cols)] = cols
         self._placement_t = np.array([self.model.frames[f].placement.translation for f in self._frame_ids],
                                      dtype=float).reshape(4, 3)
         self._jac_all = np.zeros((4, 6, nv))  # pelvis, chest, left, right (LOCAL_WORLD_ALIGNED)
@@ -407,15 +408,10 @@ class WholeBodyController:
         model = self.model
         if getattr(model, "nvExtended", model.nv) != model.nv or len(self.feet) != 2:
             return False
-        rng = np.random.default_rng(0)
         data = model.createData()
-        q = pin.integrate(model, pin.neutral(model), rng.normal(size=model.nv))
-        v = rng.normal(size=model.nv)
-        pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
-        pin.updateFramePlacements(model, data)
-        pin.computeJointJacobians(model, data)
-        pin.computeCentroidalMapTimeVariation(model, data, q, v)
+        compute_random_state(model, data, seed=0)
         jac, acc, rr = np.zeros((4, 6, model.nv)), np.zeros((4, 6)), np.zeros((4, 3, 3))
+        rng = np.random.default_rng(1)
         refs = [pin.exp3(rng.normal(size=3)) for _ in range(4)]
         table = self._frame_table_of(data, jac, acc, rr)
         kernels.frame_readout_table(table.table, *refs)
@@ -435,14 +431,6 @@ class WholeBodyController:
             if self._readout:
                 self._frame_arrays = self._frame_table_of(self.data, self._jac_all, self._acc_all, self._rr_all)
         return self._readout
-
-    def _support_columns(self, fid: int, check: pin.Data) -> list[int]:
-        """Velocity columns of the joints supporting frame ``fid`` (root to frame), checked on
-        ``check`` (joint Jacobians and frames computed): the frame's Jacobian is exactly 0
-        outside them (else every column is returned)."""
-        cols = self._chain_columns(fid)
-        outside = np.delete(pin.getFrameJacobian(self.model, check, fid, LWA), cols, axis=1)
-        return cols if not outside.any() else list(range(self.nv))
 
     @property
     def _cost_table(self) -> np.ndarray:

@@ -49,23 +49,20 @@ def check_fall(
                        max(foot_tilt_rad(foot_rot[0]), foot_tilt_rad(foot_rot[1])), foot_slip_m)
 
 
+#: the fall criteria by the code of the compiled test the trial loop runs
+#: (vhip_wbc.control.kernels.fall_code, inside fall_checks_table: 0 = none, then in the order tested)
+FALL_REASONS = (None, "pelvis_low", "body_contact", "foot_tipped", "foot_slipped")
+
+
 def fall_reason(criteria: FallCriteria, pelvis_z_m: float, body_contact: bool, foot_tilt_rad_: float,
                 foot_slip_m: float) -> str | None:
-    """:func:`check_fall` from the worst foot's tilt (rad, :func:`foot_tilt_rad`) and slip (m)."""
-    if pelvis_z_m < criteria.pelvis_min_height_m:
-        return "pelvis_low"
-    if body_contact:
-        return "body_contact"
-    if foot_tilt_rad_ > criteria.foot_tilt_max_rad:
-        return "foot_tipped"
-    if foot_slip_m > criteria.foot_slip_max_m:
-        return "foot_slipped"
-    return None
+    """:func:`check_fall` from the worst foot's tilt (rad, :func:`foot_tilt_rad`) and slip (m):
+    the trial loop's own compiled test (kernels.fall_code)."""
+    from vhip_wbc.control import kernels
 
-
-#: :func:`fall_reason`'s criteria by the code the trial loop's compiled check returns
-#: (vhip_wbc.control.kernels.fall_checks_table: 0 = none, then in the order tested)
-FALL_REASONS = (None, "pelvis_low", "body_contact", "foot_tipped", "foot_slipped")
+    return FALL_REASONS[kernels.fall_code(pelvis_z_m, bool(body_contact), foot_tilt_rad_, foot_slip_m,
+                                          criteria.pelvis_min_height_m, criteria.foot_tilt_max_rad,
+                                          criteria.foot_slip_max_m)]
 
 
 #: onset thresholds of the events a fall is explained by (well below the fall criteria)
