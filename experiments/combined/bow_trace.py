@@ -22,30 +22,21 @@ bookkeeping); the QP quantities are the controller's own.
 
 from __future__ import annotations
 
-import argparse
-
 import mujoco
 import numpy as np
 import pinocchio as pin
-from posture_trace import pitch_deg  # the same pitch, next to this script
+from trace_common import assemble_trial, pitch_deg, trace_parser  # next to this script
 
-from vhip_wbc.scenario import parse_scenario
-from vhip_wbc.trial import assemble, load_scenario_mapping, simulate
+from vhip_wbc.trial import simulate
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--scenario", default="scenarios/valkyrie_rear_default.yaml")
-    ap.add_argument("--set", action="append", default=[], dest="overrides")
-    ap.add_argument("--t0", type=float, default=0.99)
-    ap.add_argument("--t1", type=float, default=2.6)
-    ap.add_argument("--every", type=float, default=0.04)
+    ap = trace_parser(__doc__)
     ap.add_argument("--trunk", default="torso_2_joint")
     ap.add_argument("--hips", default="leg_left_3_joint,leg_right_3_joint")
     ap.add_argument("--legs", default="leg_left_1_joint,leg_right_1_joint", help="each leg's root joint")
     a = ap.parse_args()
-    mapping = load_scenario_mapping(a.scenario, a.overrides)
-    trial = assemble(parse_scenario(mapping, source=a.scenario))
+    trial = assemble_trial(a.scenario, a.overrides)
     ctrl, robot, sim = trial.controller, trial.robot, trial.sim
     model = robot.pin_model
     pdata = model.createData()

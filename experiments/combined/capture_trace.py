@@ -27,14 +27,10 @@ Columns (every ``--every`` s in the window; world x is the push's direction for 
 
 from __future__ import annotations
 
-import argparse
 import json
 
 import numpy as np
-import pinocchio as pin
-
-from vhip_wbc.scenario import parse_scenario
-from vhip_wbc.trial import assemble, load_scenario_mapping, simulate
+from trace_common import centroidal_angular_momentum, run_trial, trace_parser  # next to this script
 
 
 def short(name: str) -> str:
@@ -43,33 +39,18 @@ def short(name: str) -> str:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--scenario", default="scenarios/valkyrie_rear_default.yaml")
-    ap.add_argument("--set", action="append", default=[], dest="overrides")
-    ap.add_argument("--t0", type=float, default=1.0)
-    ap.add_argument("--t1", type=float, default=2.6)
-    ap.add_argument("--every", type=float, default=0.04)
+    ap = trace_parser(__doc__, t0=1.0)
     ap.add_argument("--ankles", default="leg_left_5_joint,leg_right_5_joint")
     ap.add_argument("--json", action="store_true", help="the summary only")
     a = ap.parse_args()
-    trial = assemble(parse_scenario(load_scenario_mapping(a.scenario, a.overrides), source=a.scenario))
-    run = simulate(trial)
+    trial, run = run_trial(a.scenario, a.overrides)
     rec, res, robot = run.recorder, run.result, trial.robot
     model = robot.pin_model
-    data = model.createData()
     t = rec.trimmed("t")
     n = len(t)
     dt = float(t[1] - t[0])
-    qpos, qvel = rec.trimmed("qpos"), rec.trimmed("qvel")
-    k = np.empty((n, 3))
-    qj = np.empty((n, robot.nv - 6))
-    for i in range(n):
-        q, v = robot.q_pin(qpos[i]), robot.v_pin(qpos[i], qvel[i])
-        pin.computeCentroidalMomentum(model, data, q, v)
-        k[i] = data.hg.angular
-        qj[i] = q[7:]
-    kd_mj = np.full((n, 3), np.nan)
-    kd_mj[:-1] = (k[1:] - k[:-1]) / dt
+    k, kd_mj = centroidal_angular_momentum(trial, run)
+    qj = np.stack([robot.q_pin(x)[7:] for x in rec.trimmed("qpos")])
     s = rec.signal
     com = rec.trimmed("com")
     icp, marg = rec.trimmed("icp"), rec.trimmed("polygon_margin")

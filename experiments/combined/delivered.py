@@ -18,28 +18,18 @@ Invariants (independent of the controller's own bookkeeping):
 
 from __future__ import annotations
 
-import argparse
 import json
 
 import numpy as np
 import pinocchio as pin
-
-from vhip_wbc.scenario import parse_scenario
-from vhip_wbc.trial import assemble, load_scenario_mapping, simulate
+from trace_common import run_trial, trace_parser  # next to this script
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--scenario", default="experiments/combined/scenarios/valkyrie_combined.yaml")
-    ap.add_argument("--set", action="append", default=[], dest="overrides")
-    ap.add_argument("--t0", type=float, default=0.99)
-    ap.add_argument("--t1", type=float, default=1.8)
-    ap.add_argument("--every", type=float, default=0.02)
+    ap = trace_parser(__doc__, scenario="experiments/combined/scenarios/valkyrie_combined.yaml", t1=1.8, every=0.02)
     ap.add_argument("--json", action="store_true", help="print the summary as JSON only")
     a = ap.parse_args()
-    mapping = load_scenario_mapping(a.scenario, a.overrides)
-    trial = assemble(parse_scenario(mapping, source=a.scenario))
-    run = simulate(trial)
+    trial, run = run_trial(a.scenario, a.overrides)
     rec, res = run.recorder, run.result
     robot = trial.robot
     model = robot.pin_model

@@ -13,35 +13,20 @@ Pinocchio model's (the MJCF's).
 
 from __future__ import annotations
 
-import argparse
 import json
 
 import mujoco
 import numpy as np
-
-from vhip_wbc.scenario import parse_scenario
-from vhip_wbc.trial import assemble, load_scenario_mapping, simulate
-
-
-def pitch_deg(xmat: np.ndarray) -> float:
-    """World pitch of a body from its rotation matrix (row-major 9): atan2(R[0,2], R[2,2])."""
-    return float(np.degrees(np.arctan2(xmat[2], xmat[8])))
+from trace_common import pitch_deg, run_trial, trace_parser  # next to this script
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--scenario", default="scenarios/valkyrie_rear_default.yaml")
-    ap.add_argument("--set", action="append", default=[], dest="overrides")
-    ap.add_argument("--t0", type=float, default=0.99)
-    ap.add_argument("--t1", type=float, default=2.6)
-    ap.add_argument("--every", type=float, default=0.04)
+    ap = trace_parser(__doc__)
     ap.add_argument("--joints", default="torso_2_joint,arm_left_1_joint,arm_left_4_joint,leg_left_3_joint,"
                                         "leg_left_4_joint,leg_left_5_joint")
     ap.add_argument("--json", action="store_true", help="print the summary only, as JSON")
     a = ap.parse_args()
-    mapping = load_scenario_mapping(a.scenario, a.overrides)
-    trial = assemble(parse_scenario(mapping, source=a.scenario))
-    run = simulate(trial)
+    trial, run = run_trial(a.scenario, a.overrides)
     rec, res = run.recorder, run.result
     robot = trial.robot
     m = robot.mj_model

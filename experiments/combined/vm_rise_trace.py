@@ -30,16 +30,13 @@ front edge (``cop_deficit``), and the peaks.
 
 from __future__ import annotations
 
-import argparse
 import json
 
 import numpy as np
-import pinocchio as pin
+from trace_common import centroidal_angular_momentum, run_trial, trace_parser  # next to this script
 
 from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.pendulum.bangbang import capture_gain
-from vhip_wbc.scenario import parse_scenario
-from vhip_wbc.trial import assemble, load_scenario_mapping, simulate
 
 
 def zmax_gain(z0: float, z_max: float, g: float = GRAVITY_MPS2) -> float:
@@ -49,35 +46,20 @@ def zmax_gain(z0: float, z_max: float, g: float = GRAVITY_MPS2) -> float:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--scenario", default="scenarios/valkyrie_rear_default.yaml")
-    ap.add_argument("--set", action="append", default=[], dest="overrides")
+    ap = trace_parser(__doc__, t0=1.0, t1=2.0, every=0.02)
     ap.add_argument("--controller", default="vertical_motion")
     ap.add_argument("--trigger", default="predictive")
-    ap.add_argument("--t0", type=float, default=1.0)
-    ap.add_argument("--t1", type=float, default=2.0)
-    ap.add_argument("--every", type=float, default=0.02)
     ap.add_argument("--json", action="store_true", help="the summary only")
     a = ap.parse_args()
     overrides = [f"controller.type={a.controller}"]
     if a.controller != "default":
         overrides.append(f"controller.trigger={a.trigger}")
-    trial = assemble(parse_scenario(load_scenario_mapping(a.scenario, overrides + a.overrides), source=a.scenario))
-    run = simulate(trial)
-    rec, res, robot = run.recorder, run.result, trial.robot
-    model = robot.pin_model
-    data = model.createData()
+    trial, run = run_trial(a.scenario, overrides + a.overrides)
+    rec, res = run.recorder, run.result
     t = rec.trimmed("t")
     n = len(t)
     dt = float(t[1] - t[0])
-    qpos, qvel = rec.trimmed("qpos"), rec.trimmed("qvel")
-    k = np.empty((n, 3))
-    for i in range(n):
-        q, v = robot.q_pin(qpos[i]), robot.v_pin(qpos[i], qvel[i])
-        pin.computeCentroidalMomentum(model, data, q, v)
-        k[i] = data.hg.angular
-    kd_mj = np.full((n, 3), np.nan)
-    kd_mj[:-1] = (k[1:] - k[:-1]) / dt
+    k, kd_mj = centroidal_angular_momentum(trial, run)
     s = rec.signal
     com, cv = rec.trimmed("com"), rec.trimmed("com_vel")
     zdd = np.full(n, np.nan)
