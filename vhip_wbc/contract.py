@@ -105,6 +105,10 @@ class Perturbation(Protocol):
       acts (a non-zero force; ticks with a perturbation acting are excluded from the
       momentum-tracking statistic).
     * ``summary()``: ``impulse_ns``, ``push_force_n`` and any other result fields.
+    * ``idle_from(t_s)`` (optional): ``True`` when ``before_step`` and ``after_step`` do
+      nothing in every physics step from the one starting at ``t_s`` on; the simulator then
+      runs a control period's physics steps in one MuJoCo call (the same steps, bit for bit).
+      Without it, both are called around every physics step to the trial's end.
     """
 
     direction_deg: float | None

@@ -92,6 +92,11 @@ class ConstantForcePush:
     def after_step(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         return None
 
+    def idle_from(self, t_s: float) -> bool:
+        """Whether ``before_step``/``after_step`` do nothing in every physics step from the
+        one starting at ``t_s`` on: the window is over and its force cleared."""
+        return self._dt > 0.0 and not self._applied and round(t_s / self._dt) >= self._k1
+
     def summary(self) -> dict[str, Any]:
         f = float(np.linalg.norm(self.force_n))
         if self._scale is None:

@@ -48,6 +48,7 @@ class Simulator:
         self.model.opt.timestep = physics_dt_s
         self.model.opt.noslip_iterations = noslip_iterations  # the robot's model is shared: always set
         self.perturbations = tuple(perturbations)
+        self._idle: tuple | None = None  # the perturbations found idle for good (_all_idle)
         self.actuator = None  # ideal: the commanded torques, held over the tick
         self.data = mujoco.MjData(self.model)
         self.substeps = int(round(control_dt_s / physics_dt_s))
@@ -99,8 +100,8 @@ class Simulator:
             else:
                 self._ctrl[self.ctrl_index] = tau_nm
         perturbations = self.perturbations
-        if actuator is None and not perturbations:  # nothing acts between the physics steps
-            mujoco.mj_step(m, d, self.substeps)  # MuJoCo's own loop of mj_step calls
+        if actuator is None and (perturbations is self._idle or self._all_idle(perturbations, d.time)):
+            mujoco.mj_step(m, d, self.substeps)  # nothing acts between the physics steps: MuJoCo's own loop
             return
         for _ in range(self.substeps):
             if actuator is not None:
@@ -110,6 +111,16 @@ class Simulator:
             mujoco.mj_step(m, d)
             for p in perturbations:
                 p.after_step(m, d)
+
+    def _all_idle(self, perturbations: tuple, t_s: float) -> bool:
+        """No perturbation, or each idle from ``t_s`` on (its optional ``idle_from``), which
+        holds to the end: remembered for this tuple of perturbations."""
+        for p in perturbations:
+            idle_from = getattr(p, "idle_from", None)
+            if idle_from is None or not idle_from(t_s):
+                return False
+        self._idle = perturbations
+        return True
 
     def contacts(self) -> tuple[np.ndarray, np.ndarray, bool, float]:
         """Ground contact forces on the P foot spheres (world, N; (P, 3) in the robot's
