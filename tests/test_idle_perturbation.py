@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 import pytest
+from result_compare import same  # next to this file
 
 from vhip_wbc.scenario import parse_scenario
 from vhip_wbc.trial import assemble, simulate
@@ -51,14 +52,6 @@ def run(wrap: bool):
     target.before_step = counting
     out = simulate(trial)
     return out, calls, trial.sim
-
-
-def same(a, b) -> bool:
-    if isinstance(a, dict):
-        return a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
-    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
-        return True
-    return a == b
 
 
 def test_idle_push_steps_alike():

@@ -15,6 +15,7 @@ import os
 
 import numpy as np
 import pytest
+from result_compare import same  # next to this file
 
 from vhip_wbc import shared_prefix
 from vhip_wbc.recording.trial_log import read_trial_recording
@@ -34,15 +35,6 @@ def mapping(direction: float, impulse: float, controller: str = "default", hardw
     if hardware is not None:
         m["hardware"] = hardware
     return m
-
-
-def same(a, b) -> bool:
-    """Equal, NaN equal to NaN (a recorded CoP without contact)."""
-    if isinstance(a, dict):
-        return a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
-    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
-        return True
-    return a == b
 
 
 def strip(result: dict) -> dict:
