@@ -48,6 +48,25 @@ def test_completed_pending_log_is_the_direct_log_byte_for_byte(tmp_path):
     assert not complete_pending_log(tmp_path / "none.mcap")
 
 
+def test_completion_keeps_the_writers_geometry_bytes(tmp_path, monkeypatch):
+    """A pending log completed in another process (empty caches) stores the geometry
+    attachment the trial wrote, not a new encoding of it (the .npz's zip entries carry
+    their write time, so a new encoding is other bytes)."""
+    from vhip_wbc.recording import geometry, mcap_log
+
+    sc = load_scenario(SCENARIO, ["push.normalized_impulse=0.3", "duration_s=1.2"])
+    run = simulate(assemble(sc))
+    result = dict(run.result, mcap="x")
+    direct = write_trial_recording(tmp_path / "direct.mcap", sc, run.trial.robot, run.recorder, result)
+    deferred = write_pending_trial_recording(tmp_path / "deferred.mcap", sc, run.trial.robot, run.recorder,
+                                             result)
+    for cache in (mcap_log._GEOMETRY_BYTES, mcap_log._GEOMETRY_CACHE, mcap_log._PENDING_GEOMETRY):
+        cache.clear()
+    monkeypatch.setattr(geometry.RobotGeometry, "to_bytes", lambda self: b"a new encoding")
+    assert complete_pending_log(deferred)
+    assert deferred.read_bytes() == direct.read_bytes()
+
+
 def _request(out: Path, **kw) -> SearchRequest:
     bracket = Bracket(resolution=0.1, min_normalized_impulse=0.25, max_normalized_impulse=0.45, rechecks=0,
                       verify_lower=True)

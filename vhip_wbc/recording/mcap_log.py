@@ -257,8 +257,10 @@ def _drawable(geo: RobotGeometry | None) -> RobotGeometry | None:
     return None if geo is None or geo.n_geoms == 0 else geo  # n_geoms 0: a test model
 
 
-def _write_log(path: Path, log: TrialLog, geometry: Callable[[], RobotGeometry | None]) -> Path:
-    """:func:`write_trial_log` with the geometry to store and draw given by ``geometry()``."""
+def _write_log(path: Path, log: TrialLog, geometry: Callable[[], RobotGeometry | None],
+               geometry_bytes: bytes | None = None) -> Path:
+    """:func:`write_trial_log` with the geometry to store and draw given by ``geometry()``
+    (its attachment ``geometry_bytes`` when given, else encoded here)."""
     time_s = _check_log(log)
     n = len(time_s)
     time_ns = np.round(time_s * 1e9).astype(np.int64)
@@ -309,7 +311,7 @@ def _write_log(path: Path, log: TrialLog, geometry: Callable[[], RobotGeometry |
     geo = geometry()
     encoded.extend(_foxglove_channels(log, geo, time_ns))
     if geo is not None:
-        attachments[GEOMETRY_ATTACHMENT] = _geometry_bytes(geo)
+        attachments[GEOMETRY_ATTACHMENT] = _geometry_bytes(geo) if geometry_bytes is None else geometry_bytes
 
     from vhip_wbc.outputs import temp_path
 
@@ -399,6 +401,12 @@ def write_pending_log(path: Path, log: TrialLog, *, model: Any | None = None) ->
 
 def read_pending_log(pending: Path) -> tuple[TrialLog, RobotGeometry | None]:
     """The log and geometry stored by :func:`write_pending_log` (LogFileError if unreadable)."""
+    log, geo, _ = _read_pending(pending)
+    return log, geo
+
+
+def _read_pending(pending: Path) -> tuple[TrialLog, RobotGeometry | None, bytes | None]:
+    """:func:`read_pending_log`, and the geometry attachment's bytes as the writer stored them."""
     try:
         with np.load(pending, allow_pickle=False) as z:
             manifest = json.loads(z["manifest"].tobytes().decode())
@@ -417,11 +425,9 @@ def read_pending_log(pending: Path) -> tuple[TrialLog, RobotGeometry | None]:
             _PENDING_GEOMETRY.clear()
             _PENDING_GEOMETRY[key] = RobotGeometry.from_bytes(geo_bytes)
         geo = _PENDING_GEOMETRY[key]
-        _GEOMETRY_BYTES.clear()  # the attachment: the writer's own bytes
-        _GEOMETRY_BYTES[geo.digest()] = geo_bytes
     log = TrialLog(time_s=time_s, channels=channels, body_poses=body_poses,
                    metadata=dict(manifest["metadata"]), attachments=attachments)
-    return log, geo
+    return log, geo, geo_bytes
 
 
 def complete_pending_log(path: Path) -> bool:
@@ -432,8 +438,8 @@ def complete_pending_log(path: Path) -> bool:
     if not pending.exists():
         return path.exists()
     if not path.exists():
-        log, geo = read_pending_log(pending)
-        _write_log(path, log, lambda: geo)
+        log, geo, geo_bytes = _read_pending(pending)
+        _write_log(path, log, lambda: geo, geometry_bytes=geo_bytes)  # the attachment: the writer's bytes
     pending.unlink(missing_ok=True)
     return True
 
