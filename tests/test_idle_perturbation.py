@@ -58,8 +58,8 @@ def test_idle_push_steps_alike():
     fast, fast_calls, fast_sim = run(wrap=False)
     slow, slow_calls, slow_sim = run(wrap=True)
     # the fast path was taken after the push (and only then), the slow one never
-    assert fast_sim._idle is fast_sim.perturbations
-    assert slow_sim._idle is None
+    assert fast_sim._idle is True
+    assert slow_sim._idle is False
     n_ticks = fast.result["ticks"]
     assert len(slow_calls) == 2 * n_ticks  # every physics step of the trial
     # fast: physics steps 0-401, i.e. up to the control tick at 0.400 s, whose first step

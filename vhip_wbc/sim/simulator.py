@@ -47,8 +47,7 @@ class Simulator:
         self.model = model
         self.model.opt.timestep = physics_dt_s
         self.model.opt.noslip_iterations = noslip_iterations  # the robot's model is shared: always set
-        self.perturbations = tuple(perturbations)
-        self._idle: tuple | None = None  # the perturbations found idle for good (_all_idle)
+        self.perturbations = perturbations  # (the setter: their idle tests, resolved once)
         self.actuator = None  # ideal: the commanded torques, held over the tick
         self.data = mujoco.MjData(self.model)
         self.substeps = int(round(control_dt_s / physics_dt_s))
@@ -82,6 +81,20 @@ class Simulator:
         mujoco.mj_forward(self.model, self.data)
 
     @property
+    def perturbations(self) -> tuple:
+        return self._perturbations
+
+    @perturbations.setter
+    def perturbations(self, value) -> None:
+        """Set the perturbations; their optional ``idle_from`` tests are looked up here, once
+        (``None`` when one has none: then it is never idle), and nothing is idle yet unless
+        there is no perturbation."""
+        self._perturbations = tuple(value)
+        tests = tuple(getattr(p, "idle_from", None) for p in self._perturbations)
+        self._idle_tests = None if any(f is None for f in tests) else tests
+        self._idle = not self._perturbations
+
+    @property
     def time_s(self) -> float:
         return float(self.data.time)
 
@@ -100,7 +113,7 @@ class Simulator:
             else:
                 self._ctrl[self.ctrl_index] = tau_nm
         perturbations = self.perturbations
-        if actuator is None and (perturbations is self._idle or self._all_idle(perturbations, d.time)):
+        if actuator is None and (self._idle or self._becomes_idle(d.time)):
             mujoco.mj_step(m, d, self.substeps)  # nothing acts between the physics steps: MuJoCo's own loop
             return
         for _ in range(self.substeps):
@@ -112,14 +125,13 @@ class Simulator:
             for p in perturbations:
                 p.after_step(m, d)
 
-    def _all_idle(self, perturbations: tuple, t_s: float) -> bool:
-        """No perturbation, or each idle from ``t_s`` on (its optional ``idle_from``), which
-        holds to the end: remembered for this tuple of perturbations."""
-        for p in perturbations:
-            idle_from = getattr(p, "idle_from", None)
-            if idle_from is None or not idle_from(t_s):
-                return False
-        self._idle = perturbations
+    def _becomes_idle(self, t_s: float) -> bool:
+        """Whether every perturbation is idle from ``t_s`` on (``idle_from``); that holds to
+        the end, so it is remembered until the perturbations are set again."""
+        tests = self._idle_tests
+        if tests is None or not all(f(t_s) for f in tests):
+            return False
+        self._idle = True
         return True
 
     def contacts(self) -> tuple[np.ndarray, np.ndarray, bool, float]:
