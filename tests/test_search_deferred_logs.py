@@ -31,13 +31,19 @@ SCENARIO = REPO_ROOT / "scenarios" / "valkyrie_rear_default.yaml"
 VOLATILE = {("/qp", "solve_time")}
 
 
-def test_completed_pending_log_is_the_direct_log_byte_for_byte(tmp_path):
-    sc = load_scenario(SCENARIO, ["push.normalized_impulse=0.3", "duration_s=1.3"])
+def _direct_and_deferred(tmp_path: Path, duration_s: float):
+    """One pushed trial's log written directly and deferred (arrays only); the run too."""
+    sc = load_scenario(SCENARIO, ["push.normalized_impulse=0.3", f"duration_s={duration_s}"])
     run = simulate(assemble(sc))
     result = dict(run.result, mcap="x")
     direct = write_trial_recording(tmp_path / "direct.mcap", sc, run.trial.robot, run.recorder, result)
     deferred = write_pending_trial_recording(tmp_path / "deferred.mcap", sc, run.trial.robot, run.recorder,
                                              result)
+    return direct, deferred, run
+
+
+def test_completed_pending_log_is_the_direct_log_byte_for_byte(tmp_path):
+    direct, deferred, run = _direct_and_deferred(tmp_path, 1.3)
     assert not deferred.exists() and pending_log_path(deferred).is_file()
     log, geo = read_pending_log(pending_log_path(deferred))
     assert geo is not None and log.n_ticks == run.recorder.n
@@ -54,12 +60,7 @@ def test_completion_keeps_the_writers_geometry_bytes(tmp_path, monkeypatch):
     their write time, so a new encoding is other bytes)."""
     from vhip_wbc.recording import geometry, mcap_log
 
-    sc = load_scenario(SCENARIO, ["push.normalized_impulse=0.3", "duration_s=1.2"])
-    run = simulate(assemble(sc))
-    result = dict(run.result, mcap="x")
-    direct = write_trial_recording(tmp_path / "direct.mcap", sc, run.trial.robot, run.recorder, result)
-    deferred = write_pending_trial_recording(tmp_path / "deferred.mcap", sc, run.trial.robot, run.recorder,
-                                             result)
+    direct, deferred, _ = _direct_and_deferred(tmp_path, 1.2)
     for cache in (mcap_log._GEOMETRY_BYTES, mcap_log._GEOMETRY_CACHE, mcap_log._PENDING_GEOMETRY):
         cache.clear()
     monkeypatch.setattr(geometry.RobotGeometry, "to_bytes", lambda self: b"a new encoding")

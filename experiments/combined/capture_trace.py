@@ -30,7 +30,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
-from trace_common import centroidal_angular_momentum, run_trial, trace_parser  # next to this script
+from trace_common import centroidal_angular_momentum, simulate_trial, trace_parser  # next to this script
 
 
 def short(name: str) -> str:
@@ -43,7 +43,7 @@ def main() -> None:
     ap.add_argument("--ankles", default="leg_left_5_joint,leg_right_5_joint")
     ap.add_argument("--json", action="store_true", help="the summary only")
     a = ap.parse_args()
-    trial, run = run_trial(a.scenario, a.overrides)
+    trial, run = simulate_trial(a.scenario, a.overrides)
     rec, res, robot = run.recorder, run.result, trial.robot
     model = robot.pin_model
     t = rec.trimmed("t")

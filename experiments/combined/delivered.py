@@ -22,14 +22,14 @@ import json
 
 import numpy as np
 import pinocchio as pin
-from trace_common import run_trial, trace_parser  # next to this script
+from trace_common import simulate_trial, trace_parser  # next to this script
 
 
 def main() -> None:
     ap = trace_parser(__doc__, scenario="experiments/combined/scenarios/valkyrie_combined.yaml", t1=1.8, every=0.02)
     ap.add_argument("--json", action="store_true", help="print the summary as JSON only")
     a = ap.parse_args()
-    trial, run = run_trial(a.scenario, a.overrides)
+    trial, run = simulate_trial(a.scenario, a.overrides)
     rec, res = run.recorder, run.result
     robot = trial.robot
     model = robot.pin_model

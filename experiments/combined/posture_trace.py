@@ -17,7 +17,7 @@ import json
 
 import mujoco
 import numpy as np
-from trace_common import pitch_deg, run_trial, trace_parser  # next to this script
+from trace_common import pitch_deg, simulate_trial, trace_parser  # next to this script
 
 
 def main() -> None:
@@ -26,7 +26,7 @@ def main() -> None:
                                         "leg_left_4_joint,leg_left_5_joint")
     ap.add_argument("--json", action="store_true", help="print the summary only, as JSON")
     a = ap.parse_args()
-    trial, run = run_trial(a.scenario, a.overrides)
+    trial, run = simulate_trial(a.scenario, a.overrides)
     rec, res = run.recorder, run.result
     robot = trial.robot
     m = robot.mj_model

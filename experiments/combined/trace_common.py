@@ -35,7 +35,7 @@ def assemble_trial(scenario: str, overrides: list[str]) -> Trial:
     return assemble(parse_scenario(load_scenario_mapping(scenario, overrides), source=scenario))
 
 
-def run_trial(scenario: str, overrides: list[str]) -> tuple[Trial, TrialRun]:
+def simulate_trial(scenario: str, overrides: list[str]) -> tuple[Trial, TrialRun]:
     """:func:`assemble_trial`, simulated to its end."""
     trial = assemble_trial(scenario, overrides)
     return trial, simulate(trial)

@@ -33,7 +33,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
-from trace_common import centroidal_angular_momentum, run_trial, trace_parser  # next to this script
+from trace_common import centroidal_angular_momentum, simulate_trial, trace_parser  # next to this script
 
 from vhip_wbc.constants import GRAVITY_MPS2
 from vhip_wbc.pendulum.bangbang import capture_gain
@@ -54,7 +54,7 @@ def main() -> None:
     overrides = [f"controller.type={a.controller}"]
     if a.controller != "default":
         overrides.append(f"controller.trigger={a.trigger}")
-    trial, run = run_trial(a.scenario, overrides + a.overrides)
+    trial, run = simulate_trial(a.scenario, overrides + a.overrides)
     rec, res = run.recorder, run.result
     t = rec.trimmed("t")
     n = len(t)
